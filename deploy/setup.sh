@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs everything the build, tests and benchmarks need on Debian 12 (run as root).
+# Idempotent: re-running only re-checks.
+set -euo pipefail
+
+packages=(
+  cmake g++ make ninja-build ccache pkg-config git
+  libtorch-dev libopenblas0-openmp
+  libgrpc++-dev libgrpc-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
+  libspdlog-dev libfmt-dev prometheus-cpp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
+  libpng-dev zlib1g-dev
+  clang-14 libclang-rt-14-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#packages[@]} packages present"
+fi
+
+# libtorch links libblas.so.3 through Debian's alternatives; it must be OpenBLAS
+# (the reference BLAS is ~10x slower for the network's matrix products).
+blas=$(readlink -f "$(ldconfig -p | awk '/libblas.so.3 .*x86-64/ {print $NF; exit}')")
+case "$blas" in
+  *openblas*) echo "setup: libblas.so.3 -> $blas (OpenBLAS)" ;;
+  *) echo "setup: libblas.so.3 -> $blas is not OpenBLAS; selecting it"
+     alt=$(update-alternatives --list libblas.so.3-x86_64-linux-gnu | grep openblas | head -n1)
+     update-alternatives --set libblas.so.3-x86_64-linux-gnu "$alt"
+     echo "setup: libblas.so.3 -> $(readlink -f "$alt")" ;;
+esac
