@@ -1,0 +1,48 @@
+#pragma once
+// The training and evaluation set: index.tsv rows selected by release and label, split by
+// trial (stratified by label, deterministic from a seed), as feature clips at the model's fps.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "model/data/features.h"
+
+namespace motion {
+
+struct IndexRow {
+  std::string trial, release, file, skeleton, label, description;
+  int frames = 0;
+};
+// Reads index.tsv; file paths stay relative to the index's folder. Throws ParseError.
+std::vector<IndexRow> read_index(const std::string& index_path);
+
+struct DatasetConfig {
+  std::string data_root;                   // folder holding index.tsv (../shared/data/cmu)
+  std::string index_path;                  // empty: data_root/index.tsv
+  std::string release = "mb";
+  std::vector<std::string> labels = {"walk", "run"};
+  double fps = 30;
+  double test_fraction = 0.2;
+  uint64_t split_seed = 1;
+  bool mirror = false;                     // add mirrored copies of training clips
+  float std_floor = 0.05f;                 // in feature units (radians, file units)
+  int window = 60;                         // evaluation window length in frames
+};
+
+struct Dataset {
+  DatasetConfig config;
+  FeatureLayout layout;
+  Normalizer normalizer;                   // fit on the train split
+  std::vector<FeatureClip> train, test;    // raw features; each resampling phase its own clip
+  std::vector<std::string> train_trials, test_trials;
+
+  static Dataset load(const DatasetConfig& config);  // throws ParseError / NotFound
+  // Consecutive pairs (x_t, x_t+1) of normalised features from a split; each pair also carries
+  // x_t-1 (equal to x_t at a clip's first frame).
+  struct Pairs { int dim = 0; std::vector<float> prev, cur, next; size_t count() const; };
+  Pairs pairs(const std::vector<FeatureClip>& split) const;
+  // Fixed-length windows (config.window) of raw features, shorter clips padded with their last pose.
+  std::vector<FeatureClip> windows(const std::vector<FeatureClip>& split, int stride) const;
+};
+
+}  // namespace motion
