@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Sets up, builds and runs every test: a short libFuzzer smoke run of each file reader, then
+# the GoogleTest suites through ctest (two at a time on two cores; torch tests use one thread).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash deploy/build.sh
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$(nproc)"
+bash tests/fuzz/smoke.sh build/fuzz
+ctest --preset release -j 2
