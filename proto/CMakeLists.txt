@@ -1,5 +1,6 @@
 # Generated C++ for the motion.v1 API: library `motion_proto`, used by server and client.
-file(GLOB PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/v1/*.proto)
+file(GLOB PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/v1/*.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/*.proto)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 set(PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${PROTO_OUT})
