@@ -16,11 +16,23 @@ struct IndexRow {
 // Reads index.tsv; file paths stay relative to the index's folder. Throws ParseError.
 std::vector<IndexRow> read_index(const std::string& index_path);
 
+// Metres per file unit of a release (docs/DATA.md): mb, other and asfamc use CMU's ASF unit
+// (0.0254 / 0.45 m, about 5.644 cm); daz is in centimetres. NotFound for an unknown release.
+double release_unit_metres(const std::string& release);
+// The release a path belongs to, from its folder (".../mb/...") or extension (.amc: asfamc);
+// empty when it cannot tell.
+std::string release_of_path(const std::string& path);
+// True for the cgspeed conversions (mb, daz), whose first frame is a rest pose, not motion.
+bool has_rest_frame(const std::string& release);
+// Reads one index row (BVH or ASF+AMC under data_root) with its release's unit; drops the
+// cgspeed rest frame when `drop_rest_frame`.
+Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_rest_frame = true);
+
 struct DatasetConfig {
   std::string data_root;                   // folder holding index.tsv (../shared/data/cmu)
   std::string index_path;                  // empty: data_root/index.tsv
   std::string release = "mb";
-  std::vector<std::string> labels = {"walk", "run"};
+  std::vector<std::string> labels = {"walk", "run"};  // empty: every label of the release
   double fps = 30;
   double test_fraction = 0.2;
   uint64_t split_seed = 1;
@@ -28,18 +40,22 @@ struct DatasetConfig {
   float std_floor = 0.05f;                 // in feature units (radians, file units)
   int window = 60;                         // evaluation window length in frames
 };
+// Per label, round(test_fraction * trials) trials go to test (at least one when the label has
+// two or more trials, never all of them), chosen by a seeded shuffle of the sorted trial names.
 
 struct Dataset {
   DatasetConfig config;
   FeatureLayout layout;
   Normalizer normalizer;                   // fit on the train split
   std::vector<FeatureClip> train, test;    // raw features; each resampling phase its own clip
-  std::vector<std::string> train_trials, test_trials;
+  std::vector<std::string> train_trials, test_trials;  // sorted
+  std::vector<IndexRow> rows;              // the selected index rows
 
   static Dataset load(const DatasetConfig& config);  // throws ParseError / NotFound
   // Consecutive pairs (x_t, x_t+1) of normalised features from a split; each pair also carries
   // x_t-1 (equal to x_t at a clip's first frame).
   struct Pairs { int dim = 0; std::vector<float> prev, cur, next; size_t count() const; };
+  // Clips of fewer than two frames yield no pairs.
   Pairs pairs(const std::vector<FeatureClip>& split) const;
   // Fixed-length windows (config.window) of raw features, shorter clips padded with their last pose.
   std::vector<FeatureClip> windows(const std::vector<FeatureClip>& split, int stride) const;

@@ -14,13 +14,21 @@ struct FeatureClip {
   int dim = 0;
   int frames = 0;
   std::vector<float> values;
+  int phase = 0;                           // resampling phase the clip starts at
+  bool mirrored = false;                   // a left/right mirrored copy
   const float* frame(int f) const { return values.data() + static_cast<size_t>(f) * dim; }
 };
 
 // How features are laid out for a skeleton. Feature order: root height, root orientation with
 // heading removed (its rotation channels), heading change, planar displacement (2, heading
 // frame), then every non-root joint's rotation channels in file order, radians, unwrapped.
+// Heading is the yaw about y (up) of the root's local z axis; the displacement from frame t-1 to
+// t is expressed in frame t-1's heading frame (x' = cos h dx - sin h dz, z' = sin h dx + cos h dz).
+// Lengths are in file units; frame 0 has zero heading change and displacement.
+// Non-root position channels (rare) are not features; from_features restores their offsets.
 struct FeatureLayout {
+  static constexpr int kHeight = 0, kRootRotation = 1, kHeadingChange = 4, kDisplacement = 5, kJointsBegin = 7;
+
   Skeleton skeleton;                       // the source skeleton (channel order, offsets)
   int up_axis = 1;                         // y up for CMU BVH
   std::vector<std::string> names;          // one per feature
@@ -30,7 +38,8 @@ struct FeatureLayout {
   static FeatureLayout for_skeleton(const Skeleton& skeleton);
 };
 
-// Motion (any fps) -> features; `fps` > 0 resamples with quaternion slerp first.
+// Motion -> features at the motion's own fps (resample() first for another fps). Throws
+// InvalidArgument when the motion's joints or channels differ from the layout's.
 FeatureClip to_features(const FeatureLayout& layout, const Motion& motion);
 // Features -> BVH channel frames on layout.skeleton, integrating heading and displacement from
 // the given start heading (radians) and planar position (file units).
@@ -40,13 +49,22 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
 // Resamples a motion to `fps` (rotations by quaternion slerp, translations linearly). With
 // 120 -> 30 fps, `phase` in [0, 4) picks which source frame the output starts at.
 Motion resample(const Motion& motion, double fps, int phase = 0);
+// How many distinct phases resample() has at `fps` (4 for 120 -> 30; 1 when upsampling).
+int resample_phases(const Motion& motion, double fps);
+// A joint's three rotation axes in channel order (0 x, 1 y, 2 z); false unless it has exactly
+// three rotation channels about distinct axes (then slerp and Euler re-decomposition apply).
+bool euler_axes(const Joint& joint, std::array<int, 3>& axes);
 
-// Left/right mirror (x negated), joints swapped by name (Left*/Right*, L*/R*, l*/r*).
+// Left/right mirror (x negated), joints swapped by name (Left*/Right*, left*/right*, L*/R*,
+// l*/r*; the first swap that names an existing joint). FK of the mirror is FK of the original
+// with x negated and the joint pairs exchanged. Throws InvalidArgument for an asymmetric rig.
 Motion mirror(const Motion& motion);
+std::vector<int> mirror_pairs(const Skeleton& skeleton);  // counterpart of each joint (itself if none)
 
 // Per-channel normalisation with a std floor; channels constant over the training set are
 // marked constant: they keep their value and are not modelled.
 struct Normalizer {
+  static constexpr double kConstantRange = 1e-6;  // max - min at or below this: constant
   std::vector<float> mean, std;
   std::vector<bool> constant;
   static Normalizer fit(const std::vector<FeatureClip>& clips, float std_floor);

@@ -7,6 +7,9 @@
 namespace motion {
 
 enum class Channel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
+const char* channel_name(Channel c);  // "Xposition", ... as BVH spells it
+inline bool is_rotation(Channel c) { return c >= Channel::kXrotation; }
+inline int channel_axis(Channel c) { return static_cast<int>(c) % 3; }  // 0 x, 1 y, 2 z
 
 struct Joint {
   std::string name;
@@ -37,6 +40,10 @@ struct Motion {
 
   const double* frame(int f) const { return values.data() + static_cast<size_t>(f) * skeleton.channel_count(); }
   double* frame(int f) { return values.data() + static_cast<size_t>(f) * skeleton.channel_count(); }
+  double fps() const { return 1.0 / frame_time; }
 };
+
+// Same joints (names, parents) and channels; offsets may differ (another subject).
+bool same_layout(const Skeleton& a, const Skeleton& b);
 
 }  // namespace motion

@@ -1,0 +1,164 @@
+// Pose features (DESIGN.md, Data) and their inverse.
+#include "model/data/features.h"
+
+#include <cmath>
+
+#include "model/data/error.h"
+#include "model/data/kinematics.h"
+#include "model/data/rotation.h"
+
+namespace motion {
+namespace {
+
+// Heading (yaw about y) of a root rotation: the direction its local z axis faces on the ground.
+double heading_of(const Mat3& r) { return std::atan2(r[2], r[8]); }
+
+std::vector<int> rotation_channels(const Joint& j) {
+  std::vector<int> idx;
+  for (size_t c = 0; c < j.channels.size(); ++c)
+    if (is_rotation(j.channels[c])) idx.push_back(static_cast<int>(c));
+  return idx;
+}
+
+void check_layout(const FeatureLayout& layout, const Skeleton& sk) {
+  if (!same_layout(layout.skeleton, sk))
+    throw InvalidArgument("motion skeleton does not match the feature layout (joints or channels differ)");
+}
+
+}  // namespace
+
+bool euler_axes(const Joint& joint, std::array<int, 3>& axes) {
+  const std::vector<int> rc = rotation_channels(joint);
+  if (rc.size() != 3) return false;
+  for (int n = 0; n < 3; ++n) axes[n] = channel_axis(joint.channels[rc[n]]);
+  return axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
+}
+
+FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton) {
+  if (skeleton.joints.empty()) throw InvalidArgument("feature layout: skeleton has no joints");
+  const Joint& root = skeleton.joints[0];
+  std::array<int, 3> axes;
+  if (!euler_axes(root, axes))
+    throw InvalidArgument("feature layout: root joint " + root.name + " needs three rotation channels about distinct axes");
+  FeatureLayout l;
+  l.skeleton = skeleton;
+  auto add = [&](const std::string& name, int joint) {
+    l.names.push_back(name);
+    l.joint_of.push_back(joint);
+  };
+  add(root.name + ".height", 0);
+  for (int c : rotation_channels(root)) add(root.name + "." + channel_name(root.channels[c]), 0);
+  add(root.name + ".heading_change", 0);
+  add(root.name + ".dx", 0);
+  add(root.name + ".dz", 0);
+  for (size_t j = 1; j < skeleton.joints.size(); ++j) {
+    const Joint& joint = skeleton.joints[j];
+    for (int c : rotation_channels(joint)) add(joint.name + "." + channel_name(joint.channels[c]), static_cast<int>(j));
+  }
+  return l;
+}
+
+FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
+  check_layout(layout, motion.skeleton);
+  const Skeleton& sk = motion.skeleton;
+  const Joint& root = sk.joints[0];
+  std::array<int, 3> axes;
+  euler_axes(root, axes);
+  FeatureClip clip;
+  clip.dim = layout.dim();
+  clip.frames = motion.frames;
+  clip.values.resize(static_cast<size_t>(clip.dim) * motion.frames);
+  std::vector<double> prev(clip.dim, 0.0);
+  double prev_heading = 0;
+  Vec3 prev_pos{};
+  Vec3 prev_euler{};
+  for (int f = 0; f < motion.frames; ++f) {
+    const double* v = motion.frame(f);
+    const Mat3 r = joint_rotation(root, v);
+    const Vec3 p = joint_translation(root, v);
+    const double h = heading_of(r);
+    std::vector<double> x;
+    x.reserve(clip.dim);
+    x.push_back(p[1]);
+    const Vec3 e = matrix_to_euler(axes, mul(axis_rotation(1, -h), r), prev_euler);
+    prev_euler = e;
+    x.insert(x.end(), e.begin(), e.end());
+    if (f == 0) {
+      x.insert(x.end(), {0.0, 0.0, 0.0});
+    } else {
+      const double dx = p[0] - prev_pos[0], dz = p[2] - prev_pos[2];
+      const double c = std::cos(prev_heading), s = std::sin(prev_heading);
+      x.push_back(unwrap(h - prev_heading, 0));
+      x.push_back(c * dx - s * dz);
+      x.push_back(s * dx + c * dz);
+    }
+    prev_heading = h;
+    prev_pos = p;
+    v += root.channels.size();
+    for (size_t j = 1; j < sk.joints.size(); ++j) {
+      const Joint& joint = sk.joints[j];
+      for (size_t c = 0; c < joint.channels.size(); ++c) {
+        if (!is_rotation(joint.channels[c])) continue;
+        const double a = v[c] * kDegToRad;
+        x.push_back(f == 0 ? a : unwrap(a, prev[x.size()]));
+      }
+      v += joint.channels.size();
+    }
+    float* out = clip.values.data() + static_cast<size_t>(f) * clip.dim;
+    for (int d = 0; d < clip.dim; ++d) out[d] = static_cast<float>(x[d]);
+    prev = x;
+  }
+  return clip;
+}
+
+Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, double frame_time, double start_heading,
+                     double start_x, double start_z) {
+  if (clip.dim != layout.dim())
+    throw InvalidArgument("feature clip has " + std::to_string(clip.dim) + " channels, the layout " +
+                          std::to_string(layout.dim()));
+  if (clip.values.size() != static_cast<size_t>(clip.dim) * clip.frames)
+    throw InvalidArgument("feature clip holds " + std::to_string(clip.values.size()) + " values, not frames x dim");
+  if (!(frame_time > 0)) throw InvalidArgument("frame time must be positive");
+  Motion m;
+  m.skeleton = layout.skeleton;
+  m.frame_time = frame_time;
+  m.frames = clip.frames;
+  const Skeleton& sk = m.skeleton;
+  const int channels = sk.channel_count();
+  m.values.assign(static_cast<size_t>(channels) * clip.frames, 0.0);
+  const Joint& root = sk.joints[0];
+  std::array<int, 3> axes;
+  euler_axes(root, axes);
+  double h = start_heading, px = start_x, pz = start_z;
+  Vec3 prev_euler{};
+  for (int f = 0; f < clip.frames; ++f) {
+    const float* x = clip.frame(f);
+    const double c = std::cos(h), s = std::sin(h);
+    px += c * x[5] + s * x[6];
+    pz += -s * x[5] + c * x[6];
+    h += x[4];
+    const Mat3 r = mul(axis_rotation(1, h), euler_to_matrix(axes, {x[1], x[2], x[3]}));
+    prev_euler = matrix_to_euler(axes, r, prev_euler);
+    double* v = m.frame(f);
+    int rot = 0;
+    for (size_t ch = 0; ch < root.channels.size(); ++ch) {
+      switch (root.channels[ch]) {
+        case Channel::kXposition: v[ch] = px; break;
+        case Channel::kYposition: v[ch] = x[0]; break;
+        case Channel::kZposition: v[ch] = pz; break;
+        default: v[ch] = prev_euler[rot++] / kDegToRad;
+      }
+    }
+    v += root.channels.size();
+    int d = FeatureLayout::kJointsBegin;
+    for (size_t j = 1; j < sk.joints.size(); ++j) {
+      const Joint& joint = sk.joints[j];
+      for (size_t ch = 0; ch < joint.channels.size(); ++ch)
+        v[ch] = is_rotation(joint.channels[ch]) ? x[d++] / kDegToRad : joint.offset[channel_axis(joint.channels[ch])];
+      v += joint.channels.size();
+    }
+  }
+  return m;
+}
+
+}  // namespace motion

@@ -1,0 +1,92 @@
+// index.tsv and what each row's release means (unit, rest frame).
+#include <algorithm>
+
+#include "model/data/asf_amc.h"
+#include "model/data/bvh.h"
+#include "model/data/dataset.h"
+#include "model/data/error.h"
+#include "model/data/text_scan.h"
+
+namespace motion {
+namespace {
+
+std::vector<std::string_view> split_tabs(std::string_view line) {
+  std::vector<std::string_view> out;
+  size_t b = 0;
+  for (;;) {
+    const size_t e = line.find('\t', b);
+    out.push_back(line.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b));
+    if (e == std::string_view::npos) return out;
+    b = e + 1;
+  }
+}
+
+}  // namespace
+
+std::vector<IndexRow> read_index(const std::string& index_path) {
+  const std::string text = read_file(index_path);
+  check_text(text, index_path);
+  Lines lines(text, index_path);
+  std::string_view line;
+  lines.next_nonblank(line);
+  static const char* wanted[] = {"trial", "release", "file", "skeleton", "frames", "label", "description"};
+  const auto header = split_tabs(line);
+  int col[7];
+  for (int w = 0; w < 7; ++w) {
+    auto it = std::find(header.begin(), header.end(), wanted[w]);
+    if (it == header.end()) lines.fail(std::string("header has no '") + wanted[w] + "' column");
+    col[w] = static_cast<int>(it - header.begin());
+  }
+  std::vector<IndexRow> rows;
+  while (lines.next(line)) {
+    if (trim(line).empty()) continue;
+    const auto f = split_tabs(line);
+    if (f.size() != header.size())
+      lines.fail("row has " + std::to_string(f.size()) + " fields, the header " + std::to_string(header.size()));
+    IndexRow r;
+    r.trial = f[col[0]];
+    r.release = f[col[1]];
+    r.file = f[col[2]];
+    r.skeleton = f[col[3]];
+    r.label = f[col[5]];
+    r.description = f[col[6]];
+    auto frames = parse_int(f[col[4]]);
+    if (!frames || *frames < 0 || *frames > 100'000'000) lines.fail("bad frame count '" + std::string(f[col[4]]) + "'");
+    r.frames = static_cast<int>(*frames);
+    if (r.trial.empty() || r.file.empty()) lines.fail("empty trial or file field");
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+double release_unit_metres(const std::string& release) {
+  if (release == "mb" || release == "other" || release == "asfamc") return 0.0254 / 0.45;
+  if (release == "daz") return 0.01;
+  throw NotFound("unknown release '" + release + "' (known: mb, daz, other, asfamc)");
+}
+
+std::string release_of_path(const std::string& path) {
+  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".amc") == 0) return "asfamc";
+  for (const char* r : {"mb", "daz", "other", "asfamc"}) {
+    const std::string dir = std::string("/") + r + "/";
+    if (path.find(dir) != std::string::npos || path.compare(0, dir.size() - 1, dir.substr(1)) == 0) return r;
+  }
+  return "";
+}
+
+bool has_rest_frame(const std::string& release) { return release == "mb" || release == "daz"; }
+
+Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_rest_frame) {
+  const std::string path = data_root + "/" + row.file;
+  Motion m = row.skeleton.empty() ? read_bvh(path, release_unit_metres(row.release))
+                                  : read_asf_amc(data_root + "/" + row.skeleton, path);
+  if (drop_rest_frame && has_rest_frame(row.release)) {
+    if (m.frames < 2) throw ParseError(path + ": has no frame after the rest frame");
+    const size_t c = m.skeleton.channel_count();
+    m.values.erase(m.values.begin(), m.values.begin() + static_cast<std::ptrdiff_t>(c));
+    --m.frames;
+  }
+  return m;
+}
+
+}  // namespace motion

@@ -1,0 +1,34 @@
+#pragma once
+// Helpers shared by the data tests.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "model/data/skeleton.h"
+
+namespace motion::test {
+
+inline const std::string kCmu = MOTION_DATA_DIR "/cmu";
+
+// Largest distance between corresponding joints of two frames x joints x 3 position arrays.
+inline double max_joint_distance(const std::vector<double>& a, const std::vector<double>& b) {
+  double worst = 0;
+  for (size_t i = 0; i + 2 < a.size(); i += 3)
+    worst = std::fmax(worst, std::sqrt((a[i] - b[i]) * (a[i] - b[i]) + (a[i + 1] - b[i + 1]) * (a[i + 1] - b[i + 1]) +
+                                       (a[i + 2] - b[i + 2]) * (a[i + 2] - b[i + 2])));
+  return worst;
+}
+
+// A small BVH: root with 6 channels, a chain of two joints (ZXY), an End Site.
+inline const char* kTinyBvh =
+    "HIERARCHY\n"
+    "ROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    "  JOINT LeftLeg\n  {\n    OFFSET 1 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n      OFFSET 0 -2 0\n    }\n  }\n"
+    "  JOINT RightLeg\n  {\n    OFFSET -1 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n      OFFSET 0 -2 0\n    }\n  }\n}\n"
+    "MOTION\nFrames:\t2\nFrame Time:\t.0083333\n"
+    "0 10 0 0 0 0 90 0 0 0 0 0\n"
+    "+1.5 1e1 -2.5E-1 4.59838e-15 90 0 0 90 0 -10 20 30\n";
+
+}  // namespace motion::test
