@@ -1,0 +1,291 @@
+// motionctl: command-line client of motion-server (stream, generate, models, health).
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "client/bvh_text.h"
+#include "client/connection.h"
+#include "client/seed_spec.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "motion/v1/models.grpc.pb.h"
+#include "motion/v1/motion.grpc.pb.h"
+
+namespace v1 = motion::v1;
+using motion::client::describe;
+using motion::client::exit_code;
+
+namespace {
+
+struct StreamArgs {
+  int64_t frames = 300;
+  double fps = 0;
+  float noise = 1;
+  std::string seed = "random";
+  uint64_t rng_seed = 0;
+  std::string model;
+  std::string format = "channels";
+  std::string style;
+  std::string out;
+};
+
+struct GenerateArgs {
+  int count = 4;
+  int frames = 300;
+  float noise = 1;
+  std::string seed = "random";
+  uint64_t rng_seed = 0;
+  std::string model;
+  std::string out_dir = ".";
+};
+
+int fail(const std::string& what, const grpc::Status& status) {
+  std::cerr << "motionctl: " << what << ": " << describe(status) << "\n";
+  return exit_code(status);
+}
+
+bool write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) std::cerr << "motionctl: cannot write " << path << "\n";
+  return static_cast<bool>(out);
+}
+
+int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+  v1::StreamRequest open;
+  auto* o = open.mutable_open();
+  o->set_model_version(a.model);
+  *o->mutable_seed() = motion::client::parse_seed(a.seed);
+  o->set_rng_seed(a.rng_seed);
+  o->set_fps(a.fps);
+  o->set_noise_scale(a.noise);
+  o->set_format(motion::client::parse_format(a.format));
+  o->set_style(motion::client::parse_style(a.style));
+  o->set_max_frames(a.frames);
+  if (!a.out.empty() && o->format() != v1::OUTPUT_FORMAT_CHANNELS) {
+    std::cerr << "motionctl: --out writes BVH, which needs --format channels\n";
+    return 2;
+  }
+  if (!a.out.empty() && a.frames <= 0) {
+    std::cerr << "motionctl: --out needs --frames > 0\n";
+    return 2;
+  }
+
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  auto stream = stub->Stream(&ctx);
+  stream->Write(open);
+  v1::StreamResponse msg;
+  v1::SessionHeader header;
+  std::vector<float> values;
+  int64_t frames = 0;
+  v1::SessionEnd end;
+  while (stream->Read(&msg)) {
+    if (msg.has_header()) {
+      header = msg.header();
+      std::cerr << fmt::format("session {} model {} ({} values per frame, model fps {})\n",
+                               header.session_id(), header.model_version(),
+                               header.value_names_size(), header.model_fps());
+      if (a.out.empty()) {
+        std::cout << "# index time";
+        for (const auto& n : header.value_names()) std::cout << ' ' << n;
+        std::cout << '\n';
+      }
+    } else if (msg.has_frame()) {
+      const auto& f = msg.frame();
+      ++frames;
+      if (a.out.empty()) {
+        std::cout << fmt::format("{} {:.4f}", f.index(), f.time_seconds());
+        for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
+        std::cout << '\n';
+      } else {
+        values.insert(values.end(), f.values().begin(), f.values().end());
+      }
+    } else if (msg.has_end()) {
+      end = msg.end();
+      stream->WritesDone();
+    }
+  }
+  const grpc::Status status = stream->Finish();
+  if (!status.ok()) return fail("stream", status);
+  if (!a.out.empty()) {
+    const std::string text = motion::client::bvh_text(
+        header.skeleton().bvh_hierarchy(), header.skeleton().channel_names_size(), values,
+        header.model_fps());
+    if (!write_file(a.out, text)) return 1;
+    std::cerr << fmt::format("wrote {} frames to {}\n", frames, a.out);
+  }
+  if (end.dropped_frames() > 0)
+    std::cerr << fmt::format("{} frames dropped (reader too slow)\n", end.dropped_frames());
+  return 0;
+}
+
+int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateArgs& a) {
+  v1::GenerateRequest req;
+  req.set_model_version(a.model);
+  *req.mutable_seed() = motion::client::parse_seed(a.seed);
+  req.set_rng_seed(a.rng_seed);
+  req.set_count(a.count);
+  req.set_frames(a.frames);
+  req.set_noise_scale(a.noise);
+  req.set_format(v1::OUTPUT_FORMAT_CHANNELS);
+  req.set_bvh(true);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out_dir, ec);
+  if (ec) {
+    std::cerr << "motionctl: --out-dir " << a.out_dir << ": " << ec.message() << "\n";
+    return 1;
+  }
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  auto reader = stub->Generate(&ctx, req);
+  v1::GenerateResponse msg;
+  int written = 0;
+  while (reader->Read(&msg)) {
+    if (!msg.has_sequence()) continue;
+    const auto path = (std::filesystem::path(a.out_dir) /
+                       fmt::format("sequence_{:03d}.bvh", msg.sequence().index()))
+                          .string();
+    if (!write_file(path, msg.sequence().bvh())) {
+      ctx.TryCancel();
+      reader->Finish();
+      return 1;
+    }
+    std::cout << path << '\n';
+    ++written;
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return fail("generate", status);
+  std::cerr << fmt::format("wrote {} BVH files to {}\n", written, a.out_dir);
+  return 0;
+}
+
+void print_summary(const v1::ModelSummary& s) {
+  std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}\n", s.version(),
+                           s.active() ? "active" : "", s.loaded() ? "loaded" : "", s.variant(),
+                           s.fps() > 0 ? fmt::format("{:g}", s.fps()) : "", s.sessions());
+}
+
+void print_detail(const v1::ModelDetail& d) {
+  print_summary(d.summary());
+  const auto& sk = d.skeleton();
+  std::cout << fmt::format("joints {}  channels {}  features {}  unit {} m  default style {}\n",
+                           sk.joint_names_size(), sk.channel_names_size(), d.feature_names_size(),
+                           sk.unit_metres(), v1::StyleMode_Name(d.default_style()));
+  std::cout << "seed trials:";
+  for (const auto& t : d.seed_trials()) std::cout << fmt::format(" {}({})", t.trial(), t.frames());
+  std::cout << '\n';
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"motionctl: client of motion-server"};
+  app.require_subcommand(1);
+  motion::client::ConnectionOptions conn;
+  app.add_option("--server", conn.server, "server address HOST:PORT")->capture_default_str();
+  app.add_flag("--tls", conn.tls, "use TLS");
+  app.add_option("--ca-cert", conn.ca_cert, "PEM root certificates for TLS")->check(CLI::ExistingFile);
+  app.add_option("--tls-server-name", conn.tls_override, "expected certificate name");
+  double timeout = 0;
+  app.add_option("--timeout", timeout, "seconds before models/health calls give up (0: 10)");
+
+  StreamArgs s;
+  auto* stream = app.add_subcommand("stream", "open a session; print frames or write --out BVH");
+  stream->add_option("--frames", s.frames, "frames to receive (0: until interrupted)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  stream->add_option("--fps", s.fps, "pace (0: as fast as we read)")->capture_default_str();
+  stream->add_option("--noise", s.noise, "latent noise scale")->capture_default_str();
+  stream->add_option("--seed", s.seed, "random | TRIAL | TRIAL:FRAME")->capture_default_str();
+  stream->add_option("--rng-seed", s.rng_seed, "noise seed (0: server picks)");
+  stream->add_option("--model", s.model, "model version (default: active)");
+  stream->add_option("--format", s.format, "channels | positions | features")->capture_default_str();
+  stream->add_option("--style", s.style, "ones | current (default: the model's)");
+  stream->add_option("--out", s.out, "write the frames as a BVH file");
+
+  GenerateArgs g;
+  auto* generate = app.add_subcommand("generate", "N sequences as BVH files into a folder");
+  generate->add_option("--count", g.count, "sequences")->capture_default_str();
+  generate->add_option("--frames", g.frames, "frames per sequence")->capture_default_str();
+  generate->add_option("--noise", g.noise, "latent noise scale")->capture_default_str();
+  generate->add_option("--seed", g.seed, "random | TRIAL | TRIAL:FRAME")->capture_default_str();
+  generate->add_option("--rng-seed", g.rng_seed, "noise seed of sequence 0 (0: server picks)");
+  generate->add_option("--model", g.model, "model version (default: active)");
+  generate->add_option("--out-dir", g.out_dir, "output folder")->capture_default_str();
+
+  auto* models = app.add_subcommand("models", "list, describe or activate model versions");
+  models->require_subcommand(1);
+  auto* list = models->add_subcommand("list", "every version under the models root");
+  std::string version;
+  auto* get = models->add_subcommand("get", "one version in detail (default: active)");
+  get->add_option("version", version, "model version");
+  auto* activate = models->add_subcommand("activate", "make a version the one new sessions get");
+  activate->add_option("version", version, "model version")->required();
+
+  std::string service;
+  auto* health = app.add_subcommand("health", "print SERVING / NOT_SERVING (exit 0 only if serving)");
+  health->add_option("--service", service, "service name (default: the whole server)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    auto channel = motion::client::make_channel(conn);
+    auto deadline = [&](grpc::ClientContext& ctx) {
+      ctx.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(static_cast<int64_t>((timeout > 0 ? timeout : 10) * 1000)));
+    };
+    if (*stream) return run_stream(channel, s);
+    if (*generate) return run_generate(channel, g);
+    if (*models) {
+      auto stub = v1::Models::NewStub(channel);
+      grpc::ClientContext ctx;
+      deadline(ctx);
+      if (*list) {
+        v1::ListModelsResponse resp;
+        auto status = stub->List(&ctx, v1::ListModelsRequest(), &resp);
+        if (!status.ok()) return fail("models list", status);
+        std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}\n", "VERSION", "ACTIVE",
+                                 "LOADED", "VARIANT", "FPS", "SESSIONS");
+        for (const auto& m : resp.models()) print_summary(m);
+        return 0;
+      }
+      if (*get) {
+        v1::GetModelRequest req;
+        req.set_version(version);
+        v1::ModelDetail resp;
+        auto status = stub->Get(&ctx, req, &resp);
+        if (!status.ok()) return fail("models get", status);
+        print_detail(resp);
+        return 0;
+      }
+      v1::ActivateModelRequest req;
+      req.set_version(version);
+      v1::ActivateModelResponse resp;
+      if (timeout <= 0) ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::minutes(2));
+      auto status = stub->Activate(&ctx, req, &resp);
+      if (!status.ok()) return fail("models activate", status);
+      std::cout << fmt::format("active: {} (was {})\n", resp.model().summary().version(),
+                               resp.previous_version().empty() ? "none" : resp.previous_version());
+      return 0;
+    }
+    if (*health) {
+      auto stub = grpc::health::v1::Health::NewStub(channel);
+      grpc::ClientContext ctx;
+      deadline(ctx);
+      grpc::health::v1::HealthCheckRequest req;
+      req.set_service(service);
+      grpc::health::v1::HealthCheckResponse resp;
+      auto status = stub->Check(&ctx, req, &resp);
+      if (!status.ok()) return fail("health", status);
+      std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(resp.status()) << '\n';
+      return resp.status() == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 3;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "motionctl: " << e.what() << "\n";
+    return 2;
+  }
+  return 1;
+}

@@ -1,0 +1,53 @@
+#pragma once
+// motion-server configuration: defaults, an optional TOML file, then command-line flags.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace motion::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";   // gRPC address (HOST:PORT; port 0 = any free port)
+  std::string metrics = "127.0.0.1:9464";   // Prometheus /metrics address; empty = disabled
+  std::string models_root = "models";       // one subdirectory per model version
+  std::string default_model = "default";    // version active at startup
+  int max_sessions = 1000;                  // concurrent Stream sessions (RESOURCE_EXHAUSTED)
+  int64_t max_frames_per_session = 0;       // cap on a session's frames; 0 = unbounded
+  int64_t max_generate_frames = 1000000;    // cap on count * frames of one Generate
+  double max_fps = 240;                     // highest paced fps a session may ask for
+  int max_batch = 256;                      // sessions per batched step
+  double max_queue_delay_ms = 2;            // longest a due frame waits for its batch to fill
+  int inference_threads = 1;                // intra-op threads of the generator's forward pass
+  int grpc_threads = 0;                     // cap on gRPC's threads; 0 = gRPC's default
+  double idle_timeout_seconds = 300;        // end a stream with no progress for this long
+  double shutdown_deadline_seconds = 5;     // SIGINT/SIGTERM: in-flight RPCs get this long
+  std::string tls_cert;                     // PEM files; both or neither
+  std::string tls_key;
+  std::string log_level = "info";           // trace debug info warn error critical off
+};
+
+// Reads a TOML file over `config`; throws InvalidArgument naming the file and key (unknown
+// keys included, so a typo is not silently ignored).
+void load_config_file(const std::string& path, ServerConfig& config);
+
+// Checks ranges and combinations; throws InvalidArgument naming the setting.
+void validate(const ServerConfig& config);
+
+// Registers the flags on `app`; resolve() after app.parse() gives defaults < --config file <
+// explicit flags, validated.
+class ConfigFlags {
+ public:
+  explicit ConfigFlags(CLI::App& app);
+  ServerConfig resolve() const;
+
+ private:
+  CLI::App& app_;
+  std::string config_path_;
+  ServerConfig flags_;
+};
+
+}  // namespace motion::server

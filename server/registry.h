@@ -1,0 +1,65 @@
+#pragma once
+// The model registry: one directory per version under a models root. Versions load on first
+// use and stay loaded while the active pointer or any session holds them.
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "model/data/skeleton.h"
+#include "model/generate/generator.h"
+
+namespace motion::server {
+
+class Metrics;
+
+// A loaded, warmed-up version. Sessions hold it by shared_ptr for their whole life.
+struct LoadedModel {
+  std::string version;
+  std::string dir;
+  std::unique_ptr<Generator> generator;
+  Skeleton skeleton;                  // parsed from info().bvh_hierarchy, for BVH output
+  std::atomic<int64_t> sessions{0};   // running sessions on this version
+  Metrics* metrics = nullptr;
+
+  const ModelInfo& info() const { return generator->info(); }
+  ~LoadedModel();
+};
+
+struct VersionStatus {
+  std::string version;
+  bool active = false;
+  std::shared_ptr<LoadedModel> loaded;  // null when not in memory
+};
+
+class ModelRegistry {
+ public:
+  // `warmup_batch`: states per warm-up step after loading.
+  ModelRegistry(std::string root, int inference_threads, int warmup_batch, Metrics* metrics);
+
+  // Version directories (those holding a manifest.json), sorted, rescanned on each call.
+  std::vector<VersionStatus> list() const;
+  // "" = the active version. Throws InvalidArgument (not a plain directory name), NotFound
+  // (no such version; no active version yet), std::runtime_error (the directory fails to load).
+  std::shared_ptr<LoadedModel> get(const std::string& version);
+  // Loads (if needed) and makes `version` the active one; returns the previous active version.
+  std::string activate(const std::string& version);
+  std::shared_ptr<LoadedModel> active() const;
+  const std::string& root() const { return root_; }
+
+ private:
+  std::shared_ptr<LoadedModel> load(const std::string& version);
+
+  std::string root_;
+  int threads_;
+  int warmup_batch_;
+  Metrics* metrics_;
+  mutable std::mutex mu_;       // guards active_ and loaded_
+  std::mutex load_mu_;          // one load at a time, so a version never loads twice
+  std::shared_ptr<LoadedModel> active_;
+  std::map<std::string, std::weak_ptr<LoadedModel>> loaded_;
+};
+
+}  // namespace motion::server

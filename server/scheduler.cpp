@@ -1,0 +1,255 @@
+#include "server/scheduler.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <map>
+
+#include "server/metrics.h"
+
+namespace motion::server {
+
+Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
+                 std::weak_ptr<FrameSink> sink)
+    : model_(std::move(model)), options_(options), sink_(std::move(sink)),
+      state_(std::move(state)) {}
+
+Scheduler::Scheduler(int max_batch, double max_queue_delay_ms, Metrics* metrics)
+    : max_batch_(static_cast<size_t>(std::max(1, max_batch))),
+      max_delay_(std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(max_queue_delay_ms))),
+      metrics_(metrics),
+      thread_([this] { run(); }) {}
+
+Scheduler::~Scheduler() { stop(); }
+
+void Scheduler::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Scheduler::add(const std::shared_ptr<Session>& s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    s->due_ = Clock::now();
+    sessions_[s.get()] = s;
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::remove(const Session* s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sessions_.erase(s);
+}
+
+void Scheduler::writable(const Session* s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end() || it->second->writable_) return;
+    it->second->writable_ = true;
+    it->second->due_ = Clock::now();
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::pause(const Session* s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = sessions_.find(s);
+  if (it != sessions_.end()) it->second->paused_ = true;
+}
+
+void Scheduler::resume(const Session* s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end() || !it->second->paused_) return;
+    it->second->paused_ = false;
+    // A paced timeline restarts now rather than bursting out the frames missed while paused.
+    if (it->second->options_.fps > 0) it->second->due_ = Clock::now();
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::reseed(const Session* s, SessionState state, bool keep_rng) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end()) return;
+    it->second->pending_state_ = std::move(state);
+    it->second->pending_keep_rng_ = keep_rng;
+    it->second->pending_noise_.reset();
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::set_noise(const Session* s, float noise_scale) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = sessions_.find(s);
+  if (it != sessions_.end()) it->second->pending_noise_ = noise_scale;
+}
+
+size_t Scheduler::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sessions_.size();
+}
+
+void Scheduler::run() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    Clock::time_point wake = Clock::time_point::max();
+    std::vector<Entry> batch = select_locked(Clock::now(), wake);
+    if (batch.empty()) {
+      if (wake == Clock::time_point::max())
+        cv_.wait(lock);
+      else
+        cv_.wait_until(lock, wake);
+      continue;
+    }
+    lock.unlock();
+    execute(batch);
+    batch.clear();  // drop session references outside the lock
+    lock.lock();
+  }
+}
+
+std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
+                                                       Clock::time_point& wake) {
+  std::vector<Session*> ready;
+  Clock::time_point oldest = Clock::time_point::max();
+  Clock::time_point next_paced = Clock::time_point::max();
+  bool awaiting_writes = false;  // unpaced sessions that will be due once their write completes
+  for (auto& [key, s] : sessions_) {
+    if (s->paused_ || s->ended_) continue;
+    const bool due = s->options_.fps > 0 ? s->due_ <= now
+                                          : (s->writable_ || !s->options_.flow_controlled);
+    if (due) {
+      ready.push_back(s.get());
+      oldest = std::min(oldest, s->due_);
+    } else if (s->options_.fps > 0) {
+      next_paced = std::min(next_paced, s->due_);
+    } else {
+      awaiting_writes = true;
+    }
+  }
+  if (ready.empty()) {
+    wake = next_paced;
+    return {};
+  }
+  // Wait for the batch to fill while more sessions are about to become due, but never let the
+  // oldest due frame wait longer than max_queue_delay.
+  const Clock::time_point deadline = oldest + max_delay_;
+  const bool more_coming = awaiting_writes || next_paced <= deadline;
+  if (ready.size() < max_batch_ && now < deadline && more_coming) {
+    wake = std::min(deadline, next_paced);
+    return {};
+  }
+  if (ready.size() > max_batch_) {
+    std::nth_element(ready.begin(), ready.begin() + max_batch_, ready.end(),
+                     [](const Session* a, const Session* b) { return a->due_ < b->due_; });
+    ready.resize(max_batch_);
+  }
+  std::vector<Entry> batch;
+  batch.reserve(ready.size());
+  for (Session* s : ready) {
+    if (s->pending_state_) {
+      if (s->pending_keep_rng_) s->pending_state_->rng = s->state_.rng;
+      s->pending_state_->noise_scale = s->state_.noise_scale;
+      s->state_ = std::move(*s->pending_state_);
+      s->pending_state_.reset();
+      s->show_current_ = true;
+    }
+    if (s->pending_noise_) {
+      s->state_.noise_scale = *s->pending_noise_;
+      s->pending_noise_.reset();
+    }
+    Entry e{sessions_.at(s), s->next_index_++, s->due_, s->show_current_, false};
+    s->show_current_ = false;
+    e.last = s->options_.max_frames > 0 && e.index + 1 >= s->options_.max_frames;
+    if (e.last) s->ended_ = true;
+    if (s->options_.fps > 0) {
+      const auto period = std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(1.0 / s->options_.fps));
+      s->due_ += period;
+      // Far behind (overload, a stall): restart the timeline instead of bursting to catch up.
+      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = now + period;
+    } else if (s->options_.flow_controlled) {
+      s->writable_ = false;
+    } else {
+      s->due_ = now;
+    }
+    batch.push_back(std::move(e));
+  }
+  return batch;
+}
+
+void Scheduler::execute(std::vector<Entry>& batch) {
+  const auto start = Clock::now();
+  std::vector<std::vector<float>> values(batch.size());
+  std::vector<std::string> errors(batch.size());
+  // One step per model version; seed frames (start, reseed) show the current pose.
+  std::map<const LoadedModel*, std::vector<size_t>> by_model;
+  for (size_t i = 0; i < batch.size(); ++i) {
+    Session& s = *batch[i].session;
+    if (batch[i].show_current) {
+      try {
+        values[i] = s.model_->generator->output(s.state_);
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+    } else {
+      by_model[s.model_.get()].push_back(i);
+    }
+    if (metrics_)
+      metrics_->queue_delay_seconds.Observe(
+          std::chrono::duration<double>(start - batch[i].due).count());
+  }
+  for (auto& [model, indices] : by_model) {
+    std::vector<SessionState*> states;
+    states.reserve(indices.size());
+    for (size_t i : indices) states.push_back(&batch[i].session->state_);
+    std::vector<std::vector<float>> out;
+    const auto t0 = Clock::now();
+    try {
+      model->generator->step(states, out);
+      if (out.size() != indices.size()) throw std::runtime_error("generator returned a short batch");
+      for (size_t k = 0; k < indices.size(); ++k) values[indices[k]] = std::move(out[k]);
+    } catch (const std::exception& e) {
+      spdlog::error("step of model {} failed for {} sessions: {}", model->version,
+                    indices.size(), e.what());
+      for (size_t i : indices) errors[i] = e.what();
+    }
+    if (metrics_) {
+      metrics_->step_seconds.Observe(std::chrono::duration<double>(Clock::now() - t0).count());
+      metrics_->batch_size.Observe(static_cast<double>(indices.size()));
+    }
+  }
+  size_t produced = 0;
+  for (size_t i = 0; i < batch.size(); ++i) {
+    Entry& e = batch[i];
+    auto sink = e.session->sink_.lock();
+    if (!errors[i].empty()) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        e.session->ended_ = true;
+      }
+      if (sink) sink->on_end(true, errors[i]);
+      continue;
+    }
+    ++produced;
+    if (!sink) continue;
+    sink->on_frame(GeneratedFrame{e.index, std::move(values[i]), e.due,
+                                  e.session->options_.fps > 0});
+    if (e.last) sink->on_end(false, "");
+  }
+  if (metrics_) metrics_->frames_generated.Increment(static_cast<double>(produced));
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& e : batch)
+    if (e.session->ended_) sessions_.erase(e.session.get());
+}
+
+}  // namespace motion::server

@@ -1,0 +1,102 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <prometheus/exposer.h>
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "model/data/error.h"
+#include "server/rpc_metrics.h"
+#include "server/stream_call.h"
+
+namespace motion::server {
+namespace {
+
+std::string read_file(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument(std::string(what) + ": cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+MotionServer::MotionServer(ServerConfig config)
+    : config_(std::move(config)),
+      registry_(config_.models_root, config_.inference_threads,
+                std::min(config_.max_batch, 16), &metrics_),
+      scheduler_(config_.max_batch, config_.max_queue_delay_ms, &metrics_),
+      sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),
+      runtime_{config_, metrics_, registry_, scheduler_, sessions_},
+      motion_service_(runtime_),
+      models_service_(runtime_) {}
+
+MotionServer::~MotionServer() { shutdown(std::chrono::duration<double>(0)); }
+
+void MotionServer::start() {
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+  if (!config_.tls_cert.empty()) {
+    grpc::SslServerCredentialsOptions ssl;
+    ssl.pem_key_cert_pairs.push_back({read_file(config_.tls_key, "tls_key"),
+                                      read_file(config_.tls_cert, "tls_cert")});
+    creds = grpc::SslServerCredentials(ssl);
+  }
+  builder.AddListeningPort(config_.listen, creds, &port_);
+  builder.RegisterService(&health_);
+  builder.RegisterService(&motion_service_);
+  builder.RegisterService(&models_service_);
+  if (config_.grpc_threads > 0) {
+    grpc::ResourceQuota quota("motion-server");
+    quota.SetMaxThreads(config_.grpc_threads);
+    builder.SetResourceQuota(quota);
+  }
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<RpcMetricsFactory>(metrics_));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  server_ = builder.BuildAndStart();
+  if (!server_ || port_ == 0)
+    throw InvalidArgument("listen: cannot listen on '" + config_.listen + "'");
+  spdlog::info("listening on {} (port {}), health NOT_SERVING until the model is ready",
+               config_.listen, port_);
+  if (!config_.metrics.empty()) {
+    try {
+      exposer_ = std::make_unique<prometheus::Exposer>(config_.metrics);
+    } catch (const std::exception& e) {
+      throw InvalidArgument("metrics: cannot listen on '" + config_.metrics + "': " + e.what());
+    }
+    exposer_->RegisterCollectable(metrics_.registry());
+    spdlog::info("metrics on http://{}/metrics", config_.metrics);
+  }
+  registry_.activate(config_.default_model);
+  runtime_.accepting = true;
+  health_.set_serving(true);
+  spdlog::info("serving model {}", config_.default_model);
+}
+
+void MotionServer::shutdown(std::chrono::duration<double> deadline) {
+  std::lock_guard<std::mutex> lock(shutdown_mu_);
+  if (shut_down_) return;
+  shut_down_ = true;
+  health_.shutdown();  // NOT_SERVING first, so load balancers drain us
+  runtime_.accepting = false;
+  const auto streams = sessions_.all();
+  spdlog::info("shutting down: {} live streams, deadline {:.1f} s", streams.size(), deadline.count());
+  for (const auto& call : streams) call->shutdown();
+  if (server_)
+    server_->Shutdown(std::chrono::system_clock::now() +
+                      std::chrono::duration_cast<std::chrono::system_clock::duration>(deadline));
+  scheduler_.stop();
+  exposer_.reset();
+  spdlog::info("shutdown complete");
+}
+
+void MotionServer::wait() {
+  if (server_) server_->Wait();
+}
+
+}  // namespace motion::server

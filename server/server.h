@@ -1,0 +1,66 @@
+#pragma once
+// motion-server as a library: gRPC services, health, reflection, the scheduler, the registry
+// and the Prometheus exposer, with a graceful shutdown.
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <mutex>
+
+#include "server/config.h"
+#include "server/health_service.h"
+#include "server/metrics.h"
+#include "server/registry.h"
+#include "server/runtime.h"
+#include "server/scheduler.h"
+#include "server/services.h"
+#include "server/session_manager.h"
+
+namespace prometheus {
+class Exposer;
+}
+
+namespace motion::server {
+
+class MotionServer {
+ public:
+  explicit MotionServer(ServerConfig config);
+  ~MotionServer();
+  MotionServer(const MotionServer&) = delete;
+  MotionServer& operator=(const MotionServer&) = delete;
+
+  // Listens (health NOT_SERVING), starts the metrics exposer, loads and warms up the default
+  // model, then reports SERVING. Throws on a bad address or a default model that fails to load.
+  void start();
+  // The bound gRPC port (useful with port 0).
+  int port() const { return port_; }
+  // NOT_SERVING first, then new calls get UNAVAILABLE, live streams get SessionEnd(SHUTDOWN)
+  // and UNAVAILABLE, other calls get until `deadline` to finish. Idempotent.
+  void shutdown(std::chrono::duration<double> deadline);
+  // Blocks until shutdown() has completed.
+  void wait();
+
+  const ServerConfig& config() const { return config_; }
+  Metrics& metrics() { return metrics_; }
+  ModelRegistry& registry() { return registry_; }
+  SessionManager& sessions() { return sessions_; }
+  Scheduler& scheduler() { return scheduler_; }
+
+ private:
+  const ServerConfig config_;
+  Metrics metrics_;
+  ModelRegistry registry_;
+  Scheduler scheduler_;
+  SessionManager sessions_;
+  Runtime runtime_;
+  HealthService health_;
+  MotionSynthesisService motion_service_;
+  ModelsService models_service_;
+  std::unique_ptr<prometheus::Exposer> exposer_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::mutex shutdown_mu_;
+  bool shut_down_ = false;
+};
+
+}  // namespace motion::server
