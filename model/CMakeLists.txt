@@ -13,6 +13,6 @@ target_compile_options(model PRIVATE ${MOTION_WARNINGS})
 # include a torch header themselves and link torch explicitly.
 target_link_libraries(model
   PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE ${TORCH_LIBRARIES} PNG::PNG)
+  PRIVATE ${TORCH_LIBRARIES} PNG::PNG fmt::fmt)
 
 add_subdirectory(tools)

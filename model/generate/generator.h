@@ -42,6 +42,7 @@ struct ModelInfo {
   StyleMode default_style = StyleMode::kCurrent;
   std::vector<std::string> seed_trials;    // trials usable as Seed::Kind::kDataset
   std::vector<int> seed_trial_frames;      // frames of each seed trial at the model's fps
+  std::vector<std::string> seed_trial_labels;  // label of each seed trial (walk, run, ...)
 };
 
 // One session's state: everything needed to produce its next frame. Small and copyable, so a

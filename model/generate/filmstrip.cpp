@@ -1,0 +1,122 @@
+#include "model/generate/filmstrip.h"
+
+#include <png.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "model/data/error.h"
+
+namespace motion {
+
+namespace {
+
+constexpr int kCellW = 64, kCellH = 104, kMargin = 6;
+constexpr double kPixelsPerMetre = 48;
+
+struct Image {
+  int w, h;
+  std::vector<unsigned char> rgb;
+  Image(int w_, int h_) : w(w_), h(h_), rgb(static_cast<size_t>(w_) * h_ * 3, 255) {}
+  void dot(int x, int y, const unsigned char* c) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    std::copy(c, c + 3, rgb.begin() + (static_cast<size_t>(y) * w + x) * 3);
+  }
+  void line(double x0, double y0, double x1, double y1, const unsigned char* c, int thick) {
+    const int n = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
+    for (int i = 0; i <= n; ++i) {
+      const double t = static_cast<double>(i) / n;
+      const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
+      const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
+      for (int dx = 0; dx < thick; ++dx)
+        for (int dy = 0; dy < thick; ++dy) dot(x + dx, y + dy, c);
+    }
+  }
+};
+
+// -1 left, 1 right, 0 centre, from the usual BVH naming (Left*, L*, l* with an upper-case next).
+int side_of(const std::string& name) {
+  auto starts = [&](const char* p) { return name.rfind(p, 0) == 0; };
+  if (starts("Left") || starts("left")) return -1;
+  if (starts("Right") || starts("right")) return 1;
+  if (name.size() > 1 && std::isupper(static_cast<unsigned char>(name[1]))) {
+    if (name[0] == 'L' || name[0] == 'l') return -1;
+    if (name[0] == 'R' || name[0] == 'r') return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void write_filmstrip(const std::string& path, const std::vector<FilmstripRow>& rows,
+                     const std::vector<std::string>& names, const std::vector<int>& parents,
+                     int every, int per_line) {
+  if (every < 1 || per_line < 1) throw InvalidArgument("filmstrip: every and per_line must be >= 1");
+  const size_t J = parents.size();
+  if (names.size() != J || J == 0) throw InvalidArgument("filmstrip: joint names and parents differ");
+  int lines = 0;
+  for (const auto& r : rows) {
+    if (r.positions.size() != static_cast<size_t>(r.frames) * J * 3)
+      throw InvalidArgument("filmstrip: row '" + r.title + "' has the wrong number of positions");
+    lines += std::max(1, ((r.frames + every - 1) / every + per_line - 1) / per_line);
+  }
+  Image img(per_line * kCellW + 2 * kMargin, lines * kCellH + 2 * kMargin);
+  const unsigned char colour[3][3] = {{40, 90, 220}, {30, 30, 30}, {220, 50, 40}};
+  const unsigned char ground[3] = {150, 150, 150};
+  int line = 0;
+  for (const auto& r : rows) {
+    // Side view: the horizontal axis is the direction of travel (first to last root position).
+    const double* first = r.positions.data();
+    const double* last = r.positions.data() + (static_cast<size_t>(r.frames) - 1) * J * 3;
+    double ux = last[0] - first[0], uz = last[2] - first[2];
+    const double len = std::hypot(ux, uz);
+    if (len < 1e-6) ux = 1, uz = 0; else ux /= len, uz /= len;
+    double floor_y = 1e9;
+    for (size_t i = 1; i < r.positions.size(); i += 3) floor_y = std::min(floor_y, r.positions[i]);
+    int cell = 0;
+    for (int f = 0; f < r.frames; f += every, ++cell) {
+      const int cx = kMargin + (cell % per_line) * kCellW + kCellW / 2;
+      const int base = kMargin + (line + cell / per_line) * kCellH + kCellH - 8;
+      const double* p = r.positions.data() + static_cast<size_t>(f) * J * 3;
+      auto screen = [&](size_t j, double& x, double& y) {
+        const double u = (p[3 * j] - p[0]) * ux + (p[3 * j + 2] - p[2]) * uz;
+        x = cx + u * kPixelsPerMetre;
+        y = base - (p[3 * j + 1] - floor_y) * kPixelsPerMetre;
+      };
+      img.line(cx - kCellW / 2 + 3, base + 1, cx + kCellW / 2 - 3, base + 1, ground, 1);
+      for (int pass = 0; pass < 2; ++pass)  // centre and left first, right on top
+        for (size_t j = 1; j < J; ++j) {
+          if (parents[j] < 0) continue;
+          const int side = side_of(names[j]);
+          if ((pass == 0) != (side <= 0)) continue;
+          double x0, y0, x1, y1;
+          screen(parents[j], x0, y0);
+          screen(j, x1, y1);
+          img.line(x0, y0, x1, y1, colour[side + 1], 2);
+        }
+    }
+    line += std::max(1, (cell + per_line - 1) / per_line);
+  }
+  FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) throw std::runtime_error("cannot write " + path);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(fp);
+    throw std::runtime_error("libpng failed writing " + path);
+  }
+  png_init_io(png, fp);
+  png_set_IHDR(png, info, img.w, img.h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < img.h; ++y) png_write_row(png, img.rgb.data() + static_cast<size_t>(y) * img.w * 3);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  std::fclose(fp);
+}
+
+}  // namespace motion

@@ -1,0 +1,138 @@
+#include "model/generate/rollout_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "model/data/kinematics.h"
+#include "model/train/checkpoint.h"
+
+namespace motion {
+
+namespace {
+
+// Root-relative joint positions (metres) of one raw feature frame with heading and planar
+// position removed.
+std::vector<double> local_positions(const FeatureLayout& layout, const float* raw) {
+  FeatureClip clip;
+  clip.dim = layout.dim();
+  clip.frames = 1;
+  clip.values.assign(raw, raw + clip.dim);
+  clip.values[FeatureLayout::kHeadingChange] = 0;
+  clip.values[FeatureLayout::kDisplacement] = 0;
+  clip.values[FeatureLayout::kDisplacement + 1] = 0;
+  const Motion m = from_features(layout, clip, 1.0 / 30, 0, 0, 0);
+  std::vector<double> p = joint_positions(layout.skeleton, m.values.data());
+  for (size_t j = p.size() / 3; j-- > 0;)
+    for (int a = 0; a < 3; ++a) p[j * 3 + a] -= p[a];
+  return p;
+}
+
+double speed(const FeatureLayout& layout, const std::vector<float>& raw, int first, int frames,
+             double fps) {
+  if (frames < 2) return 0;
+  const int D = layout.dim();
+  double sum = 0;
+  std::vector<double> before = local_positions(layout, raw.data() + static_cast<size_t>(first) * D);
+  const size_t J = before.size() / 3;
+  for (int f = first + 1; f < first + frames; ++f) {
+    std::vector<double> now = local_positions(layout, raw.data() + static_cast<size_t>(f) * D);
+    for (size_t j = 1; j < J; ++j)
+      sum += std::hypot(now[3 * j] - before[3 * j], now[3 * j + 1] - before[3 * j + 1],
+                        now[3 * j + 2] - before[3 * j + 2]);
+    before.swap(now);
+  }
+  return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
+}
+
+}  // namespace
+
+bool RolloutReport::pass() const {
+  if (results.empty()) return false;
+  for (const auto& r : results)
+    if (!r.finite || r.frozen || r.exploded) return false;
+  return true;
+}
+
+double mean_joint_speed(const std::string& model_dir, const std::vector<float>& raw, int frames) {
+  const ModelSpec spec = read_model_spec(model_dir);
+  return speed(spec.layout, raw, 0, frames, spec.train.data.fps);
+}
+
+RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions& o, int threads) {
+  const ModelSpec spec = read_model_spec(model_dir);
+  const auto generator = load_generator(model_dir, threads);
+  const int D = spec.layout.dim();
+  const double fps = spec.train.data.fps;
+  RolloutReport report;
+  // Real statistics over the test seed clips: speed, and per-channel range (normalised units).
+  std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
+  double speed_sum = 0, speed_frames = 0;
+  for (const SeedClip& s : spec.seeds) {
+    speed_sum += speed(spec.layout, s.clip.values, 0, s.clip.frames, fps) * (s.clip.frames - 1);
+    speed_frames += s.clip.frames - 1;
+    std::vector<float> v(s.clip.values);
+    spec.normalizer.normalize(v);
+    for (size_t i = 0; i < v.size(); ++i) {
+      lo[i % D] = std::min(lo[i % D], v[i]);
+      hi[i % D] = std::max(hi[i % D], v[i]);
+    }
+  }
+  report.real_speed = speed_sum / std::max(1.0, speed_frames);
+
+  std::vector<SessionState> states;
+  for (const SeedClip& s : spec.seeds) {
+    if (o.max_seeds > 0 && static_cast<int>(states.size()) >= o.max_seeds) break;
+    Seed seed;
+    seed.kind = Seed::Kind::kDataset;
+    seed.trial = s.trial;
+    seed.frame = std::min(o.seed_frame, s.clip.frames - 1);
+    states.push_back(generator->start(seed, o.rng_seed + states.size(), o.noise_scale, o.style,
+                                      OutputFormat::kFeatures));
+    RolloutResult r;
+    r.trial = s.trial;
+    r.label = s.label;
+    report.results.push_back(r);
+  }
+  std::vector<SessionState*> batch;
+  for (auto& s : states) batch.push_back(&s);
+  std::vector<std::vector<float>> out;
+  const int tail = std::min(o.tail, o.frames);
+  std::vector<std::vector<float>> tail_raw(states.size());
+  std::vector<double> excess(states.size(), -std::numeric_limits<double>::max());
+  std::vector<int> worst(states.size(), 0);
+  for (int f = 0; f < o.frames; ++f) {
+    generator->step(batch, out);
+    for (size_t i = 0; i < states.size(); ++i) {
+      RolloutResult& r = report.results[i];
+      if (!r.finite) continue;
+      for (int d = 0; d < D; ++d) {
+        const float v = out[i][d];
+        if (!std::isfinite(v)) {
+          r.finite = false;
+          break;
+        }
+        if (spec.normalizer.constant[d]) continue;
+        const double range = std::max(1e-6f, hi[d] - lo[d]);
+        const double e = std::max(lo[d] - 0.25 * range - v, v - hi[d] - 0.25 * range) / range;
+        if (e > excess[i]) excess[i] = e, worst[i] = d;
+      }
+      if (f >= o.frames - tail) {
+        std::vector<float> raw(out[i]);
+        spec.normalizer.denormalize(raw);
+        tail_raw[i].insert(tail_raw[i].end(), raw.begin(), raw.end());
+      }
+    }
+  }
+  for (size_t i = 0; i < states.size(); ++i) {
+    RolloutResult& r = report.results[i];
+    r.worst_channel = spec.layout.names[worst[i]];
+    r.worst_excess = excess[i];
+    r.exploded = !r.finite || excess[i] > 0;
+    r.tail_speed = r.finite ? speed(spec.layout, tail_raw[i], 0, tail, fps) : 0;
+    r.frozen = r.tail_speed < 0.5 * report.real_speed;
+  }
+  return report;
+}
+
+}  // namespace motion

@@ -1,0 +1,45 @@
+#pragma once
+// Long rollouts from every test seed, judged against the real test motion (the shipped model's
+// bar, models/README.md): no freezing (mean joint speed over the last frames at least half the
+// real mean) and no explosion (every feature channel inside the real range widened by 50%).
+#include <string>
+#include <vector>
+
+#include "model/generate/generator.h"
+
+namespace motion {
+
+struct RolloutOptions {
+  int frames = 10000;
+  int tail = 1000;               // frames at the end whose speed is compared with real
+  float noise_scale = 1;
+  StyleMode style = StyleMode::kCurrent;
+  uint64_t rng_seed = 1;
+  int max_seeds = 0;             // 0: every seed trial of the model
+  int seed_frame = 1;            // frame of each seed trial to start at
+};
+
+struct RolloutResult {
+  std::string trial, label;
+  double tail_speed = 0;         // m/s, mean over joints (root-relative) and the tail frames
+  bool finite = true;
+  bool frozen = false, exploded = false;
+  std::string worst_channel;     // the channel furthest outside (or nearest to) the widened range
+  double worst_excess = 0;       // how far outside, in units of that channel's real range (<= 0: inside)
+};
+
+struct RolloutReport {
+  double real_speed = 0;         // m/s over the seed (test) clips
+  std::vector<RolloutResult> results;
+  bool pass() const;
+};
+
+// Joint speed of a feature sequence (raw features, frames x dim): mean over frames and non-root
+// joints of |d(p_j - p_root)/dt| in m/s, heading removed.
+double mean_joint_speed(const std::string& model_dir, const std::vector<float>& raw_features,
+                        int frames);
+
+RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions& options,
+                             int threads = 1);
+
+}  // namespace motion

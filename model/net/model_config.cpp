@@ -1,0 +1,65 @@
+#include "model/net/model_config.h"
+
+#include <fmt/format.h>
+
+#include "model/data/error.h"
+
+namespace motion {
+
+void ModelConfig::validate() const {
+  auto fail = [](const std::string& m) { throw InvalidArgument("model config: " + m); };
+  if (variant != "adain" && variant != "none" && variant != "gru" && variant != "lstm")
+    fail(fmt::format("variant '{}' is not one of adain, none, gru, lstm", variant));
+  if (latent < 1 || latent > 4096) fail(fmt::format("latent {} out of range [1, 4096]", latent));
+  if (encoder_channels.size() != 5)
+    fail(fmt::format("encoder_channels needs 5 values (one per downsampling block), got {}",
+                     encoder_channels.size()));
+  if (decoder_channels.size() != 7)
+    fail(fmt::format("decoder_channels needs 7 values (one per adaptive block), got {}",
+                     decoder_channels.size()));
+  for (int c : encoder_channels)
+    if (c < 1 || c > 4096) fail(fmt::format("encoder channel width {} out of range", c));
+  for (int c : decoder_channels)
+    if (c < 1 || c > 4096) fail(fmt::format("decoder channel width {} out of range", c));
+  if (decoder_length < 2 || decoder_length > 64)
+    fail(fmt::format("decoder_length {} out of range [2, 64] (instance norm needs >= 2)",
+                     decoder_length));
+  if (recurrent_hidden < 1 || recurrent_hidden > 4096)
+    fail(fmt::format("recurrent_hidden {} out of range", recurrent_hidden));
+  if (discriminator_hidden.empty()) fail("discriminator_hidden is empty");
+  for (int c : discriminator_hidden)
+    if (c < 1 || c > 4096) fail(fmt::format("discriminator width {} out of range", c));
+  if (style_stats != "joint" && style_stats != "pose")
+    fail(fmt::format("style_stats '{}' is not joint or pose", style_stats));
+}
+
+void to_json(nlohmann::json& j, const ModelConfig& c) {
+  j = {{"variant", c.variant},
+       {"latent", c.latent},
+       {"encoder_channels", c.encoder_channels},
+       {"decoder_channels", c.decoder_channels},
+       {"decoder_length", c.decoder_length},
+       {"recurrent_hidden", c.recurrent_hidden},
+       {"discriminator_hidden", c.discriminator_hidden},
+       {"previous_pose", c.previous_pose},
+       {"residual", c.residual},
+       {"style_stats", c.style_stats}};
+}
+
+void from_json(const nlohmann::json& j, ModelConfig& c) {
+  auto get = [&](const char* key, auto& field) {
+    if (j.contains(key)) j.at(key).get_to(field);
+  };
+  get("variant", c.variant);
+  get("latent", c.latent);
+  get("encoder_channels", c.encoder_channels);
+  get("decoder_channels", c.decoder_channels);
+  get("decoder_length", c.decoder_length);
+  get("recurrent_hidden", c.recurrent_hidden);
+  get("discriminator_hidden", c.discriminator_hidden);
+  get("previous_pose", c.previous_pose);
+  get("residual", c.residual);
+  get("style_stats", c.style_stats);
+}
+
+}  // namespace motion

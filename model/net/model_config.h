@@ -1,0 +1,31 @@
+#pragma once
+// Sizes and switches of the network (torch-free, stored in manifest.json). Defaults are the
+// shipped model's; docs/MODEL.md gives the measurements behind each choice.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace motion {
+
+struct ModelConfig {
+  std::string variant = "adain";     // adain | none | gru | lstm (paper table 3)
+  int latent = 32;                   // size of z
+  std::vector<int> encoder_channels = {32, 48, 64, 96, 128};        // the 5 downsampling blocks
+  std::vector<int> decoder_channels = {96, 96, 64, 64, 48, 48, 32};  // the 7 adaptive blocks
+  int decoder_length = 3;            // positions of the signal z is projected to (>= 2)
+  int recurrent_hidden = 128;        // gru/lstm hidden size
+  std::vector<int> discriminator_hidden = {128, 64};
+  bool previous_pose = true;         // encoder reads x_t and x_t - x_t-1 (session = two poses)
+  bool residual = true;              // x_hat_t+1 = x_t + decoder output
+  std::string style_stats = "joint";  // joint: per-joint mean/std (eq. 3-4); pose: one mean/std
+
+  bool recurrent() const { return variant == "gru" || variant == "lstm"; }
+  // Throws InvalidArgument naming the bad field.
+  void validate() const;
+};
+
+void to_json(nlohmann::json& j, const ModelConfig& c);
+void from_json(const nlohmann::json& j, ModelConfig& c);  // missing keys keep their defaults
+
+}  // namespace motion

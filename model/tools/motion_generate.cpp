@@ -1,0 +1,150 @@
+// motion-generate: N clips of generated motion as BVH files (no server), an optional filmstrip
+// preview, and the long-rollout freeze/explode check of the shipped-model bar.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "model/data/bvh.h"
+#include "model/data/error.h"
+#include "model/data/kinematics.h"
+#include "model/generate/filmstrip.h"
+#include "model/generate/generator.h"
+#include "model/generate/rollout_check.h"
+
+namespace fs = std::filesystem;
+
+int main(int argc, char** argv) {
+  CLI::App app{"Generate motion with a trained model: BVH files, a filmstrip, rollout checks"};
+  std::string model_dir, out_dir, preview, style_name = "default", seed_trial, seed_labels;
+  int count = 1, frames = 300, threads = 1, preview_every = 10, seed_frame = -1;
+  uint64_t seed = 1;
+  float noise = 1;
+  bool check = false;
+  app.add_option("--model", model_dir, "checkpoint directory")->required();
+  app.add_option("--count", count, "number of sequences")->check(CLI::Range(1, 10000));
+  app.add_option("--frames", frames, "frames per sequence, the seed pose first")->check(CLI::Range(1, 10000000));
+  app.add_option("--out", out_dir, "folder for gen_NNN.bvh");
+  app.add_option("--seed", seed, "random seed (sequence i uses seed + i)");
+  app.add_option("--noise", noise, "temperature on the latent sample")->check(CLI::Range(0.0, 10.0));
+  app.add_option("--style", style_name, "style input: ones | current | default (the model's)")
+      ->check(CLI::IsMember({"ones", "current", "default"}));
+  app.add_option("--seed-trial", seed_trial, "start every sequence from this seed trial");
+  app.add_option("--seed-frame", seed_frame, "frame of --seed-trial (default: random)");
+  app.add_option("--seed-label", seed_labels, "comma-separated labels (walk,run): sequence i starts "
+                 "from a random seed trial of label i mod n");
+  app.add_option("--preview", preview, "write a filmstrip PNG of the sequences");
+  app.add_option("--preview-every", preview_every, "filmstrip: every k-th frame")->check(CLI::Range(1, 1000));
+  app.add_option("--threads", threads, "intra-op threads")->check(CLI::Range(1, 256));
+  app.add_flag("--check", check, "roll out --frames frames from every test seed and report the "
+               "freeze/explode bounds as JSON (exit 1 when they fail)");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const auto generator = motion::load_generator(model_dir, threads);
+    const motion::ModelInfo& info = generator->info();
+    const motion::StyleMode style = style_name == "default" ? info.default_style
+                                    : style_name == "ones"  ? motion::StyleMode::kOnes
+                                                            : motion::StyleMode::kCurrent;
+    if (check) {
+      motion::RolloutOptions o;
+      o.frames = frames;
+      o.tail = std::min(1000, frames);
+      o.noise_scale = noise;
+      o.style = style;
+      o.rng_seed = seed;
+      const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
+      nlohmann::json j = {{"real_speed", report.real_speed}, {"pass", report.pass()},
+                          {"frames", frames}, {"style", style == motion::StyleMode::kOnes ? "ones" : "current"}};
+      for (const auto& r : report.results)
+        j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
+                                 {"frozen", r.frozen}, {"exploded", r.exploded}, {"finite", r.finite},
+                                 {"worst_channel", r.worst_channel}, {"worst_excess", r.worst_excess}});
+      std::cout << j.dump(1) << "\n";
+      return report.pass() ? 0 : 1;
+    }
+    if (out_dir.empty() && preview.empty()) throw motion::InvalidArgument("give --out and/or --preview");
+    std::vector<std::string> labels;
+    for (size_t a = 0; !seed_labels.empty() && a <= seed_labels.size();) {
+      const size_t b = std::min(seed_labels.find(',', a), seed_labels.size());
+      labels.push_back(seed_labels.substr(a, b - a));
+      a = b + 1;
+    }
+    std::vector<motion::SessionState> states;
+    for (int i = 0; i < count; ++i) {
+      motion::Seed s;
+      std::mt19937_64 pick(seed + i);
+      if (!seed_trial.empty()) {
+        s.kind = motion::Seed::Kind::kDataset;
+        s.trial = seed_trial;
+        s.frame = seed_frame;
+      } else if (!labels.empty()) {
+        std::vector<size_t> match;
+        for (size_t t = 0; t < info.seed_trials.size(); ++t)
+          if (info.seed_trial_labels[t] == labels[i % labels.size()]) match.push_back(t);
+        if (match.empty()) throw motion::NotFound("no seed trial has label '" + labels[i % labels.size()] + "'");
+        const size_t t = match[std::uniform_int_distribution<size_t>(0, match.size() - 1)(pick)];
+        s.kind = motion::Seed::Kind::kDataset;
+        s.trial = info.seed_trials[t];
+        s.frame = seed_frame;
+      }
+      if (s.kind == motion::Seed::Kind::kDataset && s.frame < 0) {
+        size_t t = 0;
+        while (t < info.seed_trials.size() && info.seed_trials[t] != s.trial) ++t;
+        const int n = t < info.seed_trials.size() ? info.seed_trial_frames[t] : 1;
+        s.frame = std::uniform_int_distribution<int>(0, n - 1)(pick);
+      }
+      states.push_back(generator->start(s, seed + i, noise, style, motion::OutputFormat::kChannels));
+    }
+    const size_t C = info.channel_names.size();
+    std::vector<std::vector<float>> clips(count);
+    for (int i = 0; i < count; ++i) clips[i] = generator->output(states[i]);
+    std::vector<motion::SessionState*> batch;
+    for (auto& s : states) batch.push_back(&s);
+    std::vector<std::vector<float>> out;
+    for (int f = 1; f < frames; ++f) {
+      generator->step(batch, out);
+      for (int i = 0; i < count; ++i) clips[i].insert(clips[i].end(), out[i].begin(), out[i].end());
+    }
+    std::vector<motion::FilmstripRow> rows;
+    if (!out_dir.empty()) fs::create_directories(out_dir);
+    for (int i = 0; i < count; ++i) {
+      std::string text = info.bvh_hierarchy;
+      text += fmt::format("MOTION\nFrames: {}\nFrame Time: {:.9g}\n", frames, 1.0 / info.fps);
+      for (int f = 0; f < frames; ++f) {
+        for (size_t c = 0; c < C; ++c)
+          text += fmt::format("{}{:.6g}", c ? " " : "", clips[i][f * C + c]);
+        text += "\n";
+      }
+      const std::string name = fmt::format("gen_{:03d}.bvh", i);
+      if (!out_dir.empty()) {
+        std::ofstream file(fs::path(out_dir) / name);
+        file << text;
+        if (!file) throw std::runtime_error("cannot write " + (fs::path(out_dir) / name).string());
+      }
+      if (!preview.empty() && i < 8) {
+        const motion::Motion m = motion::parse_bvh(text, name, info.unit_metres);
+        rows.push_back({name, motion::joint_positions(m), frames});
+      }
+    }
+    if (!preview.empty())
+      motion::write_filmstrip(preview, rows, info.joint_names, info.joint_parents, preview_every);
+    std::cout << fmt::format("wrote {} sequence(s) of {} frames{}{}\n", count, frames,
+                             out_dir.empty() ? "" : " to " + out_dir,
+                             preview.empty() ? "" : ", preview " + preview);
+  } catch (const motion::InvalidArgument& e) {
+    std::cerr << "motion-generate: invalid argument: " << e.what() << "\n";
+    return 2;
+  } catch (const motion::NotFound& e) {
+    std::cerr << "motion-generate: not found: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "motion-generate: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,149 @@
+// motion-train: trains the AdaIN VAE-GAN and writes a checkpoint directory (models/README.md).
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "model/data/error.h"
+#include "model/train/trainer.h"
+
+namespace {
+
+// A one-line bar with ETA and the current losses (TTY), or the events as JSON lines.
+struct Progress {
+  bool json = false;
+  void operator()(const nlohmann::json& e) const {
+    if (json) {
+      std::cout << e.dump() << std::endl;
+      return;
+    }
+    const std::string kind = e.at("event");
+    if (kind == "progress") {
+      const int step = e.at("step"), steps = e.at("steps");
+      const int width = 30, filled = steps > 0 ? width * step / steps : width;
+      const double eta = e.at("eta_s");
+      fmt::print("\r[{}{}] {}/{} L_t {:.4f} KL {:.2f} adv {:.3f} L_d {:.3f} {:.0f} pairs/s ETA {:02d}:{:02d}  ",
+                 std::string(filled, '#'), std::string(width - filled, '.'), step, steps,
+                 e.value("loss_t", 0.0), e.value("loss_kl", 0.0), e.value("loss_adv", 0.0),
+                 e.value("loss_d", 0.0), e.value("pairs_per_s", 0.0), int(eta) / 60, int(eta) % 60);
+      std::fflush(stdout);
+    } else if (kind == "validation") {
+      fmt::print("\nstep {}: test L_t {:.4f} (z = mu: {:.4f}), copy-current-pose baseline {:.4f}\n",
+                 e.at("step").get<int>(), e.value("val_t", 0.0), e.value("val_t_mean", 0.0),
+                 e.value("copy_t", 0.0));
+    }
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Train the AdaIN VAE-GAN of PAPER.md on CMU motion capture"};
+  std::string config_path, out_dir, resume_dir, progress_mode = "auto";
+  motion::TrainConfig c;
+  const char* env_data = std::getenv("MOTION_DATA_DIR");
+  c.data.data_root = env_data ? std::string(env_data) + "/cmu" : "../shared/data/cmu";
+  // Flags override the config file; remember which were given.
+  std::optional<std::string> data_root, variant, style_mode, release;
+  std::optional<int> steps, threads, batch, rollout, kl_warmup, val_every, checkpoint_every, log_every;
+  std::optional<uint64_t> seed;
+  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, free_bits, weight_decay,
+      input_noise, clip_grad, fps;
+  std::optional<bool> mirror;
+  app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
+  app.add_option("--out", out_dir, "checkpoint directory to write")->required();
+  app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory");
+  app.add_option("--data", data_root, "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu)");
+  app.add_option("--release", release, "data release (mb, daz, ...)");
+  app.add_option("--fps", fps, "model frame rate");
+  app.add_option("--steps", steps, "total optimisation steps");
+  app.add_option("--threads", threads, "intra-op threads");
+  app.add_option("--seed", seed, "seed of initialisation, sampling and noise");
+  app.add_option("--variant", variant, "adain | none | gru | lstm");
+  app.add_option("--style-dropout", style_dropout, "probability of replacing the style input by the inference input");
+  app.add_option("--style-mode", style_mode, "inference style input: ones | current");
+  app.add_option("--batch", batch, "batch size");
+  app.add_option("--rollout", rollout, "steps per sample fed back (1 = the paper's pairs)");
+  app.add_option("--lr-vae", lr_vae, "VAE Adam learning rate");
+  app.add_option("--lr-disc", lr_disc, "discriminator Adam learning rate");
+  app.add_option("--w-t", w_t, "temporal loss weight");
+  app.add_option("--w-kl", w_kl, "KL weight");
+  app.add_option("--w-d", w_d, "adversarial weight");
+  app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
+  app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
+  app.add_option("--weight-decay", weight_decay, "VAE weight decay");
+  app.add_option("--input-noise", input_noise, "std of noise on the input poses");
+  app.add_option("--clip-grad", clip_grad, "gradient-norm clip (0: off)");
+  app.add_option("--mirror", mirror, "add mirrored training clips (true/false)");
+  app.add_option("--val-every", val_every, "steps between test-split validations");
+  app.add_option("--checkpoint-every", checkpoint_every, "steps between checkpoints");
+  app.add_option("--log-every", log_every, "steps between progress reports");
+  app.add_option("--progress", progress_mode, "auto | bar | json")
+      ->check(CLI::IsMember({"auto", "bar", "json"}));
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    std::unique_ptr<motion::Trainer> trainer;
+    if (!resume_dir.empty()) {
+      trainer = motion::Trainer::resume(resume_dir);
+      if (steps) trainer->set_total_steps(*steps);
+    } else {
+      if (!config_path.empty()) {
+        const std::string root = c.data.data_root;
+        c = motion::read_train_config(config_path);
+        if (c.data.data_root.empty()) c.data.data_root = root;
+      }
+      if (data_root) c.data.data_root = *data_root;
+      if (release) c.data.release = *release;
+      if (fps) c.data.fps = *fps;
+      if (mirror) c.data.mirror = *mirror;
+      if (variant) c.model.variant = *variant;
+      if (steps) c.steps = *steps;
+      if (threads) c.threads = *threads;
+      if (seed) c.seed = *seed;
+      if (style_dropout) c.style_dropout = *style_dropout;
+      if (style_mode) c.style_mode = *style_mode;
+      if (batch) c.batch = *batch;
+      if (rollout) c.rollout = *rollout;
+      if (lr_vae) c.lr_vae = *lr_vae;
+      if (lr_disc) c.lr_disc = *lr_disc;
+      if (w_t) c.w_t = *w_t;
+      if (w_kl) c.w_kl = *w_kl;
+      if (w_d) c.w_d = *w_d;
+      if (kl_warmup) c.kl_warmup = *kl_warmup;
+      if (free_bits) c.free_bits = *free_bits;
+      if (weight_decay) c.weight_decay = *weight_decay;
+      if (input_noise) c.input_noise = *input_noise;
+      if (clip_grad) c.clip_grad = *clip_grad;
+      if (val_every) c.val_every = *val_every;
+      if (checkpoint_every) c.checkpoint_every = *checkpoint_every;
+      if (log_every) c.log_every = *log_every;
+      c.validate();
+      trainer = std::make_unique<motion::Trainer>(c, motion::Dataset::load(c.data));
+    }
+    Progress progress;
+    progress.json = progress_mode == "json" || (progress_mode == "auto" && !isatty(STDOUT_FILENO));
+    trainer->run(out_dir, progress);
+    if (progress.json)
+      std::cout << nlohmann::json{{"event", "done"}, {"dir", out_dir}, {"step", trainer->step()}}.dump()
+                << std::endl;
+    else
+      fmt::print("\nwrote checkpoint {}\n", out_dir);
+  } catch (const motion::InvalidArgument& e) {
+    std::cerr << "motion-train: invalid argument: " << e.what() << "\n";
+    return 2;
+  } catch (const motion::NotFound& e) {
+    std::cerr << "motion-train: not found: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "motion-train: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,23 @@
+#include "model/train/losses.h"
+
+namespace motion {
+
+torch::Tensor temporal_loss(const torch::Tensor& predicted, const torch::Tensor& target,
+                            const torch::Tensor& mask) {
+  auto squared = (predicted - target).pow(2) * mask;
+  return squared.sum() / (mask.sum() * predicted.size(0));
+}
+
+torch::Tensor kl_loss(const torch::Tensor& mu, const torch::Tensor& logvar, double free_bits) {
+  auto per_dim = -0.5 * (1 + logvar - mu.pow(2) - logvar.exp());  // (B, latent)
+  if (free_bits <= 0) return per_dim.sum(1).mean();
+  return per_dim.mean(0).clamp_min(free_bits).sum();
+}
+
+torch::Tensor discriminator_loss(const torch::Tensor& d_real, const torch::Tensor& d_fake) {
+  return ((d_real - 1).pow(2).mean() + d_fake.pow(2).mean()) / 2;
+}
+
+torch::Tensor adversarial_loss(const torch::Tensor& d_fake) { return (d_fake - 1).pow(2).mean(); }
+
+}  // namespace motion

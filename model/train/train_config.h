@@ -1,0 +1,48 @@
+#pragma once
+// Everything a training run depends on: data selection, network sizes and the optimisation
+// settings. Read from a TOML file ([data], [model], [train] tables), overridden by CLI flags, and
+// stored in manifest.json so a run can be resumed or repeated exactly.
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "model/data/dataset.h"
+#include "model/net/model_config.h"
+
+namespace motion {
+
+struct TrainConfig {
+  DatasetConfig data;
+  ModelConfig model;
+  int batch = 64;
+  int steps = 6000;
+  double lr_vae = 1e-3;
+  double lr_disc = 1e-4;
+  double weight_decay = 0;        // Adam L2 on the VAE
+  double w_t = 1, w_kl = 1e-3, w_d = 0.01;  // eq. 8 weights
+  int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
+  double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
+  double clip_grad = 1.0;         // gradient-norm clipping of both optimisers (0: off)
+  double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
+  std::string style_mode = "current";  // inference style input: ones | current
+  int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
+  double input_noise = 0;         // std of noise added to the starting pose (normalised units)
+  uint64_t seed = 1;
+  int threads = 1;                // intra-op threads
+  int val_every = 500;            // steps between test-split validations (0: only at the end)
+  int checkpoint_every = 0;       // steps between checkpoints (0: only at the end)
+  int log_every = 50;             // steps between progress reports
+
+  void validate() const;          // throws InvalidArgument naming the bad field
+};
+
+void to_json(nlohmann::json& j, const TrainConfig& c);
+void from_json(const nlohmann::json& j, TrainConfig& c);  // missing keys keep their defaults
+void to_json(nlohmann::json& j, const DatasetConfig& c);
+void from_json(const nlohmann::json& j, DatasetConfig& c);
+
+// Reads a TOML config file; unknown keys are an error (typos must not pass silently).
+TrainConfig read_train_config(const std::string& path);
+
+}  // namespace motion

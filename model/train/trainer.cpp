@@ -1,0 +1,302 @@
+#include "model/train/trainer.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include "model/data/error.h"
+#include "model/net/motion_vae.h"
+#include "model/train/checkpoint.h"
+#include "model/train/losses.h"
+
+namespace motion {
+
+namespace fs = std::filesystem;
+
+// Normalised frames of a split in one tensor, with the start frames of every training window.
+struct Frames {
+  torch::Tensor x;               // (N, D)
+  std::vector<int64_t> starts;   // frame t of each window: needs t+rollout inside the clip
+  std::vector<int64_t> previous; // index of x_t-1 for each start (x_t itself at a clip's start)
+};
+
+static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalizer& normalizer,
+                          int rollout) {
+  Frames f;
+  std::vector<float> all;
+  int64_t offset = 0;
+  for (const FeatureClip& clip : clips) {
+    std::vector<float> v(clip.values);
+    normalizer.normalize(v);
+    all.insert(all.end(), v.begin(), v.end());
+    for (int t = 0; t + rollout < clip.frames; ++t) {
+      f.starts.push_back(offset + t);
+      f.previous.push_back(offset + (t > 0 ? t - 1 : 0));
+    }
+    offset += clip.frames;
+  }
+  const int64_t D = clips.empty() ? 0 : clips.front().dim;
+  f.x = torch::from_blob(all.data(), {offset, D}).clone();
+  return f;
+}
+
+struct Trainer::Impl {
+  TrainConfig config;
+  Dataset dataset;
+  PoseShape shape;
+  MotionVae vae{nullptr};
+  Discriminator disc{nullptr};
+  std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt;
+  at::Generator gen;             // all of training's torch randomness
+  std::mt19937_64 sampler;       // batch sampling
+  Frames train;
+  int step = 0;
+  double seconds = 0;            // training time so far (across resumes)
+  nlohmann::json last_validation, last_losses;
+
+  Impl(const TrainConfig& c, Dataset d) : config(c), dataset(std::move(d)) {
+    config.validate();
+    if (dataset.train.empty() || dataset.test.empty())
+      throw InvalidArgument("training needs clips in both splits (train " +
+                            std::to_string(dataset.train.size()) + ", test " +
+                            std::to_string(dataset.test.size()) + ")");
+    at::set_num_threads(config.threads);
+    torch::manual_seed(config.seed);
+    gen = at::detail::createCPUGenerator(config.seed);
+    sampler.seed(config.seed);
+    shape = PoseShape::make(dataset.layout.joint_of, dataset.normalizer.constant);
+    vae = MotionVae(config.model, shape);
+    disc = Discriminator(config.model, shape.dim);
+    vae_opt = std::make_unique<torch::optim::Adam>(
+        vae->parameters(),
+        torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
+    disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
+                                                    torch::optim::AdamOptions(config.lr_disc));
+    train = make_frames(dataset.train, dataset.normalizer, config.rollout);
+    if (train.starts.empty())
+      throw InvalidArgument("no training clip is longer than rollout + 1 = " +
+                            std::to_string(config.rollout + 1) + " frames");
+  }
+
+  torch::Tensor inference_style(const torch::Tensor& cur) const {
+    return config.style_mode == "ones" ? torch::ones_like(cur) : cur;
+  }
+
+  nlohmann::json train_step() {
+    const int B = config.batch, K = config.rollout;
+    std::uniform_int_distribution<size_t> pick(0, train.starts.size() - 1);
+    std::vector<int64_t> start(B), prev_index(B);
+    for (int b = 0; b < B; ++b) {
+      const size_t i = pick(sampler);
+      start[b] = train.starts[i];
+      prev_index[b] = train.previous[i];
+    }
+    auto index = torch::tensor(start, torch::kLong);
+    auto cur = train.x.index_select(0, index);
+    auto prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    const auto mask = vae->packer.mask();
+    if (config.input_noise > 0) {
+      cur = cur + config.input_noise * torch::randn(cur.sizes(), gen) * mask;
+      prev = prev + config.input_noise * torch::randn(prev.sizes(), gen) * mask;
+    }
+    torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
+                          loss_adv = torch::zeros({});
+    std::vector<torch::Tensor> fakes, reals;
+    const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
+    for (int k = 0; k < K; ++k) {
+      auto target = train.x.index_select(0, index + (k + 1));
+      auto style = target;
+      if (config.style_dropout > 0) {
+        auto drop = torch::rand({B, 1}, gen) < config.style_dropout;
+        style = torch::where(drop, inference_style(cur), target);
+      }
+      auto eps = torch::randn({B, config.model.latent}, gen);
+      auto out = vae->forward(cur, prev, style, eps, hidden);
+      loss_t = loss_t + temporal_loss(out.next, target, mask);
+      loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
+      if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(out.next));
+      fakes.push_back(out.next);
+      reals.push_back(target);
+      prev = cur;
+      cur = out.next;
+      hidden = out.hidden;
+    }
+    loss_t = loss_t / K;
+    loss_kl = loss_kl / K;
+    loss_adv = loss_adv / K;
+    auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv;
+    vae_opt->zero_grad();
+    loss.backward();
+    if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
+    vae_opt->step();
+
+    auto d_loss = discriminator_loss(disc->forward(torch::cat(reals)),
+                                     disc->forward(torch::cat(fakes).detach()));
+    disc_opt->zero_grad();
+    d_loss.backward();
+    if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(disc->parameters(), config.clip_grad);
+    disc_opt->step();
+    ++step;
+    return {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
+            {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()}};
+  }
+
+  nlohmann::json validate() {
+    torch::NoGradGuard no_grad;
+    const Dataset::Pairs pairs = dataset.pairs(dataset.test);
+    const int64_t N = static_cast<int64_t>(pairs.count()), D = pairs.dim;
+    auto as_tensor = [&](const std::vector<float>& v) {
+      return torch::from_blob(const_cast<float*>(v.data()), {N, D}).clone();
+    };
+    auto prev = as_tensor(pairs.prev), cur = as_tensor(pairs.cur), next = as_tensor(pairs.next);
+    const auto mask = vae->packer.mask();
+    at::Generator fixed = at::detail::createCPUGenerator(12345);
+    double sampled = 0, mean = 0;
+    vae->eval();
+    for (int64_t i = 0; i < N; i += 2048) {
+      const int64_t n = std::min<int64_t>(2048, N - i);
+      auto c = cur.narrow(0, i, n), p = prev.narrow(0, i, n), x = next.narrow(0, i, n);
+      auto eps = torch::randn({n, config.model.latent}, fixed);
+      sampled += temporal_loss(vae->forward(c, p, inference_style(c), eps).next, x, mask).item<double>() * n;
+      mean += temporal_loss(vae->forward(c, p, inference_style(c), torch::zeros_like(eps)).next, x, mask)
+                  .item<double>() * n;
+    }
+    vae->train();
+    const double copy = temporal_loss(cur, next, mask).item<double>();
+    last_validation = {{"step", step}, {"val_t", sampled / N}, {"val_t_mean", mean / N},
+                       {"copy_t", copy}, {"test_pairs", N}};
+    return last_validation;
+  }
+
+  void save(const std::string& dir) {
+    nlohmann::json manifest = make_manifest(config, dataset);
+    manifest["training"] = {{"step", step},           {"seconds", seconds},
+                            {"threads", config.threads}, {"losses", last_losses},
+                            {"validation", last_validation},
+                            {"macs_per_frame", vae->macs_per_frame()}};
+    std::ostringstream rng;
+    rng << sampler;
+    write_checkpoint(dir, manifest, [&](const std::string& tmp) {
+      torch::serialize::OutputArchive weights;
+      add_module(weights, *vae, "vae");
+      add_module(weights, *disc, "disc");
+      weights.save_to((fs::path(tmp) / "weights.pt").string());
+      torch::serialize::OutputArchive state, vae_state, disc_state;
+      vae_opt->save(vae_state);
+      disc_opt->save(disc_state);
+      state.write("vae_opt", vae_state);
+      state.write("disc_opt", disc_state);
+      state.write("generator", gen.get_state());
+      state.save_to((fs::path(tmp) / "trainer.pt").string());
+      std::ofstream(fs::path(tmp) / "trainer.json")
+          << nlohmann::json{{"step", step}, {"seconds", seconds}, {"sampler", rng.str()}}.dump();
+    });
+  }
+};
+
+Trainer::Trainer(const TrainConfig& config, Dataset dataset)
+    : impl_(std::make_unique<Impl>(config, std::move(dataset))) {}
+Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Trainer::~Trainer() = default;
+
+std::unique_ptr<Trainer> Trainer::resume(const std::string& dir) {
+  ModelSpec spec = read_model_spec(dir);
+  const fs::path state_json = fs::path(dir) / "trainer.json";
+  std::ifstream in(state_json);
+  if (!in) throw NotFound(state_json.string() + ": missing (the checkpoint has no trainer state)");
+  nlohmann::json state;
+  try {
+    state = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw ParseError(state_json.string() + ": " + e.what());
+  }
+  auto impl = std::make_unique<Impl>(spec.train, Dataset::load(spec.train.data));
+  load_module((fs::path(dir) / "weights.pt").string(), *impl->vae, "vae");
+  load_module((fs::path(dir) / "weights.pt").string(), *impl->disc, "disc");
+  torch::serialize::InputArchive archive, vae_state, disc_state;
+  const std::string trainer_pt = (fs::path(dir) / "trainer.pt").string();
+  if (!fs::exists(trainer_pt)) throw NotFound(trainer_pt + ": missing");
+  try {
+    archive.load_from(trainer_pt);
+    archive.read("vae_opt", vae_state);
+    archive.read("disc_opt", disc_state);
+    impl->vae_opt->load(vae_state);
+    impl->disc_opt->load(disc_state);
+    torch::Tensor generator;
+    archive.read("generator", generator);
+    impl->gen.set_state(generator);
+  } catch (const c10::Error& e) {
+    throw ParseError(trainer_pt + ": " + std::string(e.what_without_backtrace()).substr(0, 200));
+  }
+  impl->step = state.at("step").get<int>();
+  impl->seconds = state.at("seconds").get<double>();
+  std::istringstream rng(state.at("sampler").get<std::string>());
+  rng >> impl->sampler;
+  if (spec.manifest.contains("training")) {
+    impl->last_losses = spec.manifest["training"].value("losses", nlohmann::json());
+    impl->last_validation = spec.manifest["training"].value("validation", nlohmann::json());
+  }
+  return std::unique_ptr<Trainer>(new Trainer(std::move(impl)));
+}
+
+const TrainConfig& Trainer::config() const { return impl_->config; }
+int Trainer::step() const { return impl_->step; }
+void Trainer::set_total_steps(int steps) { impl_->config.steps = steps; }
+nlohmann::json Trainer::validate() { return impl_->validate(); }
+void Trainer::save(const std::string& dir) { impl_->save(dir); }
+
+void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
+  Impl& m = *impl_;
+  at::set_num_threads(m.config.threads);
+  const int total = m.config.steps;
+  const int first = m.step;
+  nlohmann::json sums = nlohmann::json::object();
+  int in_window = 0;
+  auto window_start = std::chrono::steady_clock::now();
+  const auto run_start = window_start;
+  while (m.step < total) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const nlohmann::json losses = m.train_step();
+    m.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (auto it = losses.begin(); it != losses.end(); ++it)
+      sums[it.key()] = sums.value(it.key(), 0.0) + it->get<double>();
+    ++in_window;
+    const bool last = m.step == total;
+    if (m.step % m.config.log_every == 0 || last) {
+      const auto now = std::chrono::steady_clock::now();
+      const double window = std::chrono::duration<double>(now - window_start).count();
+      const double elapsed = std::chrono::duration<double>(now - run_start).count();
+      nlohmann::json event = {{"event", "progress"}, {"step", m.step}, {"steps", total}};
+      for (auto it = sums.begin(); it != sums.end(); ++it)
+        event[it.key()] = it->get<double>() / in_window;
+      m.last_losses = event;
+      m.last_losses.erase("event");
+      event["pairs_per_s"] = in_window * double(m.config.batch) * m.config.rollout / window;
+      event["eta_s"] = elapsed / (m.step - first) * (total - m.step);
+      if (progress) progress(event);
+      sums = nlohmann::json::object();
+      in_window = 0;
+      window_start = now;
+    }
+    if ((m.config.val_every > 0 && m.step % m.config.val_every == 0) || last) {
+      nlohmann::json event = m.validate();
+      event["event"] = "validation";
+      if (progress) progress(event);
+    }
+    if ((m.config.checkpoint_every > 0 && m.step % m.config.checkpoint_every == 0) || last) {
+      m.save(out_dir);
+      if (progress) progress({{"event", "checkpoint"}, {"step", m.step}, {"dir", out_dir}});
+    }
+  }
+  if (first == total) {  // nothing to train (e.g. resumed at the end): still write the checkpoint
+    m.validate();
+    m.save(out_dir);
+  }
+}
+
+}  // namespace motion

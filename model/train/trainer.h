@@ -1,0 +1,43 @@
+#pragma once
+// The training loop of paper section 3.5: pairs (x_t, x_t+1) (or short rollouts), eq. 8-13,
+// separate Adam optimisers for the VAE and the discriminator, periodic test-split validation,
+// checkpoints and exact resume. Torch stays behind the pimpl so the CLI compiles fast.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "model/data/dataset.h"
+#include "model/train/train_config.h"
+
+namespace motion {
+
+// Receives one JSON object per event: {"event": "progress" | "validation" | "checkpoint", ...}.
+using ProgressFn = std::function<void(const nlohmann::json&)>;
+
+class Trainer {
+ public:
+  Trainer(const TrainConfig& config, Dataset dataset);
+  // Continues the run saved in `dir` (its manifest, weights and trainer state).
+  static std::unique_ptr<Trainer> resume(const std::string& dir);
+  ~Trainer();
+
+  const TrainConfig& config() const;
+  int step() const;
+  // Trains until `config().steps`, checkpointing into `out_dir` every checkpoint_every steps
+  // and at the end.
+  void run(const std::string& out_dir, const ProgressFn& progress);
+  void set_total_steps(int steps);
+  // Test-split temporal loss with the inference style input: sampled z ("val_t"), z = mu
+  // ("val_t_mean"), and the copy-the-current-pose baseline ("copy_t").
+  nlohmann::json validate();
+  void save(const std::string& dir);
+
+ private:
+  struct Impl;
+  explicit Trainer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace motion
