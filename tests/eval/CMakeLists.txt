@@ -1,2 +1,3 @@
 motion_test(eval_metrics_test SOURCES frechet_test.cpp diversity_test.cpp pose_windows_test.cpp
-  LIBS model ${TORCH_LIBRARIES})
+  kinematic_checks_test.cpp LIBS model ${TORCH_LIBRARIES})
+motion_test(eval_feature_network_test SOURCES feature_network_test.cpp LIBS model ${TORCH_LIBRARIES})

@@ -1,0 +1,105 @@
+#include "model/eval/real_data.h"
+
+#include <algorithm>
+
+#include "model/data/error.h"
+#include "model/data/features.h"
+#include "model/data/kinematics.h"
+
+namespace motion::eval {
+namespace {
+
+int find_any(const Skeleton& sk, std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    if (int j = sk.find(n); j >= 0) return j;
+  return -1;
+}
+
+}  // namespace
+
+std::vector<PositionClip> position_clips(const FeatureLayout& layout, const std::vector<FeatureClip>& clips,
+                                         double fps, std::vector<Motion>* motions) {
+  std::vector<PositionClip> out;
+  out.reserve(clips.size());
+  const int joints = static_cast<int>(layout.skeleton.joints.size());
+  for (const FeatureClip& c : clips) {
+    Motion m = from_features(layout, c, 1.0 / fps);
+    const std::vector<double> p = joint_positions(m);
+    PositionClip pc{c.trial, c.label, m.frames, joints, std::vector<float>(p.begin(), p.end())};
+    out.push_back(std::move(pc));
+    if (motions) motions->push_back(std::move(m));
+  }
+  return out;
+}
+
+WindowFrame window_frame_for(const Skeleton& sk) {
+  WindowFrame f;
+  f.root = 0;
+  f.left_hip = find_any(sk, {"LeftUpLeg", "lThigh", "lfemur", "LHipJoint"});
+  f.right_hip = find_any(sk, {"RightUpLeg", "rThigh", "rfemur", "RHipJoint"});
+  if (f.left_hip < 0 || f.right_hip < 0)
+    throw InvalidArgument("evaluation: the skeleton has no hip joints (looked for LeftUpLeg/RightUpLeg, "
+                          "lThigh/rThigh, lfemur/rfemur)");
+  return f;
+}
+
+FootJoints foot_joints_for(const Skeleton& sk) {
+  FootJoints f;
+  for (auto names : {std::initializer_list<const char*>{"LeftToeBase", "lToe", "ltoes", "LeftFoot", "lFoot", "lfoot"},
+                     std::initializer_list<const char*>{"RightToeBase", "rToe", "rtoes", "RightFoot", "rFoot", "rfoot"}})
+    if (int j = find_any(sk, names); j >= 0) f.feet.push_back(j);
+  if (f.feet.empty())
+    throw InvalidArgument("evaluation: the skeleton has no foot joints (looked for LeftToeBase/RightToeBase, "
+                          "LeftFoot/RightFoot and their daz/ASF names)");
+  return f;
+}
+
+LabelledData load_labelled_data(const std::string& data_root, const std::string& release,
+                                const std::vector<std::string>& labels, uint64_t split_seed, double fps,
+                                double test_fraction) {
+  if (labels.size() < 2) throw InvalidArgument("evaluator data: needs at least 2 labels");
+  // Two groups, each split by its own Dataset: walk/run (as the models split them) and the rest.
+  // The locomotion group is always loaded as {walk, run}: the split's seeded shuffle runs over
+  // the selected labels in order, so only the same selection reproduces the models' split.
+  std::vector<std::string> locomotion, other;
+  for (const std::string& l : labels)
+    if (l != "walk" && l != "run") other.push_back(l);
+  if (other.size() < labels.size()) locomotion = {"walk", "run"};
+  const auto wanted = [&](const std::string& l) { return std::find(labels.begin(), labels.end(), l) != labels.end(); };
+  LabelledData out;
+  out.labels = labels;
+  for (const auto* group : {&locomotion, &other}) {
+    if (group->empty()) continue;
+    DatasetConfig config;
+    config.data_root = data_root;
+    config.release = release;
+    config.labels = *group;
+    config.fps = fps;
+    config.split_seed = split_seed;
+    config.test_fraction = test_fraction;
+    const Dataset ds = Dataset::load(config);
+    if (out.layout.names.empty()) out.layout = ds.layout;
+    else if (ds.layout.names != out.layout.names)
+      throw ParseError("evaluator data: the labels' trials use different skeletons");
+    for (auto* split : {&ds.train, &ds.test}) {
+      auto clips = position_clips(ds.layout, *split, fps);
+      auto& dst = split == &ds.train ? out.train : out.test;
+      for (auto& c : clips)
+        if (wanted(c.label)) dst.push_back(std::move(c));
+    }
+    for (const IndexRow& row : ds.rows) {
+      if (!wanted(row.label)) continue;
+      const bool test = std::binary_search(ds.test_trials.begin(), ds.test_trials.end(), row.trial);
+      (test ? out.test_trials : out.train_trials).push_back(row.trial);
+    }
+  }
+  for (const std::string& l : labels) {
+    const bool found = std::any_of(out.train.begin(), out.train.end(), [&](const PositionClip& c) { return c.label == l; });
+    if (!found) throw NotFound("evaluator data: no training trial with label '" + l + "' in release " + release);
+  }
+  std::sort(out.train_trials.begin(), out.train_trials.end());
+  std::sort(out.test_trials.begin(), out.test_trials.end());
+  return out;
+}
+
+}  // namespace motion::eval

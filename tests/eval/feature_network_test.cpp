@@ -1,0 +1,130 @@
+// The feature network on real data: it learns actions from a tiny subset, and survives storage.
+#include "model/eval/feature_network.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "model/data/error.h"
+#include "model/eval/evaluator_builder.h"
+#include "model/eval/evaluator_training.h"
+#include "model/eval/real_data.h"
+
+namespace motion::eval {
+namespace {
+
+const std::vector<std::string> kLabels = {"walk", "climb", "dance"};
+
+const LabelledData& data() {
+  static const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", kLabels, 1, 30, 0.2);
+  return d;
+}
+
+FeatureNetworkConfig config_for(const LabelledData& d) {
+  FeatureNetworkConfig c;
+  c.joints = static_cast<int>(d.layout.skeleton.joints.size());
+  c.window = 32;
+  c.labels = kLabels;
+  for (const Joint& j : d.layout.skeleton.joints) c.joint_names.push_back(j.name);
+  c.frame = window_frame_for(d.layout.skeleton);
+  return c;
+}
+
+TEST(FeatureNetwork, SplitKeepsTrialsApart) {
+  for (const std::string& t : data().test_trials)
+    EXPECT_FALSE(std::count(data().train_trials.begin(), data().train_trials.end(), t)) << t;
+  EXPECT_FALSE(data().test_trials.empty());
+}
+
+TEST(FeatureNetwork, TrainsOnATinySubsetClearlyAboveChance) {
+  const LabelledData& d = data();
+  const FeatureNetworkConfig c = config_for(d);
+  // Tiny: two training trials (one resampling phase each) per label.
+  std::vector<LabelledClip> train;
+  std::map<std::string, std::set<std::string>> trials;
+  for (const PositionClip& clip : d.train) {
+    auto& seen = trials[clip.label];
+    if (seen.size() >= 2 && !seen.count(clip.trial)) continue;
+    if (!seen.insert(clip.trial).second) continue;
+    train.push_back({clip, static_cast<int>(std::find(kLabels.begin(), kLabels.end(), clip.label) - kLabels.begin())});
+  }
+  ASSERT_EQ(train.size(), 6u);
+  const WindowSet test = labelled_windows(d.test, kLabels, c.window, 32, c.frame);
+  ASSERT_GT(test.count(), 20);
+  FeatureNetwork net(c, 3);
+  const double before = classify_report(net, test).balanced_accuracy;
+  EvaluatorTrainingConfig tc;
+  tc.steps = 120;
+  tc.batch = 32;
+  tc.seed = 3;
+  const ClassifierReport r = train_evaluator(net, train, test, tc, nullptr);
+  // Chance is 1/3; on unseen trials the network must do clearly better and better than untrained.
+  EXPECT_GT(r.balanced_accuracy, 0.6) << "untrained " << before;
+  EXPECT_GT(r.balanced_accuracy, before + 0.15);
+  int total = 0;
+  for (const auto& row : r.confusion)
+    for (int v : row) total += v;
+  EXPECT_EQ(total, test.count());
+}
+
+TEST(FeatureNetwork, SaveLoadGivesTheSameFeatures) {
+  const LabelledData& d = data();
+  const FeatureNetworkConfig c = config_for(d);
+  FeatureNetwork net(c, 5);
+  const WindowSet w = labelled_windows({d.test.front()}, kLabels, c.window, 16, c.frame);
+  ASSERT_GT(w.count(), 0);
+  const auto dir = std::filesystem::temp_directory_path() / "motion_eval_feature_net_test";
+  std::filesystem::remove_all(dir);
+  net.save(dir.string(), {{"version", "test-v1"}});
+  const FeatureNetwork loaded = FeatureNetwork::load(dir.string());
+  EXPECT_EQ(loaded.manifest().at("version"), "test-v1");
+  EXPECT_EQ(loaded.config().labels, kLabels);
+  EXPECT_EQ(loaded.config().frame.left_hip, c.frame.left_hip);
+  const FeatureSet a = net.features(w), b = loaded.features(w);
+  ASSERT_EQ(a.dim, 30);
+  ASSERT_EQ(a.values.size(), b.values.size());
+  for (size_t i = 0; i < a.values.size(); ++i) EXPECT_FLOAT_EQ(a.values[i], b.values[i]);
+  for (float v : a.values) EXPECT_LE(std::abs(v), 1.0f);  // tanh features
+  std::filesystem::remove_all(dir);
+}
+
+TEST(FeatureNetwork, BadInputIsAClearError) {
+  const FeatureNetworkConfig c = config_for(data());
+  FeatureNetwork net(c, 1);
+  WindowSet wrong;
+  wrong.length = 10;
+  wrong.joints = c.joints;
+  wrong.values.assign(static_cast<size_t>(10) * c.joints * 3, 0.f);
+  wrong.label = {0};
+  wrong.trial = {"x"};
+  EXPECT_THROW(net.features(wrong), InvalidArgument);
+  EXPECT_THROW(FeatureNetwork::load("/nonexistent/evaluator"), NotFound);
+  const auto dir = std::filesystem::temp_directory_path() / "motion_eval_bad_manifest_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "manifest.json") << "{\"format\": \"motion-evaluator\", \"format_version\": 1, \"config\": {}}";
+  EXPECT_THROW(FeatureNetwork::load(dir.string()), ParseError);
+  std::ofstream(dir / "manifest.json") << "not json";
+  EXPECT_THROW(FeatureNetwork::load(dir.string()), ParseError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(FeatureNetwork, ShippedEvaluatorTellsWalkFromRunOnTheModelsTestSplit) {
+  const FeatureNetwork net = FeatureNetwork::load(MOTION_SOURCE_DIR "/models/evaluator");
+  EXPECT_EQ(net.config().window, 32);
+  EXPECT_EQ(net.config().fps, 30);
+  // The walk/run test trials it recorded are the models' split (a walk/run Dataset, seed 1).
+  const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", {"walk", "run"}, 1, 30, 0.2);
+  const auto recorded = net.manifest().at("data").at("test_trials").get<std::vector<std::string>>();
+  for (const std::string& t : d.test_trials)
+    EXPECT_TRUE(std::count(recorded.begin(), recorded.end(), t)) << t;
+  const WindowSet test = labelled_windows(d.test, net.config().labels, 32, 8, net.config().frame);
+  const ClassifierReport r = classify_report(net, test);
+  const auto walk = std::find(net.config().labels.begin(), net.config().labels.end(), "walk") - net.config().labels.begin();
+  EXPECT_GT(double(r.confusion[walk][walk]) / r.windows_per_label[walk], 0.8);
+}
+
+}  // namespace
+}  // namespace motion::eval
