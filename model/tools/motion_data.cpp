@@ -1,0 +1,201 @@
+// motion-data: inspect the CMU data, convert between formats, dump pose features.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "model/data/asf_amc.h"
+#include "model/data/bvh.h"
+#include "model/data/dataset.h"
+#include "model/data/error.h"
+#include "model/data/features.h"
+
+namespace {
+
+using namespace motion;
+
+bool ends_with(const std::string& s, const std::string& e) {
+  return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
+}
+
+// The ASF beside an AMC: folder/SS.asf for folder/SS_TT.amc.
+std::string default_asf(const std::string& amc) {
+  const size_t slash = amc.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "" : amc.substr(0, slash + 1);
+  const std::string base = amc.substr(dir.size());
+  return dir + base.substr(0, base.find('_')) + ".asf";
+}
+
+// Reads BVH or AMC (+ASF); drops the cgspeed rest frame when asked.
+Motion read_any(const std::string& path, std::string asf, bool drop_rest_frame) {
+  const std::string release = release_of_path(path);
+  Motion m;
+  if (ends_with(path, ".amc")) {
+    m = read_asf_amc(asf.empty() ? default_asf(path) : asf, path);
+  } else {
+    m = read_bvh(path, release.empty() ? 0.01 : release_unit_metres(release));
+  }
+  if (drop_rest_frame) {
+    if (m.frames < 2) throw InvalidArgument(path + ": no frame after the rest frame");
+    m.values.erase(m.values.begin(), m.values.begin() + m.skeleton.channel_count());
+    --m.frames;
+  }
+  return m;
+}
+
+// "pos XYZ rot ZYX" for a joint's channels.
+std::string order_of(const Joint& j) {
+  std::string pos, rot;
+  for (Channel c : j.channels) (is_rotation(c) ? rot : pos) += channel_name(c)[0];
+  return (pos.empty() ? "" : "pos " + pos + " ") + "rot " + rot;
+}
+
+int inspect(const std::string& root, const DatasetConfig& base, int stride) {
+  const auto rows = read_index(root + "/index.tsv");
+  struct Stat { int trials = 0; long frames = 0; double seconds = 0; std::set<long> fps; };
+  std::map<std::string, std::map<std::string, Stat>> stats;
+  std::map<std::string, Motion> first;  // one motion per release, for the skeleton summary
+  for (const IndexRow& r : rows) {
+    const Motion m = read_trial(root, r);
+    Stat& s = stats[r.release][r.label];
+    ++s.trials;
+    s.frames += m.frames;
+    s.seconds += m.frames * m.frame_time;
+    s.fps.insert(std::lround(m.fps()));
+    if (!first.count(r.release)) first.emplace(r.release, m);
+  }
+  fmt::print("CMU motion capture in {} ({} files; cgspeed rest frames dropped)\n\n", root, rows.size());
+  fmt::print("{:<8} {:<13} {:>6} {:>8} {:>8} {:>5}\n", "release", "label", "trials", "frames", "seconds", "fps");
+  for (const auto& [release, labels] : stats) {
+    for (const auto& [label, s] : labels) {
+      std::string fps;
+      for (long f : s.fps) fps += (fps.empty() ? "" : ",") + std::to_string(f);
+      fmt::print("{:<8} {:<13} {:>6} {:>8} {:>8.1f} {:>5}\n", release, label, s.trials, s.frames, s.seconds, fps);
+    }
+  }
+  fmt::print("\nSkeletons (first file of each release):\n");
+  for (const auto& [release, m] : first) {
+    const Skeleton& sk = m.skeleton;
+    int end_sites = 0;
+    for (const Joint& j : sk.joints) end_sites += j.has_end_site;
+    fmt::print("  {:<7} {} joints, {} end sites, {} channels/frame, root {} ({}), other joints {}, unit {:.6g} m\n", release,
+               sk.joints.size(), end_sites, sk.channel_count(), sk.joints[0].name, order_of(sk.joints[0]),
+               sk.joints.size() > 1 ? order_of(sk.joints[1]) : "-", sk.unit_metres);
+  }
+  DatasetConfig config = base;
+  config.data_root = root;
+  const Dataset ds = Dataset::load(config);
+  auto frames = [](const std::vector<FeatureClip>& clips) {
+    long n = 0;
+    for (const FeatureClip& c : clips) n += c.frames;
+    return n;
+  };
+  std::string labels;
+  for (const auto& l : config.labels) labels += (labels.empty() ? "" : "+") + l;
+  fmt::print("\nDataset: release {}, labels {}, {} fps (each resampling phase its own clip), {} features/pose\n",
+             config.release, labels, config.fps, ds.layout.dim());
+  int constant = 0;
+  for (bool c : ds.normalizer.constant) constant += c;
+  fmt::print("  {} channels constant over the train split (kept, not modelled)\n", constant);
+  fmt::print("  {:<6} {:>6} {:>6} {:>8} {:>8} {:>14}\n", "split", "trials", "clips", "poses", "pairs",
+             fmt::format("windows({},{})", config.window, stride));
+  for (int t = 0; t < 2; ++t) {
+    const auto& clips = t ? ds.test : ds.train;
+    fmt::print("  {:<6} {:>6} {:>6} {:>8} {:>8} {:>14}\n", t ? "test" : "train",
+               (t ? ds.test_trials : ds.train_trials).size(), clips.size(), frames(clips), ds.pairs(clips).count(),
+               ds.windows(clips, stride).size());
+  }
+  fmt::print("  paper: 206 walk/run clips, 257,633 poses; here {} trials, {} poses at {} fps\n", ds.rows.size(),
+             frames(ds.train) + frames(ds.test), config.fps);
+  return 0;
+}
+
+int convert(const std::string& in, const std::string& out, const std::string& asf, double fps, int phase, bool do_mirror,
+            bool drop_rest_frame, int precision) {
+  Motion m = read_any(in, asf, drop_rest_frame);
+  if (fps > 0) m = resample(m, fps, phase);
+  if (do_mirror) m = mirror(m);
+  write_bvh_file(m, out, precision);
+  fmt::print(stderr, "{}: {} joints, {} frames at {:.4g} fps\n", out, m.skeleton.joints.size(), m.frames, m.fps());
+  return 0;
+}
+
+int features(const std::string& in, const std::string& asf, double fps, int phase, bool keep_rest_frame, const std::string& out) {
+  const std::string release = release_of_path(in);
+  const Motion m = read_any(in, asf, !keep_rest_frame && has_rest_frame(release));
+  const FeatureLayout layout = FeatureLayout::for_skeleton(m.skeleton);
+  const FeatureClip clip = to_features(layout, fps > 0 ? resample(m, fps, phase) : m);
+  std::FILE* f = out.empty() ? stdout : std::fopen(out.c_str(), "w");
+  if (!f) throw InvalidArgument(out + ": cannot write file");
+  std::string text = "frame";
+  for (const auto& n : layout.names) text += "," + n;
+  text += "\n";
+  for (int t = 0; t < clip.frames; ++t) {
+    text += std::to_string(t);
+    for (int d = 0; d < clip.dim; ++d) text += fmt::format(",{:.9g}", clip.frame(t)[d]);
+    text += "\n";
+  }
+  std::fwrite(text.data(), 1, text.size(), f);
+  if (f != stdout) std::fclose(f);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"motion-data: inspect CMU motion capture, convert BVH and ASF/AMC, dump pose features"};
+  app.require_subcommand(1);
+
+  auto* ins = app.add_subcommand("inspect", "per-label statistics, skeletons, and the dataset at the model's fps");
+  std::string root = "../shared/data/cmu";
+  DatasetConfig config;
+  int stride = 0;
+  ins->add_option("root", root, "folder holding index.tsv")->capture_default_str();
+  ins->add_option("--release", config.release, "dataset release (mb, daz, other, asfamc)")->capture_default_str();
+  ins->add_option("--labels", config.labels, "dataset labels")->delimiter(',')->capture_default_str();
+  ins->add_option("--fps", config.fps, "model fps")->capture_default_str();
+  ins->add_option("--window", config.window, "evaluation window, frames")->capture_default_str();
+  ins->add_option("--stride", stride, "window stride, frames (default: half the window)");
+  ins->add_option("--seed", config.split_seed, "split seed")->capture_default_str();
+
+  auto* conv = app.add_subcommand("convert", "AMC+ASF -> BVH, or BVH -> BVH resampled and/or mirrored");
+  std::string in, out, asf;
+  double fps = 0;
+  int phase = 0, precision = 9;
+  bool do_mirror = false, drop_rest = false, keep_rest = false;
+  conv->add_option("input", in, "BVH or AMC file")->required();
+  conv->add_option("output", out, "BVH file to write")->required();
+  conv->add_option("--asf", asf, "ASF skeleton of an AMC (default: SS.asf beside SS_TT.amc)");
+  conv->add_option("--fps", fps, "resample to this fps (quaternion slerp)");
+  conv->add_option("--phase", phase, "first source frame when resampling")->capture_default_str();
+  conv->add_flag("--mirror", do_mirror, "mirror left/right");
+  conv->add_flag("--drop-rest-frame", drop_rest, "drop the first frame (the cgspeed T-pose)");
+  conv->add_option("--precision", precision, "significant digits of the values")->capture_default_str();
+
+  auto* feat = app.add_subcommand("features", "a trial's pose vectors as CSV with a header naming each channel");
+  std::string out_csv;
+  double feat_fps = 30;
+  feat->add_option("input", in, "BVH or AMC file")->required();
+  feat->add_option("--asf", asf, "ASF skeleton of an AMC (default: SS.asf beside SS_TT.amc)");
+  feat->add_option("--fps", feat_fps, "resample to this fps first (0: the file's own)")->capture_default_str();
+  feat->add_option("--phase", phase, "first source frame when resampling")->capture_default_str();
+  feat->add_flag("--keep-rest-frame", keep_rest, "keep the first frame of mb/daz files");
+  feat->add_option("-o,--output", out_csv, "CSV file (default: stdout)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*ins) return inspect(root, config, stride > 0 ? stride : std::max(1, config.window / 2));
+    if (*conv) return convert(in, out, asf, fps, phase, do_mirror, drop_rest, precision);
+    if (*feat) return features(in, asf, feat_fps, phase, keep_rest, out_csv);
+  } catch (const NotFound& e) {
+    fmt::print(stderr, "motion-data: not found: {}\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "motion-data: {}\n", e.what());
+    return 2;
+  }
+  return 0;
+}
