@@ -6,3 +6,7 @@ target_include_directories(model_data PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(model_data PRIVATE ${MOTION_WARNINGS})
 target_link_libraries(model_data PUBLIC nlohmann_json::nlohmann_json)
 set_target_properties(model_data PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(MOTION_FUZZ)
+  # Coverage instrumentation and sanitizers for the libFuzzer targets in tests/fuzz.
+  target_compile_options(model_data PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+endif()
