@@ -31,6 +31,33 @@ TEST(Bvh, ParsesHierarchyChannelsAndFloatSyntax) {
   EXPECT_DOUBLE_EQ(m.frame(1)[3], 4.59838e-15);
 }
 
+TEST(Bvh, AnyHierarchyAndChannelLayout) {
+  // CRLF line ends, a root without position channels, a joint with no channels, a joint with
+  // only position channels, no End Site, several values per line separated by tabs.
+  const std::string text =
+      "HIERARCHY\r\nROOT r\r\n{\r\n OFFSET 0 1 0\r\n CHANNELS 1 Yrotation\r\n"
+      " JOINT fixed\r\n {\r\n  OFFSET 2 0 0\r\n  CHANNELS 0\r\n"
+      "  JOINT slider\r\n  {\r\n   OFFSET 0 0 5\r\n   CHANNELS 2 Zposition Xposition\r\n  }\r\n }\r\n}\r\n"
+      "MOTION\r\nFrames: 1\r\nFrame Time: 0.5\r\n90\t3\t4\r\n";
+  const Motion m = parse_bvh(text, "any.bvh", 1.0);
+  ASSERT_EQ(m.skeleton.joints.size(), 3u);
+  EXPECT_EQ(m.skeleton.channel_count(), 3);
+  EXPECT_FALSE(m.skeleton.joints[2].has_end_site);
+  // Root at its offset (0, 1, 0) yawed 90 deg: fixed's (2, 0, 0) -> (0, 0, -2). slider's
+  // position channels replace its offset's z and x: (4, 0, 3) -> (3, 0, -4) after the yaw.
+  const auto p = joint_positions(m.skeleton, m.frame(0));
+  EXPECT_NEAR(p[1], 1, 1e-12);
+  EXPECT_NEAR(p[3], 0, 1e-12);
+  EXPECT_NEAR(p[5], -2, 1e-12);
+  EXPECT_NEAR(p[6], 3, 1e-12);
+  EXPECT_NEAR(p[7], 1, 1e-12);
+  EXPECT_NEAR(p[8], -2 - 4, 1e-12);
+  // It writes and reads back unchanged.
+  const Motion back = parse_bvh(write_bvh(m), "any2.bvh", 1.0);
+  EXPECT_TRUE(same_layout(m.skeleton, back.skeleton));
+  EXPECT_EQ(back.values, m.values);
+}
+
 TEST(Bvh, WriteThenReadGivesSameSkeletonAndValues) {
   const Motion m = read_bvh(test::kCmu + "/daz/07/07_05.bvh", 0.01);
   for (int precision : {9, 17}) {

@@ -105,6 +105,17 @@ TEST(Dataset, OtherLabelsAndMirroringLoad) {
   for (const FeatureClip& clip : ds.test) EXPECT_FALSE(clip.mirrored);
 }
 
+TEST(Dataset, EveryReleaseLoadsWithAllLabels) {
+  for (const char* release : {"daz", "asfamc", "other"}) {
+    DatasetConfig c = config();
+    c.release = release;
+    c.labels = {};
+    const Dataset ds = Dataset::load(c);
+    EXPECT_FALSE(ds.train.empty()) << release;
+    EXPECT_EQ(ds.layout.dim(), std::string(release) == "daz" ? 7 + 42 * 3 : 97) << release;
+  }
+}
+
 TEST(Dataset, UnknownSelectionIsNotFound) {
   DatasetConfig c = config();
   c.labels = {"juggling"};
