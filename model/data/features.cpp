@@ -108,6 +108,9 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
     for (int d = 0; d < clip.dim; ++d) out[d] = static_cast<float>(x[d]);
     prev = x;
   }
+  // Frame 0 has no predecessor: give it frame 1's motion so no clip starts with a false standstill.
+  if (clip.frames >= 2)
+    for (int d = FeatureLayout::kHeadingChange; d < FeatureLayout::kJointsBegin; ++d) clip.values[d] = clip.values[clip.dim + d];
   return clip;
 }
 
@@ -133,10 +136,12 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
   Vec3 prev_euler{};
   for (int f = 0; f < clip.frames; ++f) {
     const float* x = clip.frame(f);
-    const double c = std::cos(h), s = std::sin(h);
-    px += c * x[5] + s * x[6];
-    pz += -s * x[5] + c * x[6];
-    h += x[4];
+    if (f > 0) {  // frame 0 stands at the start; its heading change and displacement are frame 1's
+      const double c = std::cos(h), s = std::sin(h);
+      px += c * x[5] + s * x[6];
+      pz += -s * x[5] + c * x[6];
+      h += x[4];
+    }
     const Mat3 r = mul(axis_rotation(1, h), euler_to_matrix(axes, {x[1], x[2], x[3]}));
     prev_euler = matrix_to_euler(axes, r, prev_euler);
     double* v = m.frame(f);

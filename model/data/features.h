@@ -24,7 +24,8 @@ struct FeatureClip {
 // frame), then every non-root joint's rotation channels in file order, radians, unwrapped.
 // Heading is the yaw about y (up) of the root's local z axis; the displacement from frame t-1 to
 // t is expressed in frame t-1's heading frame (x' = cos h dx - sin h dz, z' = sin h dx + cos h dz).
-// Lengths are in file units; frame 0 has zero heading change and displacement.
+// Lengths are in file units. Frame 0 repeats frame 1's heading change and displacement (a clip
+// does not start from a standstill); the inverse places frame 0 at the start and ignores them.
 // Non-root position channels (rare) are not features; from_features restores their offsets.
 struct FeatureLayout {
   static constexpr int kHeight = 0, kRootRotation = 1, kHeadingChange = 4, kDisplacement = 5, kJointsBegin = 7;
@@ -41,8 +42,8 @@ struct FeatureLayout {
 // Motion -> features at the motion's own fps (resample() first for another fps). Throws
 // InvalidArgument when the motion's joints or channels differ from the layout's.
 FeatureClip to_features(const FeatureLayout& layout, const Motion& motion);
-// Features -> BVH channel frames on layout.skeleton, integrating heading and displacement from
-// the given start heading (radians) and planar position (file units).
+// Features -> BVH channel frames on layout.skeleton: frame 0 at the given start heading (radians)
+// and planar position (file units), later frames integrating heading change and displacement.
 Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, double frame_time,
                      double start_heading = 0, double start_x = 0, double start_z = 0);
 

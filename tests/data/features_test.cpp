@@ -38,7 +38,7 @@ TEST(Features, LayoutNamesEveryChannel) {
 }
 
 TEST(Features, AreHeadingAndPositionInvariant) {
-  // Turning and moving the whole motion changes only frame 0's nothing: features are equal.
+  // Turning and moving the whole motion leaves every feature unchanged.
   Motion m = mb_trial("07_05");
   const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton);
   const FeatureClip a = to_features(l, m);
@@ -56,6 +56,14 @@ TEST(Features, AreHeadingAndPositionInvariant) {
   double worst = 0;
   for (size_t i = 0; i < a.values.size(); ++i) worst = std::max(worst, double(std::fabs(a.values[i] - b.values[i])));
   EXPECT_LT(worst, 1e-4);
+}
+
+TEST(Features, FirstFrameCarriesTheSecondFramesMotion) {
+  const Motion m = mb_trial("07_05");
+  const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton);
+  const FeatureClip c = to_features(l, m);
+  for (int d = FeatureLayout::kHeadingChange; d < FeatureLayout::kJointsBegin; ++d) EXPECT_EQ(c.frame(0)[d], c.frame(1)[d]);
+  EXPECT_GT(std::fabs(c.frame(1)[FeatureLayout::kDisplacement + 1]), 0.1);  // walking forward
 }
 
 TEST(Features, AnglesAreUnwrapped) {
