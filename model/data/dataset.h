@@ -25,7 +25,7 @@ std::string release_of_path(const std::string& path);
 // True for the cgspeed conversions (mb, daz), whose first frame is a rest pose, not motion.
 bool has_rest_frame(const std::string& release);
 // Reads one index row (BVH or ASF+AMC under data_root) with its release's unit; drops the
-// cgspeed rest frame when `drop_rest_frame`.
+// cgspeed rest frame when `drop_rest_frame`, and any all-zero frames right after it.
 Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_rest_frame = true);
 
 struct DatasetConfig {

@@ -85,8 +85,8 @@ Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_r
     const size_t c = m.skeleton.channel_count();
     m.values.erase(m.values.begin(), m.values.begin() + static_cast<std::ptrdiff_t>(c));
     --m.frames;
-    // A few files (mb/daz 07_12, 09_10) repeat the rest pose as all-zero frames: a 2 m teleport
-    // from the origin that dominated the temporal loss. Drop those too.
+    // Two mb files follow the rest frame with all-zero frames (07_12: 1, 09_10: 4), the body at
+    // the origin: a 2 m teleport that dominated the temporal loss. Drop those too.
     auto all_zero = [&](int f) {
       return std::all_of(m.frame(f), m.frame(f) + c, [](double v) { return v == 0.0; });
     };

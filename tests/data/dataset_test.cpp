@@ -23,6 +23,17 @@ TEST(Dataset, IndexHasEveryRow) {
   EXPECT_EQ(rows[0].frames, 316);
 }
 
+TEST(Dataset, ReadTrialDropsTheRestFrameAndLeadingZeroFrames) {
+  for (const IndexRow& r : read_index(test::kCmu + "/index.tsv")) {
+    if (r.release != "mb" || (r.trial != "09_10" && r.trial != "07_12" && r.trial != "07_05")) continue;
+    const Motion raw = read_trial(test::kCmu, r, false), m = read_trial(test::kCmu, r);
+    const int zeros = r.trial == "09_10" ? 4 : r.trial == "07_12" ? 1 : 0;
+    EXPECT_EQ(m.frames, raw.frames - 1 - zeros) << r.trial;
+    EXPECT_EQ(m.frame(0)[0], raw.frame(1 + zeros)[0]) << r.trial;
+    EXPECT_NE(m.frame(0)[1], 0.0) << r.trial;  // the root is off the floor, not at the origin
+  }
+}
+
 TEST(Dataset, DefaultIsMbWalkRunSplitByTrialStratified) {
   const Dataset ds = Dataset::load(config());
   EXPECT_EQ(ds.rows.size(), 43u);
@@ -39,7 +50,7 @@ TEST(Dataset, DefaultIsMbWalkRunSplitByTrialStratified) {
   EXPECT_EQ(ds.train.size(), 4 * ds.train_trials.size());
   EXPECT_EQ(ds.layout.dim(), 97);
   int frames120 = 0, frames30 = 0;
-  for (const IndexRow& r : ds.rows) frames120 += r.frames - 1;
+  for (const IndexRow& r : ds.rows) frames120 += r.frames - 1;  // (5 zero frames dropped too)
   for (const auto* split : {&ds.train, &ds.test})
     for (const FeatureClip& c : *split) frames30 += c.frames;
   EXPECT_NEAR(frames30, frames120, 4 * 43);
