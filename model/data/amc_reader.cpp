@@ -94,6 +94,11 @@ Motion parse_amc(const Asf& asf, const std::string& amc_text, const std::string&
         lines.fail_at(frame_line, "frame " + std::to_string(frame_no) + " has no values for bone '" +
                                       (s == 0 ? std::string("root") : bone_at[s]->name) + "'");
     }
+    // Bones without dofs still get channels, so a tiny AMC on a huge ASF could expand without
+    // bound; real AMC text is ~8 bytes per value, so 4 values per byte is far beyond any file.
+    if (m.values.size() + channels > 4 * amc_text.size() + 100'000)
+      lines.fail_at(frame_line, "frame " + std::to_string(frame_no) + ": " + std::to_string(channels) +
+                                    " channels per frame expand this file beyond 4 values per byte");
     m.values.resize(m.values.size() + channels);
     double* out = m.frame(m.frames);
     ++m.frames;
@@ -118,8 +123,8 @@ Motion parse_amc(const Asf& asf, const std::string& amc_text, const std::string&
       }
       if (!degrees)
         for (double& a : rot) a /= kDegToRad;
-      const Mat3 local = mul(mul(c[s], ordered_rotation(order, rot)), c_inv[s]);
-      const Vec3 e = matrix_to_euler(kZYX, local, prev_euler[s]);
+      // No dofs: C * I * C^-1 is the identity, zero angles.
+      const Vec3 e = order.empty() ? Vec3{} : matrix_to_euler(kZYX, mul(mul(c[s], ordered_rotation(order, rot)), c_inv[s]), prev_euler[s]);
       prev_euler[s] = e;
       if (s == 0) {
         for (int k = 0; k < 3; ++k) *out++ = trans[k];

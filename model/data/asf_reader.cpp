@@ -10,7 +10,7 @@
 namespace motion {
 namespace {
 
-constexpr size_t kMaxBones = 10000;
+constexpr size_t kMaxBones = 1000;  // CMU skeletons have 30
 
 std::vector<std::string_view> tokens_of(std::string_view line, std::string_view seps = "") {
   std::vector<std::string_view> out;

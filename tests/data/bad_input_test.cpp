@@ -151,6 +151,21 @@ TEST(BadAmc, MissingBoneNonNumbersAndOrder) {
   bad_amc(std::string("\0\0\0", 3), "1", "binary data");
 }
 
+TEST(BadAmc, FramesOnAHugeSkeletonAllocateNothingGiant) {
+  // 999 bones without dofs (3 channels each, like the ASF's lhipjoint) and 20,000 root-only
+  // frames: 480 MB of values from a 340 KB file. The reader stops at 4 values per byte of AMC.
+  std::string asf = ":units\n length 1\n:root\n order TX TY TZ RX RY RZ\n axis XYZ\n:bonedata\n";
+  std::string hierarchy = ":hierarchy\n begin\n root";
+  for (int b = 0; b < 999; ++b) {
+    asf += " begin\n name b" + std::to_string(b) + "\n direction 0 1 0\n length 1\n end\n";
+    hierarchy += " b" + std::to_string(b);
+  }
+  asf += hierarchy + "\n end\n";
+  std::string amc;
+  for (int f = 1; f <= 20000; ++f) amc += std::to_string(f) + "\nroot 0 0 0 0 0 0\n";
+  expect_error([&] { parse_asf_amc(asf, "big.asf", amc, "big.amc"); }, "big.amc:", "beyond 4 values per byte");
+}
+
 TEST(BadAsf, Errors) {
   bad_asf(replace(kAsf, "name ltibia", "name lfemur"), "24", "duplicate bone name 'lfemur'");
   bad_asf(replace(kAsf, "    limits (-10.0 170.0)\n", "    limits (-10.0 170.0) (0 1)\n"), "32", "1 dofs but 2 limits");
