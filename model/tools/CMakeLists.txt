@@ -1,5 +1,5 @@
 # Thin mains over library `model`.
-foreach(tool motion-data motion-train motion-generate motion-eval)
+foreach(tool motion-train motion-generate motion-eval)
   string(REPLACE "-" "_" src ${tool})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src}.cpp)
     add_executable(${tool} ${src}.cpp)
@@ -7,3 +7,9 @@ foreach(tool motion-data motion-train motion-generate motion-eval)
     target_link_libraries(${tool} PRIVATE model CLI11::CLI11 spdlog::spdlog ${TORCH_LIBRARIES})
   endif()
 endforeach()
+
+# motion-data is torch-free: linking just the data objects spares it libtorch's ~2 s load per run.
+add_executable(motion-data motion_data.cpp $<TARGET_OBJECTS:model_data>)
+target_compile_options(motion-data PRIVATE ${MOTION_WARNINGS})
+target_include_directories(motion-data PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(motion-data PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11 spdlog::spdlog)

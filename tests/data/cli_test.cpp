@@ -1,0 +1,98 @@
+// The motion-data CLI end to end: convert (AMC+ASF -> BVH, BVH -> BVH resampled/mirrored),
+// features CSV, and a clear error with a nonzero exit for bad input.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "model/data/asf_amc.h"
+#include "model/data/bvh.h"
+#include "model/data/dataset.h"
+#include "model/data/kinematics.h"
+#include "model/data/text_scan.h"
+#include "test_util.h"
+
+namespace motion {
+namespace {
+
+const std::string kTool = MOTION_BINARY_DIR "/model/tools/motion-data";
+
+// Runs the tool; returns its exit code and stdout+stderr.
+int run(const std::string& args, std::string& output) {
+  std::FILE* p = popen((kTool + " " + args + " 2>&1").c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  output.clear();
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) output.append(buf, n);
+  const int status = pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("motion-data-cli-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(Cli, ConvertsAmcToBvh) {
+  const std::string amc = test::kCmu + "/asfamc/07/07_05.amc", out = path("07_05.bvh");
+  std::string log;
+  ASSERT_EQ(run("convert " + amc + " " + out, log), 0) << log;
+  const Motion direct = read_asf_amc(test::kCmu + "/asfamc/07/07.asf", amc);
+  const Motion back = read_bvh(out, direct.skeleton.unit_metres);
+  EXPECT_EQ(back.frames, direct.frames);
+  EXPECT_LT(test::max_joint_distance(joint_positions(direct), joint_positions(back)), 1e-6);
+}
+
+TEST_F(Cli, ConvertsBvhResampledAndMirrored) {
+  const std::string in = test::kCmu + "/mb/07/07_05.bvh", out = path("m.bvh");
+  std::string log;
+  ASSERT_EQ(run("convert " + in + " " + out + " --fps 30 --phase 1 --mirror --drop-rest-frame", log), 0) << log;
+  Motion src = read_bvh(in);
+  src.values.erase(src.values.begin(), src.values.begin() + src.skeleton.channel_count());
+  --src.frames;
+  const Motion want = mirror(resample(src, 30, 1)), got = read_bvh(out);
+  ASSERT_EQ(got.frames, want.frames);
+  EXPECT_NEAR(got.frame_time, 1.0 / 30, 1e-12);
+  EXPECT_LT(test::max_joint_distance(joint_positions(want), joint_positions(got)), 1e-6);
+}
+
+TEST_F(Cli, FeaturesCsvNamesEveryChannel) {
+  const std::string out = path("f.csv");
+  std::string log;
+  ASSERT_EQ(run("features " + test::kCmu + "/mb/07/07_05.bvh -o " + out, log), 0) << log;
+  const std::string csv = read_file(out);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_EQ(header.substr(0, 29), "frame,Hips.height,Hips.Zrotat");
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), 97);
+  // 517 motion frames at 120 fps -> 130 at 30 fps (phase 0), plus the header.
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 131);
+}
+
+TEST_F(Cli, BadInputFailsWithTheFileAndLine) {
+  const std::string bad = path("bad.bvh");
+  std::FILE* f = std::fopen(bad.c_str(), "w");
+  std::fputs("HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0\n", f);
+  std::fclose(f);
+  std::string log;
+  EXPECT_EQ(run("features " + bad, log), 2);
+  EXPECT_NE(log.find("bad.bvh:9: frame time must be positive"), std::string::npos) << log;
+  EXPECT_EQ(run("convert /nonexistent.bvh " + path("x.bvh"), log), 3);
+  EXPECT_NE(log.find("/nonexistent.bvh: cannot open file"), std::string::npos) << log;
+}
+
+TEST_F(Cli, InspectPrintsLabelsSkeletonsAndTheDataset) {
+  std::string log;
+  ASSERT_EQ(run("inspect " + test::kCmu, log), 0) << log;
+  for (const char* want : {"mb       walk              31", "daz     43 joints", "paper: 206 walk/run clips, 257,633 poses",
+                           "train      35"})
+    EXPECT_NE(log.find(want), std::string::npos) << want << "\n" << log;
+}
+
+}  // namespace
+}  // namespace motion
