@@ -67,7 +67,7 @@ int inspect(const std::string& root, const DatasetConfig& base, int stride) {
     s.fps.insert(std::lround(m.fps()));
     if (!first.count(r.release)) first.emplace(r.release, m);
   }
-  fmt::print("CMU motion capture in {} ({} files; cgspeed rest frames dropped)\n\n", root, rows.size());
+  fmt::print("CMU motion capture in {} ({} files; cgspeed rest frames and the zero frames after them dropped)\n\n", root, rows.size());
   fmt::print("{:<8} {:<13} {:>6} {:>8} {:>8} {:>5}\n", "release", "label", "trials", "frames", "seconds", "fps");
   for (const auto& [release, labels] : stats) {
     for (const auto& [label, s] : labels) {
