@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -14,10 +15,11 @@ void check_text(std::string_view text, const std::string& name) {
   int line = 1;
   for (unsigned char c : text) {
     if (c == '\n') ++line;
-    else if (c < 0x20 && c != '\t' && c != '\r' && c != '\f' && c != '\v')
-      throw ParseError(name + ":" + std::to_string(line) + ": binary data (byte 0x" +
-                       (c < 16 ? "0" : "") + [&] { std::ostringstream s; s << std::hex << int(c); return s.str(); }() +
-                       "), not a text file");
+    else if (c < 0x20 && c != '\t' && c != '\r' && c != '\f' && c != '\v') {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", c);
+      throw ParseError(name + ":" + std::to_string(line) + ": binary data (byte " + hex + "), not a text file");
+    }
   }
 }
 
