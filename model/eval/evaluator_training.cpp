@@ -93,7 +93,7 @@ ClassifierReport train_evaluator(FeatureNetwork& net, const std::vector<Labelled
     running_loss += loss.item<double>();
     ++running;
     if (progress && (step % 10 == 0 || step == config.steps)) {
-      progress({{"event", "progress"}, {"step", step}, {"total", config.steps}, {"loss", running_loss / running}});
+      progress({{"event", "progress"}, {"step", step}, {"steps", config.steps}, {"loss", running_loss / running}});
       running_loss = 0;
       running = 0;
     }

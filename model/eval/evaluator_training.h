@@ -33,7 +33,7 @@ struct ClassifierReport {
 // Counts predictions of `net` on labelled windows.
 ClassifierReport classify_report(const FeatureNetwork& net, const WindowSet& windows);
 
-// Events: {"event":"progress","step","total","loss"} every few steps and
+// Events: {"event":"progress","step","steps","loss"} every few steps and
 // {"event":"eval","step","test_accuracy","balanced_accuracy"} every eval_every steps (not the last).
 using ProgressFn = std::function<void(const nlohmann::json&)>;
 

@@ -1,6 +1,6 @@
 #pragma once
-// Renders progress events ({"event":"progress","step","total",...} and others) as motion-train
-// does: a bar on stderr when it is a terminal, JSON lines on stdout otherwise or when asked.
+// Renders progress events ({"event":"progress","step","steps",...} and others) as motion-train
+// does: a bar with ETA on stdout when it is a terminal, JSON lines otherwise or when asked.
 #include <chrono>
 #include <string>
 
