@@ -57,7 +57,8 @@ struct Dataset {
   struct Pairs { int dim = 0; std::vector<float> prev, cur, next; size_t count() const; };
   // Clips of fewer than two frames yield no pairs.
   Pairs pairs(const std::vector<FeatureClip>& split) const;
-  // Fixed-length windows (config.window) of raw features, shorter clips padded with their last pose.
+  // Fixed-length windows (config.window frames) of raw features starting every `stride` frames
+  // of each clip; a clip shorter than the window gives one window padded with its last pose.
   std::vector<FeatureClip> windows(const std::vector<FeatureClip>& split, int stride) const;
 };
 
