@@ -4,7 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
-cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz -j "$(nproc)"
-bash tests/fuzz/smoke.sh build/fuzz
+bash tests/fuzz/smoke.sh 10 build/fuzz
 ctest --preset release -j 2
