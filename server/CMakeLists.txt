@@ -6,7 +6,7 @@ add_library(server STATIC ${SERVER_SOURCES})
 target_include_directories(server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(server PRIVATE ${MOTION_WARNINGS})
 target_link_libraries(server PUBLIC model motion_proto spdlog::spdlog
-  prometheus-cpp::core prometheus-cpp::pull gRPC::grpc++_reflection
+  prometheus-cpp::core gRPC::grpc++_reflection
   PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
 
 add_executable(motion-server main.cpp)

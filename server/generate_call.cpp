@@ -151,15 +151,18 @@ void GenerateCall::remove_sessions() {
 }
 
 void GenerateCall::finish(const grpc::Status& status) {
+  bool first = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_) return;
-    finishing_ = true;
-    final_status_ = status;
-    if (!status.ok()) queue_.clear();
+    first = !finishing_;
+    if (first) {
+      finishing_ = true;
+      final_status_ = status;
+      if (!status.ok()) queue_.clear();
+    }
   }
-  remove_sessions();
-  pump();
+  if (first) remove_sessions();
+  pump();  // also when already finishing: a failed write may be what it was waiting for
 }
 
 void GenerateCall::pump() {
@@ -203,7 +206,6 @@ void GenerateCall::OnCancel() {
     queue_.clear();
   }
   finish({grpc::StatusCode::CANCELLED, "cancelled"});
-  pump();
 }
 
 void GenerateCall::OnDone() {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "model/data/bvh.h"
 #include "model/data/error.h"
@@ -14,6 +16,19 @@
 namespace fs = std::filesystem;
 
 namespace motion::server {
+namespace {
+
+// Other artifacts share the models root (the evaluator's feature network): a directory is a
+// model version unless its manifest parses and is not a generator checkpoint (no "variant").
+bool is_version_dir(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec) || !fs::exists(dir / "manifest.json", ec)) return false;
+  std::ifstream in(dir / "manifest.json");
+  const auto manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  return manifest.is_discarded() || !manifest.is_object() || manifest.contains("variant");
+}
+
+}  // namespace
 
 LoadedModel::~LoadedModel() {
   if (metrics) metrics->model_unloaded(version);
@@ -31,7 +46,7 @@ std::vector<VersionStatus> ModelRegistry::list() const {
   std::vector<VersionStatus> out;
   std::error_code ec;
   for (fs::directory_iterator it(root_, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_directory(ec) || !fs::exists(it->path() / "manifest.json", ec)) continue;
+    if (!is_version_dir(it->path())) continue;
     VersionStatus s;
     s.version = it->path().filename().string();
     out.push_back(std::move(s));
@@ -72,8 +87,7 @@ std::shared_ptr<LoadedModel> ModelRegistry::load(const std::string& version) {
       version.find('\\') != std::string::npos || version.find('\0') != std::string::npos)
     throw InvalidArgument("model version '" + version + "' is not a directory name");
   const fs::path dir = fs::path(root_) / version;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec) || !fs::exists(dir / "manifest.json", ec))
+  if (!is_version_dir(dir))
     throw NotFound("model version '" + version + "' not found under " + root_);
 
   std::lock_guard<std::mutex> load_lock(load_mu_);

@@ -82,7 +82,6 @@ void Scheduler::reseed(const Session* s, SessionState state, bool keep_rng) {
     if (it == sessions_.end()) return;
     it->second->pending_state_ = std::move(state);
     it->second->pending_keep_rng_ = keep_rng;
-    it->second->pending_noise_.reset();
   }
   cv_.notify_all();
 }

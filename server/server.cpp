@@ -1,7 +1,6 @@
 #include "server/server.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
-#include <prometheus/exposer.h>
 #include <spdlog/spdlog.h>
 
 #include <fstream>
@@ -37,6 +36,11 @@ MotionServer::MotionServer(ServerConfig config)
 MotionServer::~MotionServer() { shutdown(std::chrono::duration<double>(0)); }
 
 void MotionServer::start() {
+  listen();
+  serve();
+}
+
+void MotionServer::listen() {
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
@@ -64,14 +68,12 @@ void MotionServer::start() {
   spdlog::info("listening on {} (port {}), health NOT_SERVING until the model is ready",
                config_.listen, port_);
   if (!config_.metrics.empty()) {
-    try {
-      exposer_ = std::make_unique<prometheus::Exposer>(config_.metrics);
-    } catch (const std::exception& e) {
-      throw InvalidArgument("metrics: cannot listen on '" + config_.metrics + "': " + e.what());
-    }
-    exposer_->RegisterCollectable(metrics_.registry());
-    spdlog::info("metrics on http://{}/metrics", config_.metrics);
+    endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.registry());
+    spdlog::info("metrics on http://{}/metrics (port {})", config_.metrics, endpoint_->port());
   }
+}
+
+void MotionServer::serve() {
   registry_.activate(config_.default_model);
   runtime_.accepting = true;
   health_.set_serving(true);
@@ -91,7 +93,7 @@ void MotionServer::shutdown(std::chrono::duration<double> deadline) {
     server_->Shutdown(std::chrono::system_clock::now() +
                       std::chrono::duration_cast<std::chrono::system_clock::duration>(deadline));
   scheduler_.stop();
-  exposer_.reset();
+  endpoint_.reset();
   spdlog::info("shutdown complete");
 }
 

@@ -10,15 +10,12 @@
 #include "server/config.h"
 #include "server/health_service.h"
 #include "server/metrics.h"
+#include "server/metrics_http.h"
 #include "server/registry.h"
 #include "server/runtime.h"
 #include "server/scheduler.h"
 #include "server/services.h"
 #include "server/session_manager.h"
-
-namespace prometheus {
-class Exposer;
-}
 
 namespace motion::server {
 
@@ -29,11 +26,18 @@ class MotionServer {
   MotionServer(const MotionServer&) = delete;
   MotionServer& operator=(const MotionServer&) = delete;
 
-  // Listens (health NOT_SERVING), starts the metrics exposer, loads and warms up the default
-  // model, then reports SERVING. Throws on a bad address or a default model that fails to load.
+  // listen() then serve().
   void start();
+  // Listens (health NOT_SERVING, new calls UNAVAILABLE) and starts the metrics exposer.
+  // Throws InvalidArgument on an address that cannot be bound.
+  void listen();
+  // Loads and warms up the default model, then accepts calls and reports SERVING. Throws
+  // NotFound / FailedPrecondition when the default model is missing or does not load.
+  void serve();
   // The bound gRPC port (useful with port 0).
   int port() const { return port_; }
+  // The bound metrics port (0 when metrics are off).
+  int metrics_port() const { return endpoint_ ? endpoint_->port() : 0; }
   // NOT_SERVING first, then new calls get UNAVAILABLE, live streams get SessionEnd(SHUTDOWN)
   // and UNAVAILABLE, other calls get until `deadline` to finish. Idempotent.
   void shutdown(std::chrono::duration<double> deadline);
@@ -56,7 +60,7 @@ class MotionServer {
   HealthService health_;
   MotionSynthesisService motion_service_;
   ModelsService models_service_;
-  std::unique_ptr<prometheus::Exposer> exposer_;
+  std::unique_ptr<MetricsEndpoint> endpoint_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::mutex shutdown_mu_;

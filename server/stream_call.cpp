@@ -360,14 +360,17 @@ void StreamCall::close_session(const std::string& reason) {
 }
 
 void StreamCall::finish(const grpc::Status& status, const std::string& reason) {
+  bool first = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_) return;
-    finishing_ = true;
-    final_status_ = status;
+    first = !finishing_;
+    if (first) {
+      finishing_ = true;
+      final_status_ = status;
+    }
   }
-  close_session(reason);
-  pump();
+  if (first) close_session(reason);
+  pump();  // also when already finishing: a failed write may be what it was waiting for
 }
 
 void StreamCall::pump() {
@@ -421,7 +424,6 @@ void StreamCall::OnCancel() {
     queue_.clear();
   }
   finish({grpc::StatusCode::CANCELLED, "cancelled"}, "cancelled");
-  pump();  // finish() is a no-op if a shutdown was already finishing behind the cleared queue
 }
 
 void StreamCall::OnDone() {

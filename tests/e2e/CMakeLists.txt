@@ -1,0 +1,2 @@
+motion_test(e2e_test SOURCES e2e_test.cpp LIBS model)
+add_dependencies(e2e_test motion-server motionctl)

@@ -1,0 +1,121 @@
+#include "tests/server/test_server.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace motion::test {
+
+std::string default_model_dir() { return std::string(MOTION_SOURCE_DIR) + "/models/default"; }
+
+TestServer::TestServer(const std::function<void(server::ServerConfig&)>& tweak, bool start) {
+  std::mt19937_64 rng(std::random_device{}());
+  root_ = fs::temp_directory_path() / ("motion-server-test-" + std::to_string(rng()));
+  fs::create_directories(root_);
+  fs::create_directory_symlink(default_model_dir(), root_ / "v1");
+  fs::create_directory_symlink(default_model_dir(), root_ / "v2");
+  config.listen = "127.0.0.1:0";
+  config.metrics = "127.0.0.1:0";
+  config.models_root = root_.string();
+  config.default_model = "v1";
+  config.inference_threads = 1;
+  config.max_sessions = 100;
+  config.max_frames_per_session = 100000;
+  config.max_generate_frames = 5000;
+  if (tweak) tweak(config);
+  server_ = std::make_unique<server::MotionServer>(config);
+  if (start) server_->start();
+}
+
+TestServer::~TestServer() {
+  server_.reset();
+  std::error_code ec;
+  fs::remove_all(root_, ec);
+}
+
+std::string TestServer::address() const { return "127.0.0.1:" + std::to_string(server_->port()); }
+
+std::shared_ptr<grpc::Channel> TestServer::channel() {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(std::numeric_limits<int>::max());
+  // A channel of its own per caller, so concurrent streams do not share one HTTP/2 connection.
+  args.SetInt("test.unique", static_cast<int>(std::random_device{}() & 0x7fffffff));
+  return grpc::CreateCustomChannel(address(), grpc::InsecureChannelCredentials(), args);
+}
+
+v1::StreamRequest open_request(const v1::OpenSession& open) {
+  v1::StreamRequest r;
+  *r.mutable_open() = open;
+  return r;
+}
+
+StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open) {
+  StreamResult result;
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto stream = stub->Stream(&ctx);
+  stream->Write(open_request(open));
+  v1::StreamResponse msg;
+  while (stream->Read(&msg)) {
+    if (msg.has_header()) result.header = msg.header();
+    if (msg.has_frame()) result.frames.push_back(msg.frame());
+    if (msg.has_end()) {
+      result.end = msg.end();
+      stream->WritesDone();
+    }
+  }
+  result.status = stream->Finish();
+  return result;
+}
+
+grpc::Status stream_status(const std::shared_ptr<grpc::Channel>& channel,
+                           const std::vector<v1::StreamRequest>& requests) {
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  auto stream = stub->Stream(&ctx);
+  for (const auto& r : requests) stream->Write(r);
+  stream->WritesDone();
+  v1::StreamResponse msg;
+  while (stream->Read(&msg)) {
+  }
+  return stream->Finish();
+}
+
+std::vector<std::vector<float>> direct_frames(const Generator& generator, const Seed& seed,
+                                              uint64_t rng_seed, float noise, StyleMode style,
+                                              OutputFormat format, int frames) {
+  SessionState state = generator.start(seed, rng_seed, noise, style, format);
+  std::vector<std::vector<float>> out{generator.output(state)};
+  std::vector<std::vector<float>> step;
+  for (int i = 1; i < frames; ++i) {
+    generator.step({&state}, step);
+    out.push_back(step.at(0));
+  }
+  return out;
+}
+
+double max_abs_diff(const v1::Frame& frame, const std::vector<float>& expected) {
+  if (static_cast<size_t>(frame.values_size()) != expected.size())
+    return std::numeric_limits<double>::infinity();
+  double worst = 0;
+  for (size_t i = 0; i < expected.size(); ++i)
+    worst = std::max(worst, std::abs(static_cast<double>(frame.values(static_cast<int>(i))) - expected[i]));
+  return worst;
+}
+
+bool eventually(const std::function<bool()>& condition, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return condition();
+}
+
+}  // namespace motion::test
