@@ -8,6 +8,22 @@
 #include "server/metrics.h"
 
 namespace motion::server {
+namespace {
+
+Clock::duration period_of(double fps) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / fps));
+}
+
+// Paced sessions of the same fps are put on one shared grid of due times (multiples of the
+// period since the clock's epoch), so they fall due together and share one batched step per
+// tick instead of one small step each. Costs a new session at most one period of start delay.
+Clock::time_point next_on_grid(Clock::time_point now, double fps) {
+  const auto period = period_of(fps);
+  const auto since = now.time_since_epoch();
+  return Clock::time_point((since + period - Clock::duration(1)) / period * period);
+}
+
+}  // namespace
 
 Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
                  std::weak_ptr<FrameSink> sink)
@@ -35,7 +51,8 @@ void Scheduler::stop() {
 void Scheduler::add(const std::shared_ptr<Session>& s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    s->due_ = Clock::now();
+    const auto now = Clock::now();
+    s->due_ = s->options_.fps > 0 ? next_on_grid(now, s->options_.fps) : now;
     sessions_[s.get()] = s;
   }
   cv_.notify_all();
@@ -70,7 +87,8 @@ void Scheduler::resume(const Session* s) {
     if (it == sessions_.end() || !it->second->paused_) return;
     it->second->paused_ = false;
     // A paced timeline restarts now rather than bursting out the frames missed while paused.
-    if (it->second->options_.fps > 0) it->second->due_ = Clock::now();
+    if (it->second->options_.fps > 0)
+      it->second->due_ = next_on_grid(Clock::now(), it->second->options_.fps);
   }
   cv_.notify_all();
 }
@@ -171,11 +189,9 @@ std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
     e.last = s->options_.max_frames > 0 && e.index + 1 >= s->options_.max_frames;
     if (e.last) s->ended_ = true;
     if (s->options_.fps > 0) {
-      const auto period = std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double>(1.0 / s->options_.fps));
-      s->due_ += period;
+      s->due_ += period_of(s->options_.fps);
       // Far behind (overload, a stall): restart the timeline instead of bursting to catch up.
-      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = now + period;
+      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = next_on_grid(now, s->options_.fps);
     } else if (s->options_.flow_controlled) {
       s->writable_ = false;
     } else {

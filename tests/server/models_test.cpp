@@ -87,8 +87,7 @@ TEST(Models, HotSwapWhileStreamsRun) {
   auto stub = v1::MotionSynthesis::NewStub(t.channel());
   grpc::ClientContext old_ctx;
   auto old_stream = stub->Stream(&old_ctx);
-  v1::OpenSession open;
-  open.set_fps(100);
+  v1::OpenSession open;  // unpaced: flow control never drops, so any gap would be a bug
   old_stream->Write(open_request(open));
   v1::StreamResponse msg;
   ASSERT_TRUE(old_stream->Read(&msg));
@@ -115,7 +114,6 @@ TEST(Models, HotSwapWhileStreamsRun) {
   ASSERT_TRUE(models->Activate(&actx, req, &resp).ok());
 
   open.set_max_frames(5);
-  open.set_fps(0);
   const StreamResult fresh = run_stream(t.channel(), open);
   ASSERT_TRUE(fresh.status.ok());
   EXPECT_EQ(fresh.header.model_version(), "v2");
