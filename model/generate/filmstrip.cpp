@@ -57,13 +57,14 @@ void write_filmstrip(const std::string& path, const std::vector<FilmstripRow>& r
   if (every < 1 || per_line < 1) throw InvalidArgument("filmstrip: every and per_line must be >= 1");
   const size_t J = parents.size();
   if (names.size() != J || J == 0) throw InvalidArgument("filmstrip: joint names and parents differ");
-  int lines = 0;
+  int lines = 0, widest = 1;
   for (const auto& r : rows) {
+    widest = std::max(widest, std::min(per_line, (r.frames + every - 1) / every));
     if (r.positions.size() != static_cast<size_t>(r.frames) * J * 3)
       throw InvalidArgument("filmstrip: row '" + r.title + "' has the wrong number of positions");
     lines += std::max(1, ((r.frames + every - 1) / every + per_line - 1) / per_line);
   }
-  Image img(per_line * kCellW + 2 * kMargin, lines * kCellH + 2 * kMargin);
+  Image img(widest * kCellW + 2 * kMargin, lines * kCellH + 2 * kMargin);
   const unsigned char colour[3][3] = {{40, 90, 220}, {30, 30, 30}, {220, 50, 40}};
   const unsigned char ground[3] = {150, 150, 150};
   int line = 0;

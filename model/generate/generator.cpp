@@ -1,6 +1,7 @@
 // The torch implementation of the Generator interface: one batched forward pass per step.
 #include "model/generate/generator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -129,6 +130,7 @@ class TorchGenerator : public Generator {
       SessionState& s = *states[b];
       s.previous.swap(s.current);
       s.current.assign(n + b * D, n + (b + 1) * D);
+      clamp_to_limits(s.current);
       if (H > 0) s.recurrent.assign(h.data_ptr<float>() + b * H, h.data_ptr<float>() + (b + 1) * H);
       // Integrate heading and planar position as from_features does (DESIGN.md, Data).
       const std::vector<float> raw = denormalized(s.current);
@@ -152,6 +154,17 @@ class TorchGenerator : public Generator {
   }
 
  private:
+  // Joint limits: every channel stays within the training range widened by kLimitMargin. Without
+  // this, small drifts of near-constant channels (finger joints) grow without bound in long
+  // rollouts (docs/MODEL.md, "Measured").
+  void clamp_to_limits(std::vector<float>& features) const {
+    if (spec_.limit_min.empty()) return;
+    for (size_t d = 0; d < features.size(); ++d) {
+      const float lo = spec_.limit_min[d], hi = spec_.limit_max[d], margin = kLimitMargin * (hi - lo);
+      features[d] = std::clamp(features[d], lo - margin, hi + margin);
+    }
+  }
+
   std::vector<float> denormalized(const std::vector<float>& features) const {
     std::vector<float> raw(features);
     spec_.normalizer.denormalize(raw);

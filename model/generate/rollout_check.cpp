@@ -79,6 +79,12 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     }
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
+  // The real range is that of all real frames the checkpoint describes: the test seeds and,
+  // when recorded, the training split (manifest "limits").
+  for (size_t d = 0; d < spec.limit_min.size(); ++d) {
+    lo[d] = std::min(lo[d], spec.limit_min[d]);
+    hi[d] = std::max(hi[d], spec.limit_max[d]);
+  }
 
   std::vector<SessionState> states;
   for (const SeedClip& s : spec.seeds) {

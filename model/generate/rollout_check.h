@@ -1,7 +1,8 @@
 #pragma once
 // Long rollouts from every test seed, judged against the real test motion (the shipped model's
 // bar, models/README.md): no freezing (mean joint speed over the last frames at least half the
-// real mean) and no explosion (every feature channel inside the real range widened by 50%).
+// real mean) and no explosion (every feature channel inside the real range, train and test,
+// widened by 50%).
 #include <string>
 #include <vector>
 

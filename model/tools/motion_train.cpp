@@ -55,7 +55,9 @@ int main(int argc, char** argv) {
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, free_bits, weight_decay,
       input_noise, clip_grad, fps;
-  std::optional<bool> mirror;
+  std::optional<bool> mirror, residual, previous_pose;
+  std::optional<std::string> style_stats;
+  std::optional<int> latent;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
   app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory");
@@ -81,6 +83,10 @@ int main(int argc, char** argv) {
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
   app.add_option("--clip-grad", clip_grad, "gradient-norm clip (0: off)");
   app.add_option("--mirror", mirror, "add mirrored training clips (true/false)");
+  app.add_option("--residual", residual, "x_hat = x_t + decoder output (true/false)");
+  app.add_option("--previous-pose", previous_pose, "encoder also reads x_t - x_t-1 (true/false)");
+  app.add_option("--style-stats", style_stats, "style statistics: joint | pose");
+  app.add_option("--latent", latent, "latent size");
   app.add_option("--val-every", val_every, "steps between test-split validations");
   app.add_option("--checkpoint-every", checkpoint_every, "steps between checkpoints");
   app.add_option("--log-every", log_every, "steps between progress reports");
@@ -104,6 +110,10 @@ int main(int argc, char** argv) {
       if (fps) c.data.fps = *fps;
       if (mirror) c.data.mirror = *mirror;
       if (variant) c.model.variant = *variant;
+      if (residual) c.model.residual = *residual;
+      if (previous_pose) c.model.previous_pose = *previous_pose;
+      if (style_stats) c.model.style_stats = *style_stats;
+      if (latent) c.model.latent = *latent;
       if (steps) c.steps = *steps;
       if (threads) c.threads = *threads;
       if (seed) c.seed = *seed;

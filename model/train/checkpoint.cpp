@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <limits>
 #include <set>
 
 #include <fmt/format.h>
@@ -91,7 +92,18 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
                      {"features", rounded}});
   }
   std::vector<int> constant(dataset.normalizer.constant.begin(), dataset.normalizer.constant.end());
+  const size_t D = layout.names.size();
+  std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
+  for (const FeatureClip& clip : dataset.train) {
+    std::vector<float> v(clip.values);
+    dataset.normalizer.normalize(v);
+    for (size_t i = 0; i < v.size(); ++i) {
+      lo[i % D] = std::min(lo[i % D], v[i]);
+      hi[i % D] = std::max(hi[i % D], v[i]);
+    }
+  }
   return {
+      {"limits", {{"min", lo}, {"max", hi}}},
       {"format", kManifestFormat},
       {"variant", config.model.variant},
       {"config", config},
@@ -201,6 +213,14 @@ ModelSpec read_model_spec(const std::string& dir) {
     spec.seeds.push_back(std::move(seed));
   }
   if (spec.seeds.empty()) throw ParseError(path + ": no seed poses");
+  if (m.contains("limits")) {
+    const auto limits = m.at("limits");
+    spec.limit_min = field<std::vector<float>>(limits, "min", path + ": limits");
+    spec.limit_max = field<std::vector<float>>(limits, "max", path + ": limits");
+    if (spec.limit_min.size() != D || spec.limit_max.size() != D)
+      throw ParseError(fmt::format("{}: limits have {} / {} values for {} features", path,
+                                   spec.limit_min.size(), spec.limit_max.size(), D));
+  }
   const auto style = field<std::string>(m, "default_style", path);
   if (style != "ones" && style != "current")
     throw ParseError(path + ": default_style '" + style + "' is not ones or current");

@@ -16,6 +16,7 @@
 namespace motion {
 
 inline constexpr int kManifestFormat = 1;
+inline constexpr float kLimitMargin = 0.1f;
 
 // A test-split clip stored in the manifest as a generation seed (raw features at the model fps).
 struct SeedClip {
@@ -30,6 +31,9 @@ struct ModelSpec {
   FeatureLayout layout;          // rebuilt from the stored skeleton, checked against the names
   Normalizer normalizer;
   std::vector<SeedClip> seeds;
+  // Per-channel range of the normalised training frames (empty in manifests without "limits"):
+  // the generator keeps every channel within it, widened by kLimitMargin of the range.
+  std::vector<float> limit_min, limit_max;
   nlohmann::json manifest;       // the whole file (metrics, split, git commit, ...)
 };
 

@@ -247,6 +247,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir) {
 const TrainConfig& Trainer::config() const { return impl_->config; }
 int Trainer::step() const { return impl_->step; }
 void Trainer::set_total_steps(int steps) { impl_->config.steps = steps; }
+nlohmann::json Trainer::train_step() { return impl_->train_step(); }
 nlohmann::json Trainer::validate() { return impl_->validate(); }
 void Trainer::save(const std::string& dir) { impl_->save(dir); }
 

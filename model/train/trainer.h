@@ -29,6 +29,8 @@ class Trainer {
   // and at the end.
   void run(const std::string& out_dir, const ProgressFn& progress);
   void set_total_steps(int steps);
+  // One optimisation step of both networks (no validation, no checkpoint); returns its losses.
+  nlohmann::json train_step();
   // Test-split temporal loss with the inference style input: sampled z ("val_t"), z = mu
   // ("val_t_mean"), and the copy-the-current-pose baseline ("copy_t").
   nlohmann::json validate();
