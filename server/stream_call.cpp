@@ -333,7 +333,7 @@ void StreamCall::cancel_if_idle(Clock::time_point now, Clock::duration timeout) 
     if (finishing_) return;
     if (end_reason_.empty()) end_reason_ = "idle";
   }
-  spdlog::warn("session {} idle for {:.0f} s: cancelling", id_,
+  spdlog::warn("session {} idle for {:.1f} s: cancelling", id_,
                std::chrono::duration<double>(timeout).count());
   ctx_->TryCancel();
 }

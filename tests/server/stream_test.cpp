@@ -122,8 +122,9 @@ TEST(Stream, PacedFramesAreDueAtTheirFps) {
   for (size_t i = 0; i < r.frames.size(); ++i) {
     ASSERT_TRUE(r.frames[i].has_due_time());
     EXPECT_GE(seconds(r.frames[i].sent_time()), seconds(r.frames[i].due_time()) - 1e-4);
-    if (i > 0)
+    if (i > 0) {
       EXPECT_NEAR(seconds(r.frames[i].due_time()) - seconds(r.frames[i - 1].due_time()), 1.0 / 60, 1e-3);
+    }
   }
   EXPECT_EQ(r.header.fps(), 60);
 }
@@ -200,6 +201,31 @@ TEST(Stream, DisconnectFreesTheSessionAtOnce) {
   EXPECT_EQ(t.server().registry().get("v1")->sessions.load(), 0);
   EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }, 1));
   stream->Finish();
+}
+
+}  // namespace
+}  // namespace motion::test
+
+namespace motion::test {
+namespace {
+
+TEST(Stream, IdleSessionIsEndedAfterTheTimeout) {
+  TestServer t([](server::ServerConfig& c) { c.idle_timeout_seconds = 0.5; });
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  auto stream = stub->Stream(&ctx);
+  v1::OpenSession open;
+  open.set_fps(30);
+  ASSERT_TRUE(stream->Write(open_request(open)));
+  v1::StreamResponse msg;
+  ASSERT_TRUE(stream->Read(&msg));
+  v1::StreamRequest pause;
+  pause.mutable_pause();
+  ASSERT_TRUE(stream->Write(pause));  // nothing moves in either direction from now on
+  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }, 5));
+  while (stream->Read(&msg)) {
+  }
+  EXPECT_FALSE(stream->Finish().ok());
 }
 
 }  // namespace
