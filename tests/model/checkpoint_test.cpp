@@ -1,0 +1,219 @@
+// Checkpoints: save -> load gives identical outputs; malformed checkpoints give clear errors;
+// the generator validates seeds and keeps sessions independent of their batch.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "model/data/error.h"
+#include "model/generate/generator.h"
+#include "model/net/motion_vae.h"
+#include "model/train/checkpoint.h"
+#include "model/train/trainer.h"
+#include "tiny_config.h"
+
+namespace motion {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One tiny trained checkpoint per skeleton, shared by the tests (built once).
+class CheckpointTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::path(::testing::TempDir()) / "model_checkpoint_test";
+    fs::remove_all(root_);
+    for (const char* release : {"mb", "daz"}) {
+      TrainConfig c = testing::tiny_config(release);
+      Trainer(c, Dataset::load(c.data)).run((root_ / release).string(), nullptr);
+    }
+  }
+  static fs::path copy_of(const std::string& release, const std::string& name) {
+    const fs::path dir = root_ / name;
+    fs::remove_all(dir);
+    fs::copy(root_ / release, dir);
+    return dir;
+  }
+  static nlohmann::json manifest(const fs::path& dir) {
+    std::ifstream in(dir / "manifest.json");
+    return nlohmann::json::parse(in);
+  }
+  static void write_manifest(const fs::path& dir, const nlohmann::json& m) {
+    std::ofstream(dir / "manifest.json") << m.dump();
+  }
+  // The error message of loading `dir`, which must throw E.
+  template <class E>
+  static std::string load_error(const fs::path& dir) {
+    try {
+      load_generator(dir.string(), 1);
+    } catch (const E& e) {
+      return e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "unexpected exception type: " << e.what();
+      return "";
+    }
+    ADD_FAILURE() << "loading " << dir << " did not throw";
+    return "";
+  }
+  static fs::path root_;
+};
+fs::path CheckpointTest::root_;
+
+std::vector<std::vector<float>> run(const Generator& g, int frames, OutputFormat format) {
+  std::vector<SessionState> states;
+  for (int i = 0; i < 4; ++i) {
+    Seed s;
+    states.push_back(g.start(s, 7 + i, 1.0f, StyleMode::kCurrent, format));
+  }
+  std::vector<SessionState*> batch;
+  for (auto& s : states) batch.push_back(&s);
+  std::vector<std::vector<float>> out;
+  for (int f = 0; f < frames; ++f) g.step(batch, out);
+  return out;
+}
+
+TEST_F(CheckpointTest, SaveLoadGivesIdenticalOutputs) {
+  // Module level: parameters written and read back give the same forward pass.
+  ModelSpec spec = read_model_spec((root_ / "mb").string());
+  const PoseShape shape = PoseShape::make(spec.layout.joint_of, spec.normalizer.constant);
+  MotionVae a(spec.train.model, shape), b(spec.train.model, shape);
+  torch::serialize::OutputArchive archive;
+  add_module(archive, *a, "vae");
+  const std::string path = (root_ / "module.pt").string();
+  archive.save_to(path);
+  load_module(path, *b, "vae");
+  auto x = torch::randn({3, shape.dim});
+  auto eps = torch::randn({3, spec.train.model.latent});
+  EXPECT_TRUE(torch::equal(a->forward(x, x, x, eps).next, b->forward(x, x, x, eps).next));
+  // Checkpoint level: re-saving a loaded checkpoint changes nothing a generator sees.
+  auto trainer = Trainer::resume((root_ / "mb").string());
+  const fs::path again = root_ / "mb_resaved";
+  trainer->save(again.string());
+  EXPECT_EQ(run(*load_generator((root_ / "mb").string(), 1), 5, OutputFormat::kFeatures),
+            run(*load_generator(again.string(), 1), 5, OutputFormat::kFeatures));
+}
+
+TEST_F(CheckpointTest, MissingFilesAreNamed) {
+  EXPECT_NE(load_error<NotFound>(root_ / "no_such_model").find("does not exist"), std::string::npos);
+  const fs::path no_manifest = copy_of("mb", "no_manifest");
+  fs::remove(no_manifest / "manifest.json");
+  EXPECT_NE(load_error<NotFound>(no_manifest).find("manifest.json"), std::string::npos);
+  const fs::path no_weights = copy_of("mb", "no_weights");
+  fs::remove(no_weights / "weights.pt");
+  EXPECT_NE(load_error<NotFound>(no_weights).find("weights.pt"), std::string::npos);
+}
+
+TEST_F(CheckpointTest, TruncatedWeightsAreAParseError) {
+  const fs::path dir = copy_of("mb", "truncated");
+  fs::resize_file(dir / "weights.pt", fs::file_size(dir / "weights.pt") / 2);
+  const std::string message = load_error<ParseError>(dir);
+  EXPECT_NE(message.find("weights.pt"), std::string::npos) << message;
+}
+
+TEST_F(CheckpointTest, WrongShapesNameTheTensor) {
+  const fs::path dir = copy_of("mb", "wrong_shapes");
+  nlohmann::json m = manifest(dir);
+  m["config"]["model"]["decoder_channels"] = {6, 6, 6, 6, 6, 6, 6};
+  write_manifest(dir, m);
+  const std::string message = load_error<ParseError>(dir);
+  EXPECT_NE(message.find("decoder.project.weight"), std::string::npos) << message;
+  EXPECT_NE(message.find("shape"), std::string::npos) << message;
+}
+
+TEST_F(CheckpointTest, ManifestOfAnotherSkeletonIsRejected) {
+  const fs::path dir = copy_of("mb", "other_skeleton");
+  nlohmann::json m = manifest(dir);
+  const nlohmann::json daz = manifest(root_ / "daz");
+  m["skeleton"] = daz["skeleton"];
+  m["channels"] = daz["channels"];
+  write_manifest(dir, m);
+  const std::string message = load_error<ParseError>(dir);
+  EXPECT_NE(message.find("features.names"), std::string::npos) << message;
+  // Swapping the whole manifest leaves the weights of the mb skeleton: their shapes disagree.
+  const fs::path swapped = copy_of("mb", "swapped_manifest");
+  fs::copy_file(root_ / "daz" / "manifest.json", swapped / "manifest.json",
+                fs::copy_options::overwrite_existing);
+  EXPECT_NE(load_error<ParseError>(swapped).find("shape"), std::string::npos);
+}
+
+TEST_F(CheckpointTest, MalformedManifestFieldsAreNamed) {
+  const fs::path dir = copy_of("mb", "bad_manifest");
+  nlohmann::json m = manifest(dir);
+  m.erase("normalizer");
+  write_manifest(dir, m);
+  EXPECT_NE(load_error<ParseError>(dir).find("normalizer"), std::string::npos);
+  std::ofstream(dir / "manifest.json") << "{\"format\": 1, ";
+  EXPECT_NE(load_error<ParseError>(dir).find("not valid JSON"), std::string::npos);
+  m = manifest(root_ / "mb");
+  m["normalizer"]["std"][3] = 0;
+  write_manifest(dir, m);
+  EXPECT_NE(load_error<ParseError>(dir).find("channel 3"), std::string::npos);
+  m = manifest(root_ / "mb");
+  m["config"]["model"]["variant"] = "transformer";
+  write_manifest(dir, m);
+  EXPECT_NE(load_error<ParseError>(dir).find("transformer"), std::string::npos);
+}
+
+TEST_F(CheckpointTest, SeedsAreValidated) {
+  auto g = load_generator((root_ / "mb").string(), 1);
+  const ModelInfo& info = g->info();
+  Seed s;
+  s.kind = Seed::Kind::kDataset;
+  s.trial = "99_99";
+  EXPECT_THROW(g->start(s, 1, 1, StyleMode::kOnes, OutputFormat::kFeatures), NotFound);
+  s.trial = info.seed_trials.at(0);
+  s.frame = info.seed_trial_frames.at(0);
+  EXPECT_THROW(g->start(s, 1, 1, StyleMode::kOnes, OutputFormat::kFeatures), NotFound);
+  s.frame = 0;
+  EXPECT_THROW(g->start(s, 1, -1, StyleMode::kOnes, OutputFormat::kFeatures), InvalidArgument);
+  EXPECT_THROW(g->start(s, 1, NAN, StyleMode::kOnes, OutputFormat::kFeatures), InvalidArgument);
+  Seed pose;
+  pose.kind = Seed::Kind::kPose;
+  pose.pose.assign(info.channel_names.size() - 1, 0.0);
+  EXPECT_THROW(g->start(pose, 1, 1, StyleMode::kOnes, OutputFormat::kChannels), InvalidArgument);
+  pose.pose.assign(info.channel_names.size(), 0.0);
+  pose.pose[5] = INFINITY;
+  EXPECT_THROW(g->start(pose, 1, 1, StyleMode::kOnes, OutputFormat::kChannels), InvalidArgument);
+}
+
+TEST_F(CheckpointTest, PoseSeedContinuesFromTheGivenPose) {
+  auto g = load_generator((root_ / "mb").string(), 1);
+  Seed s;
+  s.kind = Seed::Kind::kDataset;
+  s.trial = g->info().seed_trials.at(0);
+  s.frame = 5;
+  SessionState state = g->start(s, 3, 1, StyleMode::kCurrent, OutputFormat::kChannels);
+  std::vector<std::vector<float>> out;
+  std::vector<SessionState*> batch = {&state};
+  for (int i = 0; i < 3; ++i) g->step(batch, out);
+  const std::vector<float> last = out[0];
+  Seed pose;
+  pose.kind = Seed::Kind::kPose;
+  pose.pose.assign(last.begin(), last.end());
+  const SessionState from_pose = g->start(pose, 3, 1, StyleMode::kCurrent, OutputFormat::kChannels);
+  const std::vector<float> again = g->output(from_pose);
+  ASSERT_EQ(again.size(), last.size());
+  // The root position channels agree (angles may come back as an equivalent Euler triple).
+  for (size_t i = 0; i < 3; ++i) EXPECT_NEAR(again[i], last[i], 1e-3) << i;
+  // Joint positions (which do not care about Euler ambiguity) agree.
+  SessionState a = state, b = from_pose;
+  a.format = b.format = OutputFormat::kPositions;
+  const auto pa = g->output(a), pb = g->output(b);
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], 1e-3) << i;
+}
+
+TEST_F(CheckpointTest, BatchDoesNotChangeASession) {
+  auto g = load_generator((root_ / "mb").string(), 1);
+  const auto together = run(*g, 4, OutputFormat::kFeatures);
+  Seed s;
+  SessionState alone = g->start(s, 7 + 2, 1.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  std::vector<SessionState*> batch = {&alone};
+  std::vector<std::vector<float>> out;
+  for (int f = 0; f < 4; ++f) g->step(batch, out);
+  for (size_t i = 0; i < out[0].size(); ++i) EXPECT_NEAR(out[0][i], together[2][i], 1e-4);
+}
+
+}  // namespace
+}  // namespace motion

@@ -1,0 +1,200 @@
+// Tensor shapes of every block (default and non-default configs) and equation 7 by hand.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "model/net/motion_vae.h"
+
+namespace motion {
+namespace {
+
+// The mb layout: root with 7 features, 30 joints with 3 rotations; a few constant channels.
+PoseShape mb_shape() {
+  std::vector<int> joint_of(7, 0);
+  for (int j = 1; j <= 30; ++j) joint_of.insert(joint_of.end(), 3, j);
+  std::vector<bool> constant(joint_of.size(), false);
+  constant[7] = constant[8] = constant[9] = true;
+  return PoseShape::make(joint_of, constant);
+}
+
+// The daz layout: 43 joints.
+PoseShape daz_shape() {
+  std::vector<int> joint_of(7, 0);
+  for (int j = 1; j <= 42; ++j) joint_of.insert(joint_of.end(), 3, j);
+  return PoseShape::make(joint_of, std::vector<bool>(joint_of.size(), false));
+}
+
+TEST(PoseShape, PacksJointsIntoPositions) {
+  const PoseShape s = mb_shape();
+  EXPECT_EQ(s.dim, 97);
+  EXPECT_EQ(s.width, 3);
+  EXPECT_EQ(s.joints, 31);
+  EXPECT_EQ(s.positions, 33);  // the root's 7 features take 3 positions
+  PosePacker packer(s);
+  auto x = torch::arange(97, torch::kFloat).unsqueeze(0);
+  auto packed = packer.pack(x);
+  ASSERT_EQ(packed.sizes(), (std::vector<int64_t>{1, 3, 33}));
+  EXPECT_EQ(packed[0][0][2].item<float>(), 6);  // root feature 6 at position 2, channel 0
+  EXPECT_EQ(packed[0][1][2].item<float>(), 0);  // padding
+  EXPECT_EQ(packed[0][2][3].item<float>(), 9);  // joint 1's third feature
+  EXPECT_TRUE(torch::equal(packer.unpack(packed), x));
+}
+
+TEST(PoseShape, JointStatisticsAreEquations3And4) {
+  PosePacker packer(mb_shape());
+  auto x = torch::randn({2, 97});
+  auto [mu, sigma] = packer.stats(x, false);
+  ASSERT_EQ(mu.sizes(), (std::vector<int64_t>{2, 31}));
+  auto joint5 = x.narrow(1, 7 + 4 * 3, 3);
+  EXPECT_NEAR(mu[1][5].item<float>(), joint5[1].mean().item<float>(), 1e-5);
+  EXPECT_NEAR(sigma[1][5].item<float>(), joint5[1].std(false).item<float>(), 1e-4);
+  // The paper's inference input: ones give mu = 1, sigma = 0.
+  auto [mu1, sigma1] = packer.stats(torch::ones({1, 97}), false);
+  EXPECT_NEAR(mu1.min().item<float>(), 1, 1e-6);
+  EXPECT_NEAR(sigma1.max().item<float>(), 0, 1e-5);
+}
+
+void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<int>& enc_lengths,
+                   const std::vector<int>& dec_lengths) {
+  MotionVae vae(c, s);
+  const int B = 5;
+  auto x = torch::randn({B, s.dim});
+  // Encoder block by block.
+  auto h = vae->packer.pack(x);
+  if (c.previous_pose) h = torch::cat({h, h}, 1);
+  for (int i = 0; i < 5; ++i) {
+    h = vae->encoder->down[i](h);
+    ASSERT_EQ(h.sizes(), (std::vector<int64_t>{B, c.encoder_channels[i], enc_lengths[i]})) << "down " << i;
+    h = vae->encoder->features[i](h);
+    ASSERT_EQ(h.sizes(), (std::vector<int64_t>{B, c.encoder_channels[i], enc_lengths[i]})) << "features " << i;
+  }
+  EXPECT_EQ(vae->encoder->lengths, enc_lengths);
+  EXPECT_EQ(vae->decoder->lengths, dec_lengths);
+  // Decoder block by block.
+  auto [smu, ssigma] = vae->packer.stats(x, c.style_stats == "pose");
+  auto d = torch::randn({B, c.decoder_channels[0], c.decoder_length});
+  for (int i = 0; i < 7; ++i) {
+    d = vae->decoder->adaptive[i](d, smu, ssigma);
+    ASSERT_EQ(d.sizes(), (std::vector<int64_t>{B, c.decoder_channels[i], dec_lengths[i]})) << "adaptive " << i;
+    if (i < 6) {
+      d = vae->decoder->up[i](d);
+      ASSERT_EQ(d.sizes(), (std::vector<int64_t>{B, c.decoder_channels[i + 1], dec_lengths[i + 1]})) << "up " << i;
+    }
+  }
+  auto out = vae->forward(x, x, x, torch::zeros({B, c.latent}));
+  EXPECT_EQ(out.next.sizes(), (std::vector<int64_t>{B, s.dim}));
+  EXPECT_EQ(out.mu.sizes(), (std::vector<int64_t>{B, c.latent}));
+  EXPECT_EQ(out.logvar.sizes(), (std::vector<int64_t>{B, c.latent}));
+  if (c.recurrent()) {
+    EXPECT_EQ(out.hidden.sizes(), (std::vector<int64_t>{B, vae->state_size()}));
+  } else {
+    EXPECT_FALSE(out.hidden.defined());
+  }
+  // Constant channels are not modelled: the output keeps them at zero.
+  for (int dd = 0; dd < s.dim; ++dd)
+    if (!s.modelled[dd]) {
+      EXPECT_EQ(out.next.select(1, dd).abs().max().item<float>(), 0);
+    }
+  Discriminator disc(c, s.dim);
+  auto p = disc(out.next);
+  EXPECT_EQ(p.sizes(), (std::vector<int64_t>{B, 1}));
+  EXPECT_TRUE((p > 0).all().item<bool>() && (p < 1).all().item<bool>());
+}
+
+TEST(MotionVae, DefaultConfigShapes) {
+  expect_shapes(ModelConfig{}, mb_shape(), {17, 9, 5, 3, 2}, {3, 3, 3, 5, 9, 17, 33});
+}
+
+TEST(MotionVae, NonDefaultConfigShapes) {
+  ModelConfig c;
+  c.latent = 7;
+  c.encoder_channels = {4, 6, 8, 10, 12};
+  c.decoder_channels = {12, 10, 8, 8, 6, 6, 5};
+  c.decoder_length = 2;
+  c.previous_pose = false;
+  c.residual = false;
+  c.style_stats = "pose";
+  // daz: 7 + 42 * 3 features -> 45 positions; 2 -> 3 -> 5 -> 9 -> 17 -> 33 -> 65, cropped to 45.
+  expect_shapes(c, daz_shape(), {23, 12, 6, 3, 2}, {2, 3, 5, 9, 17, 33, 65});
+}
+
+TEST(MotionVae, RecurrentVariantShapes) {
+  for (const char* v : {"gru", "lstm", "none"}) {
+    ModelConfig c;
+    c.variant = v;
+    c.recurrent_hidden = 16;
+    expect_shapes(c, mb_shape(), {17, 9, 5, 3, 2}, {3, 3, 3, 5, 9, 17, 33});
+  }
+}
+
+TEST(AdaptiveBlock, MatchesHandComputedEquation7) {
+  AdaptiveBlock block(2, 2, true);
+  torch::NoGradGuard no_grad;
+  // gamma, beta; A_mu, b_mu; A_sigma, b_sigma chosen by hand.
+  block->gamma.copy_(torch::tensor({2.0f, 0.5f}));
+  block->beta.copy_(torch::tensor({0.0f, 1.0f}));
+  block->to_mu->weight.copy_(torch::tensor({{1.0f, 0.0f}, {0.0f, 2.0f}}));
+  block->to_mu->bias.copy_(torch::tensor({0.5f, -1.0f}));
+  block->to_sigma->weight.copy_(torch::tensor({{3.0f, 0.0f}, {1.0f, 1.0f}}));
+  block->to_sigma->bias.copy_(torch::tensor({0.0f, 0.25f}));
+  auto z = torch::tensor({{{1.0f, 2.0f, 3.0f}, {4.0f, 4.0f, 10.0f}}});  // (1, 2, 3)
+  auto mu_s = torch::tensor({{0.2f, 0.4f}});
+  auto sigma_s = torch::tensor({{0.1f, 0.3f}});
+  auto out = block->adain(z, mu_s, sigma_s);
+  // Channel 0: mean 2, population std sqrt(2/3); mu_hat = 0.2 + 0.5 = 0.7; sigma_hat = 0.3.
+  // Channel 1: mean 6, std sqrt(8); mu_hat = 0.8 - 1 = -0.2; sigma_hat = 0.1 + 0.3 + 0.25 = 0.65.
+  const double eps = AdaptiveBlockImpl::kEps;
+  const double s0 = std::sqrt(2.0 / 3.0), s1 = std::sqrt(8.0);
+  const double z0[3] = {1, 2, 3}, z1[3] = {4, 4, 10};
+  for (int l = 0; l < 3; ++l) {
+    const double e0 = 0.3 * ((z0[l] - 2) / (s0 + eps) * 2.0 + 0.0) + 0.7;
+    const double e1 = 0.65 * ((z1[l] - 6) / (s1 + eps) * 0.5 + 1.0) - 0.2;
+    EXPECT_NEAR(out[0][0][l].item<double>(), e0, 1e-5) << l;
+    EXPECT_NEAR(out[0][1][l].item<double>(), e1, 1e-5) << l;
+  }
+}
+
+TEST(AdaptiveBlock, UnstyledSkipsScaleAndShift) {
+  AdaptiveBlock block(1, 2, false);
+  auto z = torch::tensor({{{1.0f, 3.0f}}});
+  auto out = block->adain(z, torch::Tensor(), torch::Tensor());
+  EXPECT_NEAR(out[0][0][0].item<float>(), -1, 1e-4);  // gamma 1, beta 0: plain instance norm
+  EXPECT_NEAR(out[0][0][1].item<float>(), 1, 1e-4);
+}
+
+TEST(MotionVae, StyleInputChangesOnlyAdainOutput) {
+  ModelConfig c;
+  const PoseShape s = mb_shape();
+  torch::NoGradGuard no_grad;
+  auto x = torch::randn({3, s.dim}), other = torch::randn({3, s.dim}), eps = torch::zeros({3, c.latent});
+  MotionVae adain(c, s);
+  EXPECT_FALSE(torch::allclose(adain->forward(x, x, x, eps).next, adain->forward(x, x, other, eps).next));
+  c.variant = "none";
+  MotionVae none(c, s);
+  EXPECT_TRUE(torch::equal(none->forward(x, x, x, eps).next, none->forward(x, x, other, eps).next));
+}
+
+TEST(ModelConfig, RejectsBadValuesByName) {
+  ModelConfig c;
+  c.variant = "transformer";
+  EXPECT_THROW(
+      {
+        try {
+          c.validate();
+        } catch (const std::exception& e) {
+          EXPECT_NE(std::string(e.what()).find("transformer"), std::string::npos);
+          throw;
+        }
+      },
+      std::exception);
+  c = ModelConfig{};
+  c.decoder_channels = {8, 8};
+  EXPECT_THROW(c.validate(), std::exception);
+  c = ModelConfig{};
+  c.decoder_length = 1;
+  EXPECT_THROW(c.validate(), std::exception);
+}
+
+}  // namespace
+}  // namespace motion

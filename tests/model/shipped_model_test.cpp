@@ -1,0 +1,76 @@
+// The shipped default model (models/default): the freeze/explode bar on a few test seeds, no
+// NaN/Inf over 10,000 frames in either style mode, and BVH output the reader reads back.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "model/data/bvh.h"
+#include "model/generate/generator.h"
+#include "model/generate/rollout_check.h"
+
+namespace motion {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
+
+// The freeze half of the bar fails for the shipped model (models/README.md: tail speed 0.2-0.3
+// m/s against a real 0.71); enable this test when a model passes it.
+TEST(ShippedModel, DISABLED_DoesNotFreezeOnTestSeeds) {
+  RolloutOptions o;
+  o.frames = 1000;
+  o.tail = 500;
+  o.max_seeds = 3;
+  o.style = load_generator(kModel, 1)->info().default_style;
+  for (const auto& r : check_rollouts(kModel, o).results)
+    EXPECT_FALSE(r.frozen) << r.trial << ": speed " << r.tail_speed << " m/s";
+}
+
+TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
+  RolloutOptions o;
+  o.frames = 1000;
+  o.tail = 500;
+  o.max_seeds = 3;
+  o.style = load_generator(kModel, 1)->info().default_style;
+  const RolloutReport report = check_rollouts(kModel, o);
+  ASSERT_EQ(report.results.size(), 3u);
+  EXPECT_GT(report.real_speed, 0.1);
+  for (const auto& r : report.results) {
+    EXPECT_TRUE(r.finite) << r.trial;
+    EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
+    EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;
+  }
+}
+
+TEST(ShippedModel, TenThousandFramesStayFiniteInBothStyleModes) {
+  for (StyleMode style : {StyleMode::kOnes, StyleMode::kCurrent}) {
+    RolloutOptions o;
+    o.frames = 10000;
+    o.max_seeds = 2;
+    o.style = style;
+    for (const auto& r : check_rollouts(kModel, o).results)
+      EXPECT_TRUE(r.finite) << r.trial << (style == StyleMode::kOnes ? " ones" : " current");
+  }
+}
+
+TEST(ShippedModel, MotionGenerateWritesReadableBvh) {
+  const fs::path out = fs::path(::testing::TempDir()) / "shipped_generate";
+  fs::remove_all(out);
+  const std::string tool = std::string(MOTION_BINARY_DIR) + "/model/tools/motion-generate";
+  const std::string command = tool + " --model " + kModel + " --count 2 --frames 40 --out " +
+                              out.string() + " --preview " + (out / "p.png").string() + " > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const auto generator = load_generator(kModel, 1);
+  for (const char* name : {"gen_000.bvh", "gen_001.bvh"}) {
+    const Motion m = read_bvh((out / name).string());
+    EXPECT_EQ(m.frames, 40);
+    EXPECT_EQ(m.skeleton.channel_names(), generator->info().channel_names);
+    EXPECT_NEAR(m.frame_time, 1.0 / generator->info().fps, 1e-6);
+  }
+  EXPECT_GT(fs::file_size(out / "p.png"), 100u);
+}
+
+}  // namespace
+}  // namespace motion

@@ -1,0 +1,124 @@
+// Tiny training runs on real data: the temporal loss falls for every variant and for the daz
+// skeleton; same seed + one thread is bit-identical; resume equals an uninterrupted run.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "model/generate/generator.h"
+#include "model/train/trainer.h"
+#include "tiny_config.h"
+
+namespace motion {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / ("model_training_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+// Mean training L_t of the first and the last progress window.
+std::pair<double, double> first_and_last_loss(TrainConfig c, const fs::path& out) {
+  Trainer trainer(c, Dataset::load(c.data));
+  std::vector<double> losses;
+  trainer.run(out.string(), [&](const nlohmann::json& e) {
+    if (e.at("event") == "progress") losses.push_back(e.at("loss_t").get<double>());
+  });
+  EXPECT_GE(losses.size(), 2u);
+  return {losses.front(), losses.back()};
+}
+
+class VariantTraining : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(VariantTraining, CutsTemporalLoss) {
+  TrainConfig c = testing::tiny_config();
+  c.model.variant = GetParam();
+  c.model.residual = false;  // start far from the target so the cut is unambiguous
+  c.steps = 300;
+  c.log_every = 30;
+  auto [first, last] = first_and_last_loss(c, temp_dir(GetParam()));
+  // Without style input the decoder must rebuild the pose from the noisy z alone, which a tiny
+  // network learns slowly (docs/MODEL.md): a smaller but still clear cut is asserted.
+  EXPECT_LT(last, (c.model.variant == "adain" ? 0.5 : 0.9) * first) << "first " << first << " last " << last;
+}
+
+INSTANTIATE_TEST_SUITE_P(Variants, VariantTraining, ::testing::Values("adain", "none", "gru", "lstm"));
+
+TEST(Training, CutsTemporalLossOnDazSkeleton) {
+  TrainConfig c = testing::tiny_config("daz");
+  c.model.residual = false;
+  c.steps = 200;
+  c.log_every = 20;
+  auto [first, last] = first_and_last_loss(c, temp_dir("daz"));
+  EXPECT_LT(last, 0.5 * first) << "first " << first << " last " << last;
+}
+
+TEST(Training, RolloutAndStyleDropoutTrain) {
+  TrainConfig c = testing::tiny_config();
+  c.model.residual = false;
+  c.rollout = 3;
+  c.style_dropout = 0.5;
+  c.input_noise = 0.05;
+  c.kl_warmup = 50;
+  c.steps = 200;
+  c.log_every = 20;
+  auto [first, last] = first_and_last_loss(c, temp_dir("rollout"));
+  EXPECT_LT(last, 0.6 * first) << "first " << first << " last " << last;
+}
+
+// Next poses of a few fixed sessions: a fingerprint of the weights.
+std::vector<std::vector<float>> fingerprint(const fs::path& dir) {
+  auto g = load_generator(dir.string(), 1);
+  std::vector<SessionState> states;
+  for (int i = 0; i < 3; ++i) {
+    Seed s;
+    states.push_back(g->start(s, 100 + i, 1.0f, StyleMode::kCurrent, OutputFormat::kFeatures));
+  }
+  std::vector<SessionState*> batch;
+  for (auto& s : states) batch.push_back(&s);
+  std::vector<std::vector<float>> out;
+  for (int f = 0; f < 5; ++f) g->step(batch, out);
+  return out;
+}
+
+TEST(Training, SameSeedIsBitIdentical) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 30;
+  const Dataset data = Dataset::load(c.data);
+  Trainer a(c, data), b(c, data);
+  const fs::path dir_a = temp_dir("same_a"), dir_b = temp_dir("same_b");
+  a.run(dir_a.string(), nullptr);
+  b.run(dir_b.string(), nullptr);
+  EXPECT_EQ(a.validate(), b.validate());
+  EXPECT_EQ(fingerprint(dir_a), fingerprint(dir_b));
+  TrainConfig other = c;
+  other.seed = 2;
+  Trainer d(other, data);
+  d.run(temp_dir("same_c").string(), nullptr);
+  EXPECT_NE(a.validate(), d.validate());
+}
+
+TEST(Training, ResumeEqualsUninterruptedRun) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 40;
+  c.rollout = 2;
+  c.style_dropout = 0.5;
+  c.input_noise = 0.05;
+  const fs::path whole = temp_dir("whole"), part = temp_dir("part"), resumed = temp_dir("resumed");
+  const Dataset data = Dataset::load(c.data);
+  Trainer(c, data).run(whole.string(), nullptr);
+  TrainConfig half = c;
+  half.steps = 20;
+  Trainer(half, data).run(part.string(), nullptr);
+  auto trainer = Trainer::resume(part.string());
+  EXPECT_EQ(trainer->step(), 20);
+  trainer->set_total_steps(40);
+  trainer->run(resumed.string(), nullptr);
+  EXPECT_EQ(trainer->step(), 40);
+  EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
+}
+
+}  // namespace
+}  // namespace motion
