@@ -10,5 +10,6 @@ echo "motion-server: gRPC on 127.0.0.1:50051, metrics on http://127.0.0.1:9464/m
 echo "  try: $bin/client/motionctl --server 127.0.0.1:50051 stream --frames 300 --out walk.bvh"
 echo "       $bin/client/motionctl --server 127.0.0.1:50051 health"
 echo
-exec "$bin/server/motion-server" --listen 127.0.0.1:50051 --metrics 127.0.0.1:9464 \
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
+exec "$bin/server/motion-server" --listen 127.0.0.1:50051 --metrics 127.0.0.1:9464 --inference-threads 2 \
   --models-root models --default-model default "$@"
