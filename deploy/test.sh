@@ -4,5 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
-bash tests/fuzz/smoke.sh 10 build/fuzz
+bash tests/fuzz/smoke.sh 10
 ctest --preset release -j 2

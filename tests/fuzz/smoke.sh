@@ -5,7 +5,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 seconds="${1:-10}"
-build="${2:-$root/build/fuzz}"
+build="$(realpath -m "${2:-$root/build/fuzz}")"  # absolute: the fuzzers run from a scratch folder
 data="${MOTION_DATA_DIR:-$root/../shared/data}/cmu"
 [ -f "$data/index.tsv" ] || { echo "smoke.sh: no CMU data at $data" >&2; exit 1; }
 
