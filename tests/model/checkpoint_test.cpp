@@ -6,6 +6,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
@@ -23,13 +26,15 @@ namespace fs = std::filesystem;
 class CheckpointTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = fs::path(::testing::TempDir()) / "model_checkpoint_test";
+    // One folder per process: ctest runs each test of this suite as its own process, in parallel.
+    root_ = fs::path(::testing::TempDir()) / ("model_checkpoint_test_" + std::to_string(::getpid()));
     fs::remove_all(root_);
     for (const char* release : {"mb", "daz"}) {
       TrainConfig c = testing::tiny_config(release);
       Trainer(c, Dataset::load(c.data)).run((root_ / release).string(), nullptr);
     }
   }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
   static fs::path copy_of(const std::string& release, const std::string& name) {
     const fs::path dir = root_ / name;
     fs::remove_all(dir);
