@@ -22,7 +22,8 @@ constexpr float kMaxNoiseScale = 10;
 
 class TorchGenerator : public Generator {
  public:
-  TorchGenerator(ModelSpec spec, int threads) : spec_(std::move(spec)), threads_(threads) {
+  TorchGenerator(ModelSpec spec, int threads, bool joint_limits)
+      : spec_(std::move(spec)), threads_(threads), joint_limits_(joint_limits) {
     if (threads < 1 || threads > 256)
       throw InvalidArgument("generator threads " + std::to_string(threads) + " out of range [1, 256]");
     at::set_num_threads(threads_);
@@ -158,7 +159,7 @@ class TorchGenerator : public Generator {
   // this, small drifts of near-constant channels (finger joints) grow without bound in long
   // rollouts (docs/MODEL.md, "Measured").
   void clamp_to_limits(std::vector<float>& features) const {
-    if (spec_.limit_min.empty()) return;
+    if (!joint_limits_ || spec_.limit_min.empty()) return;
     for (size_t d = 0; d < features.size(); ++d) {
       const float lo = spec_.limit_min[d], hi = spec_.limit_max[d], margin = kLimitMargin * (hi - lo);
       features[d] = std::clamp(features[d], lo - margin, hi + margin);
@@ -237,6 +238,7 @@ class TorchGenerator : public Generator {
 
   ModelSpec spec_;
   int threads_;
+  bool joint_limits_;
   PoseShape shape_;
   mutable MotionVae vae_{nullptr};  // forward() is not const in libtorch; eval-mode forward mutates nothing
   ModelInfo info_;
@@ -244,8 +246,9 @@ class TorchGenerator : public Generator {
 
 }  // namespace
 
-std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads) {
-  return std::make_unique<TorchGenerator>(read_model_spec(model_dir), threads);
+std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads,
+                                          bool joint_limits) {
+  return std::make_unique<TorchGenerator>(read_model_spec(model_dir), threads, joint_limits);
 }
 
 }  // namespace motion

@@ -81,7 +81,10 @@ class Generator {
 };
 
 // Loads a checkpoint directory (manifest.json + weights), validating it; `threads` is the
-// intra-op thread count of this generator's forward passes. Throws NotFound / ParseError.
-std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads);
+// intra-op thread count of this generator's forward passes. `joint_limits` clamps every channel to
+// its training range widened by 10% after each step (off: to measure the raw model). Throws
+// NotFound / ParseError.
+std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads,
+                                          bool joint_limits = true);
 
 }  // namespace motion

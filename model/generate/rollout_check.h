@@ -18,6 +18,7 @@ struct RolloutOptions {
   uint64_t rng_seed = 1;
   int max_seeds = 0;             // 0: every seed trial of the model
   int seed_frame = 1;            // frame of each seed trial to start at
+  bool joint_limits = true;      // the generator's clamp to the training range (off: raw model)
 };
 
 struct RolloutResult {

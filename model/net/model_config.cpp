@@ -31,6 +31,10 @@ void ModelConfig::validate() const {
     if (c < 1 || c > 4096) fail(fmt::format("discriminator width {} out of range", c));
   if (style_stats != "joint" && style_stats != "pose")
     fail(fmt::format("style_stats '{}' is not joint or pose", style_stats));
+  if (discriminator_input != "pose" && discriminator_input != "motion")
+    fail(fmt::format("discriminator_input '{}' is not pose or motion", discriminator_input));
+  if (condition_size < 1 || condition_size > 4096)
+    fail(fmt::format("condition_size {} out of range [1, 4096]", condition_size));
 }
 
 void to_json(nlohmann::json& j, const ModelConfig& c) {
@@ -43,7 +47,10 @@ void to_json(nlohmann::json& j, const ModelConfig& c) {
        {"discriminator_hidden", c.discriminator_hidden},
        {"previous_pose", c.previous_pose},
        {"residual", c.residual},
-       {"style_stats", c.style_stats}};
+       {"style_stats", c.style_stats},
+       {"conditional", c.conditional},
+       {"condition_size", c.condition_size},
+       {"discriminator_input", c.discriminator_input}};
 }
 
 void from_json(const nlohmann::json& j, ModelConfig& c) {
@@ -60,6 +67,9 @@ void from_json(const nlohmann::json& j, ModelConfig& c) {
   get("previous_pose", c.previous_pose);
   get("residual", c.residual);
   get("style_stats", c.style_stats);
+  get("conditional", c.conditional);
+  get("condition_size", c.condition_size);
+  get("discriminator_input", c.discriminator_input);
 }
 
 }  // namespace motion

@@ -19,6 +19,14 @@ struct ModelConfig {
   bool previous_pose = true;         // encoder reads x_t and x_t - x_t-1 (session = two poses)
   bool residual = true;              // x_hat_t+1 = x_t + decoder output
   std::string style_stats = "joint";  // joint: per-joint mean/std (eq. 3-4); pose: one mean/std
+  // Conditional VAE (docs/MODEL.md): the encoder also reads x_t+1 - x_t in training, a second
+  // encoder turns x_t (and x_t - x_t-1) into a condition of `condition_size` the decoder reads
+  // beside z, and inference samples z from the prior N(0, I).
+  bool conditional = false;
+  int condition_size = 64;
+  // What the discriminator judges: "pose" (section 3.4: x_t+1 alone) or "motion" (x_t+1 and
+  // x_t+1 - x_t, so a pose that stops moving is told apart from a real one).
+  std::string discriminator_input = "pose";
 
   bool recurrent() const { return variant == "gru" || variant == "lstm"; }
   // Throws InvalidArgument naming the bad field.

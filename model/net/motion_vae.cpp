@@ -10,7 +10,8 @@ namespace nn = torch::nn;
 
 static int down_length(int length) { return (length - 1) / 2 + 1; }  // k=3 s=2 p=1
 
-EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions) {
+EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, int out_size,
+                         bool variational) {
   int channels = in_channels, length = positions;
   for (int i = 0; i < 5; ++i) {
     down.push_back(register_module("down" + std::to_string(i),
@@ -20,15 +21,15 @@ EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions) {
     length = down_length(length);
     lengths.push_back(length);
   }
-  mu = register_module("mu", nn::Linear(channels * length, c.latent));
-  logvar = register_module("logvar", nn::Linear(channels * length, c.latent));
+  mu = register_module("mu", nn::Linear(channels * length, out_size));
+  if (variational) logvar = register_module("logvar", nn::Linear(channels * length, out_size));
 }
 
 std::pair<torch::Tensor, torch::Tensor> EncoderImpl::forward(const torch::Tensor& x) {
   auto h = x;
   for (size_t i = 0; i < down.size(); ++i) h = features[i](down[i](h));
   h = h.flatten(1);
-  return {mu(h), logvar(h)};
+  return {mu(h), logvar ? logvar(h) : torch::Tensor()};
 }
 
 DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int positions_,
@@ -71,9 +72,10 @@ torch::Tensor DecoderImpl::forward(const torch::Tensor& z, const torch::Tensor& 
   return head(h.narrow(2, 0, positions));
 }
 
-DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim) {
+DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim)
+    : motion(c.discriminator_input == "motion") {
   mlp = nn::Sequential();
-  int in = dim;
+  int in = motion ? 2 * dim : dim;
   for (int width : c.discriminator_hidden) {
     mlp->push_back(nn::Linear(in, width));
     mlp->push_back(nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2)));
@@ -84,13 +86,20 @@ DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim) {
   register_module("mlp", mlp);
 }
 
-torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& x) { return mlp->forward(x); }
+torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& cur, const torch::Tensor& next) {
+  return mlp->forward(motion ? torch::cat({next, next - cur}, 1) : next);
+}
 
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     : config(c), packer(shape) {
   c.validate();
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
-  encoder = register_module("encoder", Encoder(c, in_channels, shape.positions));
+  // The conditional encoder also reads x_t+1 - x_t (W more channels).
+  encoder = register_module("encoder", Encoder(c, in_channels + (c.conditional ? shape.width : 0),
+                                               shape.positions, c.latent));
+  if (c.conditional)
+    condition = register_module(
+        "condition", Encoder(c, in_channels, shape.positions, c.condition_size, false));
   const int style_size = c.style_stats == "pose" ? 1 : shape.joints;
   int decoder_input = c.latent;
   if (c.variant == "gru") {
@@ -100,6 +109,7 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     lstm = register_module("lstm", nn::LSTMCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
   }
+  if (c.conditional) decoder_input += c.condition_size;
   decoder = register_module(
       "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size));
 }
@@ -112,12 +122,18 @@ int MotionVaeImpl::state_size() const {
 
 VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& prev,
                                  const torch::Tensor& style, const torch::Tensor& eps,
-                                 const torch::Tensor& hidden) {
+                                 const torch::Tensor& hidden, const torch::Tensor& next) {
   VaeOutput out;
   auto input = packer.pack(cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(cur - prev)}, 1);
-  std::tie(out.mu, out.logvar) = encoder(input);
-  auto z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+  torch::Tensor z = eps;
+  if (!config.conditional) {
+    std::tie(out.mu, out.logvar) = encoder(input);
+    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+  } else if (next.defined()) {
+    std::tie(out.mu, out.logvar) = encoder(torch::cat({input, packer.pack(next - cur)}, 1));
+    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+  }
   const int64_t B = cur.size(0);
   if (config.variant == "gru") {
     auto h = hidden.defined() ? hidden : torch::zeros({B, state_size()});
@@ -130,6 +146,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
     out.hidden = torch::cat({h, c}, 1);
     z = h;
   }
+  if (config.conditional) z = torch::cat({z, condition(input).first}, 1);
   auto [style_mu, style_sigma] = packer.stats(style, config.style_stats == "pose");
   auto delta = packer.unpack(decoder(z, style_mu, style_sigma));
   out.next = (config.residual ? cur + delta : delta) * packer.mask();
@@ -142,6 +159,8 @@ double MotionVaeImpl::macs_per_frame() const {
     if (p.key().find("weight") == std::string::npos) continue;
     // Each weight element is used once per output position of its layer.
     const std::string& name = p.key();
+    // The conditional model's generator runs the condition encoder, never the posterior one.
+    if (config.conditional && name.rfind("encoder.", 0) == 0) continue;
     double uses = 1;
     auto position_of = [&](const std::string& prefix, const std::vector<int>& lengths) {
       for (size_t i = 0; i < lengths.size(); ++i)
@@ -150,6 +169,8 @@ double MotionVaeImpl::macs_per_frame() const {
     };
     if (int l = position_of("encoder.down", encoder->lengths)) uses = l;
     if (int l = position_of("encoder.features", encoder->lengths)) uses = l;
+    if (int l = position_of("condition.down", encoder->lengths)) uses = l;
+    if (int l = position_of("condition.features", encoder->lengths)) uses = l;
     if (int l = position_of("decoder.adaptive", decoder->lengths)) uses = l;
     for (size_t i = 0; i < decoder->up.size(); ++i)
       if (name.rfind("decoder.up" + std::to_string(i) + ".", 0) == 0)

@@ -42,10 +42,13 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "intra-op threads")->check(CLI::Range(1, 256));
   app.add_flag("--check", check, "roll out --frames frames from every test seed and report the "
                "freeze/explode bounds as JSON (exit 1 when they fail)");
+  bool no_joint_limits = false;
+  app.add_flag("--no-joint-limits", no_joint_limits,
+               "do not clamp channels to the training range (to see what the raw model does)");
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const auto generator = motion::load_generator(model_dir, threads);
+    const auto generator = motion::load_generator(model_dir, threads, !no_joint_limits);
     const motion::ModelInfo& info = generator->info();
     const motion::StyleMode style = style_name == "default" ? info.default_style
                                     : style_name == "ones"  ? motion::StyleMode::kOnes
@@ -57,9 +60,10 @@ int main(int argc, char** argv) {
       o.noise_scale = noise;
       o.style = style;
       o.rng_seed = seed;
+      o.joint_limits = !no_joint_limits;
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
       nlohmann::json j = {{"real_speed", report.real_speed}, {"pass", report.pass()},
-                          {"frames", frames}, {"style", style == motion::StyleMode::kOnes ? "ones" : "current"}};
+                          {"frames", frames}, {"joint_limits", !no_joint_limits}, {"style", style == motion::StyleMode::kOnes ? "ones" : "current"}};
       for (const auto& r : report.results)
         j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
                                  {"frozen", r.frozen}, {"exploded", r.exploded}, {"finite", r.finite},

@@ -55,9 +55,9 @@ int main(int argc, char** argv) {
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, free_bits, weight_decay,
       input_noise, clip_grad, fps;
-  std::optional<bool> mirror, residual, previous_pose;
-  std::optional<std::string> style_stats;
-  std::optional<int> latent;
+  std::optional<bool> mirror, residual, previous_pose, conditional;
+  std::optional<std::string> style_stats, discriminator_input;
+  std::optional<int> latent, condition_size;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
   app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory");
@@ -87,6 +87,11 @@ int main(int argc, char** argv) {
   app.add_option("--previous-pose", previous_pose, "encoder also reads x_t - x_t-1 (true/false)");
   app.add_option("--style-stats", style_stats, "style statistics: joint | pose");
   app.add_option("--latent", latent, "latent size");
+  app.add_option("--conditional", conditional,
+                 "encoder reads x_t+1, decoder reads a condition of x_t, z ~ N(0, I) at inference (true/false)");
+  app.add_option("--condition-size", condition_size, "size of the conditional model's condition");
+  app.add_option("--discriminator-input", discriminator_input,
+                 "pose (x_t+1) | motion (x_t+1 and x_t+1 - x_t)");
   app.add_option("--val-every", val_every, "steps between test-split validations");
   app.add_option("--checkpoint-every", checkpoint_every, "steps between checkpoints");
   app.add_option("--log-every", log_every, "steps between progress reports");
@@ -114,6 +119,9 @@ int main(int argc, char** argv) {
       if (previous_pose) c.model.previous_pose = *previous_pose;
       if (style_stats) c.model.style_stats = *style_stats;
       if (latent) c.model.latent = *latent;
+      if (conditional) c.model.conditional = *conditional;
+      if (condition_size) c.model.condition_size = *condition_size;
+      if (discriminator_input) c.model.discriminator_input = *discriminator_input;
       if (steps) c.steps = *steps;
       if (threads) c.threads = *threads;
       if (seed) c.seed = *seed;

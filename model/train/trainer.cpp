@@ -106,7 +106,9 @@ struct Trainer::Impl {
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                           loss_adv = torch::zeros({});
-    std::vector<torch::Tensor> fakes, reals;
+    // The discriminator's real and generated (x_t, x_t+1) pairs.
+    std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
+    auto real = train.x.index_select(0, index);
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
@@ -116,12 +118,17 @@ struct Trainer::Impl {
         style = torch::where(drop, inference_style(cur), target);
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
-      auto out = vae->forward(cur, prev, style, eps, hidden);
+      auto out = vae->forward(cur, prev, style, eps, hidden, target);
       loss_t = loss_t + temporal_loss(out.next, target, mask);
       loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
-      if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(out.next));
-      fakes.push_back(out.next);
-      reals.push_back(target);
+      // At k = 0 the input carries input noise; the change the model made is from the clean pose.
+      auto from = k == 0 ? real : cur;
+      if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(from, out.next));
+      fake_cur.push_back(from.detach());
+      fake_next.push_back(out.next);
+      real_cur.push_back(real);
+      real_next.push_back(target);
+      real = target;
       prev = cur;
       cur = out.next;
       hidden = out.hidden;
@@ -135,8 +142,8 @@ struct Trainer::Impl {
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
     vae_opt->step();
 
-    auto d_loss = discriminator_loss(disc->forward(torch::cat(reals)),
-                                     disc->forward(torch::cat(fakes).detach()));
+    auto d_loss = discriminator_loss(disc->forward(torch::cat(real_cur), torch::cat(real_next)),
+                                     disc->forward(torch::cat(fake_cur), torch::cat(fake_next).detach()));
     disc_opt->zero_grad();
     d_loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(disc->parameters(), config.clip_grad);

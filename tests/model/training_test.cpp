@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "model/generate/generator.h"
+#include "model/train/checkpoint.h"
 #include "model/train/trainer.h"
 #include "tiny_config.h"
 
@@ -118,6 +119,49 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
   trainer->run(resumed.string(), nullptr);
   EXPECT_EQ(trainer->step(), 40);
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
+}
+
+// The generator's step is the trainer's forward pass: one step from every test frame, without
+// noise or joint limits, scores the trainer's validation loss (z = mu).
+TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 60;
+  c.rollout = 4;
+  c.input_noise = 0.1;
+  const fs::path dir = temp_dir("generator_step");
+  Trainer trainer(c, Dataset::load(c.data));
+  trainer.run(dir.string(), nullptr);
+  const double validation = trainer.validate().at("val_t_mean").get<double>();
+  const ModelSpec spec = read_model_spec(dir.string());
+  auto g = load_generator(dir.string(), 1, false);
+  double sum = 0;
+  int64_t terms = 0;
+  for (const SeedClip& seed_clip : spec.seeds) {
+    std::vector<SessionState> states;
+    for (int t = 1; t + 1 < seed_clip.clip.frames; ++t) {
+      Seed s;
+      s.kind = Seed::Kind::kDataset;
+      s.trial = seed_clip.trial;
+      s.frame = t;
+      states.push_back(g->start(s, 1, 0.0f, g->info().default_style, OutputFormat::kFeatures));
+    }
+    std::vector<SessionState*> batch;
+    for (auto& s : states) batch.push_back(&s);
+    std::vector<std::vector<float>> out;
+    g->step(batch, out);
+    for (size_t i = 0; i < out.size(); ++i) {
+      std::vector<float> real(seed_clip.clip.frame(static_cast<int>(i) + 2),
+                              seed_clip.clip.frame(static_cast<int>(i) + 2) + spec.layout.dim());
+      spec.normalizer.normalize(real);
+      for (int d = 0; d < spec.layout.dim(); ++d) {
+        if (spec.normalizer.constant[d]) continue;
+        sum += (out[i][d] - real[d]) * (out[i][d] - real[d]);
+        ++terms;
+      }
+    }
+  }
+  ASSERT_GT(terms, 0);
+  EXPECT_NEAR(sum / terms, validation, 0.05 * validation);
 }
 
 }  // namespace
