@@ -33,6 +33,8 @@ void ModelConfig::validate() const {
     fail(fmt::format("style_stats '{}' is not joint or pose", style_stats));
   if (discriminator_input != "pose" && discriminator_input != "motion")
     fail(fmt::format("discriminator_input '{}' is not pose or motion", discriminator_input));
+  if (!(style_bound >= 0 && style_bound <= 100))
+    fail(fmt::format("style_bound {} out of range [0, 100]", style_bound));
   if (condition_size < 1 || condition_size > 4096)
     fail(fmt::format("condition_size {} out of range [1, 4096]", condition_size));
 }
@@ -50,7 +52,8 @@ void to_json(nlohmann::json& j, const ModelConfig& c) {
        {"style_stats", c.style_stats},
        {"conditional", c.conditional},
        {"condition_size", c.condition_size},
-       {"discriminator_input", c.discriminator_input}};
+       {"discriminator_input", c.discriminator_input},
+       {"style_bound", c.style_bound}};
 }
 
 void from_json(const nlohmann::json& j, ModelConfig& c) {
@@ -70,6 +73,7 @@ void from_json(const nlohmann::json& j, ModelConfig& c) {
   get("conditional", c.conditional);
   get("condition_size", c.condition_size);
   get("discriminator_input", c.discriminator_input);
+  get("style_bound", c.style_bound);
 }
 
 }  // namespace motion

@@ -24,6 +24,10 @@ struct ModelConfig {
   // beside z, and inference samples z from the prior N(0, I).
   bool conditional = false;
   int condition_size = 64;
+  // When > 0, the style input is squashed to bound * tanh(s / bound) (normalised units) before its
+  // statistics are taken: with style = the current pose, sigma_hat grows with the pose, so an
+  // unbounded style path feeds the pose back multiplicatively (docs/MODEL.md, "Measured").
+  double style_bound = 0;
   // What the discriminator judges: "pose" (section 3.4: x_t+1 alone) or "motion" (x_t+1 and
   // x_t+1 - x_t, so a pose that stops moving is told apart from a real one).
   std::string discriminator_input = "pose";

@@ -147,7 +147,9 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
     z = h;
   }
   if (config.conditional) z = torch::cat({z, condition(input).first}, 1);
-  auto [style_mu, style_sigma] = packer.stats(style, config.style_stats == "pose");
+  const auto bounded =
+      config.style_bound > 0 ? config.style_bound * torch::tanh(style / config.style_bound) : style;
+  auto [style_mu, style_sigma] = packer.stats(bounded, config.style_stats == "pose");
   auto delta = packer.unpack(decoder(z, style_mu, style_sigma));
   out.next = (config.residual ? cur + delta : delta) * packer.mask();
   return out;

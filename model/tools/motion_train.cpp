@@ -54,9 +54,9 @@ int main(int argc, char** argv) {
   std::optional<int> steps, threads, batch, rollout, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, free_bits, weight_decay,
-      input_noise, clip_grad, fps;
+      input_noise, clip_grad, fps, style_bound;
   std::optional<bool> mirror, residual, previous_pose, conditional;
-  std::optional<std::string> style_stats, discriminator_input;
+  std::optional<std::string> style_stats, discriminator_input, input_noise_mode;
   std::optional<int> latent, condition_size;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
@@ -81,6 +81,8 @@ int main(int argc, char** argv) {
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
   app.add_option("--weight-decay", weight_decay, "VAE weight decay");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
+  app.add_option("--input-noise-mode", input_noise_mode,
+                 "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
   app.add_option("--clip-grad", clip_grad, "gradient-norm clip (0: off)");
   app.add_option("--mirror", mirror, "add mirrored training clips (true/false)");
   app.add_option("--residual", residual, "x_hat = x_t + decoder output (true/false)");
@@ -90,6 +92,7 @@ int main(int argc, char** argv) {
   app.add_option("--conditional", conditional,
                  "encoder reads x_t+1, decoder reads a condition of x_t, z ~ N(0, I) at inference (true/false)");
   app.add_option("--condition-size", condition_size, "size of the conditional model's condition");
+  app.add_option("--style-bound", style_bound, "squash the style input to b * tanh(s / b) (0: off)");
   app.add_option("--discriminator-input", discriminator_input,
                  "pose (x_t+1) | motion (x_t+1 and x_t+1 - x_t)");
   app.add_option("--val-every", val_every, "steps between test-split validations");
@@ -122,6 +125,7 @@ int main(int argc, char** argv) {
       if (conditional) c.model.conditional = *conditional;
       if (condition_size) c.model.condition_size = *condition_size;
       if (discriminator_input) c.model.discriminator_input = *discriminator_input;
+      if (style_bound) c.model.style_bound = *style_bound;
       if (steps) c.steps = *steps;
       if (threads) c.threads = *threads;
       if (seed) c.seed = *seed;
@@ -138,6 +142,7 @@ int main(int argc, char** argv) {
       if (free_bits) c.free_bits = *free_bits;
       if (weight_decay) c.weight_decay = *weight_decay;
       if (input_noise) c.input_noise = *input_noise;
+      if (input_noise_mode) c.input_noise_mode = *input_noise_mode;
       if (clip_grad) c.clip_grad = *clip_grad;
       if (val_every) c.val_every = *val_every;
       if (checkpoint_every) c.checkpoint_every = *checkpoint_every;

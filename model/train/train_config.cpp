@@ -28,6 +28,8 @@ void TrainConfig::validate() const {
     fail(fmt::format("style_mode '{}' is not ones or current", style_mode));
   if (rollout < 1 || rollout > 64) fail(fmt::format("rollout {} out of range [1, 64]", rollout));
   if (!(input_noise >= 0)) fail("input_noise is negative");
+  if (input_noise_mode != "independent" && input_noise_mode != "shared")
+    fail("input_noise_mode '" + input_noise_mode + "' is not independent or shared");
   if (threads < 1 || threads > 256) fail(fmt::format("threads {} out of range [1, 256]", threads));
   if (val_every < 0 || checkpoint_every < 0 || log_every < 1)
     fail("val_every and checkpoint_every must be >= 0, log_every >= 1");
@@ -78,6 +80,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"style_mode", c.style_mode},
          {"rollout", c.rollout},
          {"input_noise", c.input_noise},
+         {"input_noise_mode", c.input_noise_mode},
          {"seed", c.seed},
          {"threads", c.threads},
          {"val_every", c.val_every},
@@ -105,6 +108,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "style_mode", c.style_mode);
   get(t, "rollout", c.rollout);
   get(t, "input_noise", c.input_noise);
+  get(t, "input_noise_mode", c.input_noise_mode);
   get(t, "seed", c.seed);
   get(t, "threads", c.threads);
   get(t, "val_every", c.val_every);

@@ -28,6 +28,9 @@ struct TrainConfig {
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
+  // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
+  // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.
+  std::string input_noise_mode = "independent";
   uint64_t seed = 1;
   int threads = 1;                // intra-op threads
   int val_every = 500;            // steps between test-split validations (0: only at the end)

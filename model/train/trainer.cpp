@@ -101,8 +101,11 @@ struct Trainer::Impl {
     auto prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
     const auto mask = vae->packer.mask();
     if (config.input_noise > 0) {
-      cur = cur + config.input_noise * torch::randn(cur.sizes(), gen) * mask;
-      prev = prev + config.input_noise * torch::randn(prev.sizes(), gen) * mask;
+      auto noise = config.input_noise * torch::randn(cur.sizes(), gen) * mask;
+      cur = cur + noise;
+      prev = prev + (config.input_noise_mode == "shared"
+                         ? noise
+                         : config.input_noise * torch::randn(prev.sizes(), gen) * mask);
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                           loss_adv = torch::zeros({});
@@ -175,8 +178,9 @@ struct Trainer::Impl {
     }
     vae->train();
     const double copy = temporal_loss(cur, next, mask).item<double>();
-    last_validation = {{"step", step}, {"val_t", sampled / N}, {"val_t_mean", mean / N},
-                       {"copy_t", copy}, {"test_pairs", N}};
+    const double velocity = temporal_loss(2 * cur - prev, next, mask).item<double>();
+    last_validation = {{"step", step},       {"val_t", sampled / N},       {"val_t_mean", mean / N},
+                       {"copy_t", copy},     {"velocity_t", velocity},     {"test_pairs", N}};
     return last_validation;
   }
 

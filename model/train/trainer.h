@@ -32,7 +32,8 @@ class Trainer {
   // One optimisation step of both networks (no validation, no checkpoint); returns its losses.
   nlohmann::json train_step();
   // Test-split temporal loss with the inference style input: sampled z ("val_t"), z = mu
-  // ("val_t_mean"), and the copy-the-current-pose baseline ("copy_t").
+  // ("val_t_mean"), the copy-the-current-pose baseline ("copy_t") and the constant-velocity
+  // baseline 2 x_t - x_t-1 ("velocity_t").
   nlohmann::json validate();
   void save(const std::string& dir);
 
