@@ -123,12 +123,11 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
 
 // The generator's step is the trainer's forward pass: one step from every test frame, without
 // noise or joint limits, scores the trainer's validation loss (z = mu).
-TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
-  TrainConfig c = testing::tiny_config();
+void expect_generator_matches_validation(TrainConfig c, const std::string& name) {
   c.steps = 60;
   c.rollout = 4;
   c.input_noise = 0.1;
-  const fs::path dir = temp_dir("generator_step");
+  const fs::path dir = temp_dir(name);
   Trainer trainer(c, Dataset::load(c.data));
   trainer.run(dir.string(), nullptr);
   const double validation = trainer.validate().at("val_t_mean").get<double>();
@@ -162,6 +161,21 @@ TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
   }
   ASSERT_GT(terms, 0);
   EXPECT_NEAR(sum / terms, validation, 0.05 * validation);
+}
+
+TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
+  expect_generator_matches_validation(testing::tiny_config(), "generator_step");
+}
+
+// The measured alternatives (docs/MODEL.md, session 2) train, save, load and generate too.
+TEST(Training, ConditionalModelWithEveryOptionMatchesItsValidation) {
+  TrainConfig c = testing::tiny_config();
+  c.model.conditional = true;
+  c.model.condition_size = 8;
+  c.model.style_bound = 3;
+  c.model.discriminator_input = "motion";
+  c.input_noise_mode = "shared";
+  expect_generator_matches_validation(c, "generator_step_conditional");
 }
 
 }  // namespace
