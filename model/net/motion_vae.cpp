@@ -126,12 +126,10 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   VaeOutput out;
   auto input = packer.pack(cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(cur - prev)}, 1);
-  torch::Tensor z = eps;
-  if (!config.conditional) {
-    std::tie(out.mu, out.logvar) = encoder(input);
-    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
-  } else if (next.defined()) {
-    std::tie(out.mu, out.logvar) = encoder(torch::cat({input, packer.pack(next - cur)}, 1));
+  torch::Tensor z = eps;  // the conditional model at inference samples the prior
+  if (!config.conditional || next.defined()) {
+    std::tie(out.mu, out.logvar) =
+        encoder(config.conditional ? torch::cat({input, packer.pack(next - cur)}, 1) : input);
     z = out.mu + torch::exp(0.5 * out.logvar) * eps;
   }
   const int64_t B = cur.size(0);
@@ -171,6 +169,7 @@ double MotionVaeImpl::macs_per_frame() const {
     };
     if (int l = position_of("encoder.down", encoder->lengths)) uses = l;
     if (int l = position_of("encoder.features", encoder->lengths)) uses = l;
+    // The condition encoder reads the same positions, so its lengths are the encoder's.
     if (int l = position_of("condition.down", encoder->lengths)) uses = l;
     if (int l = position_of("condition.features", encoder->lengths)) uses = l;
     if (int l = position_of("decoder.adaptive", decoder->lengths)) uses = l;
