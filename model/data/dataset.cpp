@@ -55,7 +55,7 @@ Dataset Dataset::load(const DatasetConfig& config) {
 
   for (const IndexRow& r : ds.rows) {
     const Motion m = read_trial(config.data_root, r);
-    if (ds.layout.names.empty()) ds.layout = FeatureLayout::for_skeleton(m.skeleton);
+    if (ds.layout.names.empty()) ds.layout = FeatureLayout::for_skeleton(m.skeleton, parse_rotation_format(config.rotation));
     if (!same_layout(ds.layout.skeleton, m.skeleton))
       throw ParseError(config.data_root + "/" + r.file + ": its skeleton differs from " + ds.rows[0].file +
                        " (joints or channels); a dataset needs one skeleton");

@@ -20,12 +20,61 @@ std::vector<int> rotation_channels(const Joint& j) {
   return idx;
 }
 
+// A non-root joint written as six matrix entries under this layout.
+bool as_6d(const FeatureLayout& layout, const Joint& joint) {
+  std::array<int, 3> axes;
+  return layout.rotation == RotationFormat::k6d && euler_axes(joint, axes);
+}
+
+constexpr const char* k6dNames[6] = {"r00", "r10", "r20", "r01", "r11", "r21"};
+
+void append_6d(const Mat3& r, std::vector<double>& x) {
+  for (int col = 0; col < 2; ++col)
+    for (int row = 0; row < 3; ++row) x.push_back(r[row * 3 + col]);
+}
+
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// Gram-Schmidt on the two stored columns; the third is their cross product. A zero column (never
+// in data, possible in a model's output) is replaced by a unit axis so the result stays a rotation.
+Mat3 matrix_from_6d(const float* v) {
+  Vec3 a{v[0], v[1], v[2]}, b{v[3], v[4], v[5]};
+  auto normalise = [](Vec3& u) {
+    const double n = std::sqrt(dot(u, u));
+    if (n < 1e-9) return false;
+    for (double& c : u) c /= n;
+    return true;
+  };
+  if (!normalise(a)) a = {1, 0, 0};
+  auto orthogonalise = [&](Vec3& u) {
+    const double d = dot(a, u);
+    for (int n = 0; n < 3; ++n) u[n] -= d * a[n];
+    return normalise(u);
+  };
+  if (!orthogonalise(b)) {
+    int smallest = 0;  // the axis least aligned with a
+    for (int n = 1; n < 3; ++n)
+      if (std::abs(a[n]) < std::abs(a[smallest])) smallest = n;
+    b = {0, 0, 0};
+    b[smallest] = 1;
+    orthogonalise(b);
+  }
+  const Vec3 c{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  return {a[0], b[0], c[0], a[1], b[1], c[1], a[2], b[2], c[2]};
+}
+
 void check_layout(const FeatureLayout& layout, const Skeleton& sk) {
   if (!same_layout(layout.skeleton, sk))
     throw InvalidArgument("motion skeleton does not match the feature layout (joints or channels differ)");
 }
 
 }  // namespace
+
+RotationFormat parse_rotation_format(const std::string& name) {
+  if (name == "euler") return RotationFormat::kEuler;
+  if (name == "6d") return RotationFormat::k6d;
+  throw InvalidArgument("rotation format '" + name + "' is not euler or 6d");
+}
 
 bool euler_axes(const Joint& joint, std::array<int, 3>& axes) {
   const std::vector<int> rc = rotation_channels(joint);
@@ -34,7 +83,7 @@ bool euler_axes(const Joint& joint, std::array<int, 3>& axes) {
   return axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
 }
 
-FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton) {
+FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationFormat rotation) {
   if (skeleton.joints.empty()) throw InvalidArgument("feature layout: skeleton has no joints");
   const Joint& root = skeleton.joints[0];
   std::array<int, 3> axes;
@@ -42,6 +91,7 @@ FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton) {
     throw InvalidArgument("feature layout: root joint " + root.name + " needs three rotation channels about distinct axes");
   FeatureLayout l;
   l.skeleton = skeleton;
+  l.rotation = rotation;
   auto add = [&](const std::string& name, int joint) {
     l.names.push_back(name);
     l.joint_of.push_back(joint);
@@ -53,6 +103,10 @@ FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton) {
   add(root.name + ".dz", 0);
   for (size_t j = 1; j < skeleton.joints.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
+    if (as_6d(l, joint)) {
+      for (const char* n : k6dNames) add(joint.name + "." + n, static_cast<int>(j));
+      continue;
+    }
     for (int c : rotation_channels(joint)) add(joint.name + "." + channel_name(joint.channels[c]), static_cast<int>(j));
   }
   return l;
@@ -97,6 +151,11 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
     v += root.channels.size();
     for (size_t j = 1; j < sk.joints.size(); ++j) {
       const Joint& joint = sk.joints[j];
+      if (as_6d(layout, joint)) {
+        append_6d(joint_rotation(joint, v), x);
+        v += joint.channels.size();
+        continue;
+      }
       for (size_t c = 0; c < joint.channels.size(); ++c) {
         if (!is_rotation(joint.channels[c])) continue;
         const double a = v[c] * kDegToRad;
@@ -134,6 +193,7 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
   euler_axes(root, axes);
   double h = start_heading, px = start_x, pz = start_z;
   Vec3 prev_euler{};
+  std::vector<Vec3> joint_euler(sk.joints.size(), Vec3{});  // 6d joints: last frame's angles
   for (int f = 0; f < clip.frames; ++f) {
     const float* x = clip.frame(f);
     if (f > 0) {  // frame 0 stands at the start; its heading change and displacement are frame 1's
@@ -158,6 +218,18 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
     int d = FeatureLayout::kJointsBegin;
     for (size_t j = 1; j < sk.joints.size(); ++j) {
       const Joint& joint = sk.joints[j];
+      if (as_6d(layout, joint)) {
+        std::array<int, 3> joint_axes;
+        euler_axes(joint, joint_axes);
+        joint_euler[j] = matrix_to_euler(joint_axes, matrix_from_6d(x + d), joint_euler[j]);
+        d += 6;
+        int rot = 0;
+        for (size_t ch = 0; ch < joint.channels.size(); ++ch)
+          v[ch] = is_rotation(joint.channels[ch]) ? joint_euler[j][rot++] / kDegToRad
+                                                  : joint.offset[channel_axis(joint.channels[ch])];
+        v += joint.channels.size();
+        continue;
+      }
       for (size_t ch = 0; ch < joint.channels.size(); ++ch)
         v[ch] = is_rotation(joint.channels[ch]) ? x[d++] / kDegToRad : joint.offset[channel_axis(joint.channels[ch])];
       v += joint.channels.size();

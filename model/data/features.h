@@ -19,9 +19,17 @@ struct FeatureClip {
   const float* frame(int f) const { return values.data() + static_cast<size_t>(f) * dim; }
 };
 
+// How a non-root joint's rotation is a feature: its Euler angles (radians, unwrapped over time;
+// unbounded, so a model can wind a joint round and round) or the first two columns of its
+// rotation matrix ("6d", Zhou et al. 2019: continuous and bounded by construction). The root's
+// tilt with heading removed stays Euler in both (a small, non-winding range).
+enum class RotationFormat { kEuler, k6d };
+RotationFormat parse_rotation_format(const std::string& name);  // "euler" | "6d"; InvalidArgument
+
 // How features are laid out for a skeleton. Feature order: root height, root orientation with
 // heading removed (its rotation channels), heading change, planar displacement (2, heading
-// frame), then every non-root joint's rotation channels in file order, radians, unwrapped.
+// frame), then every non-root joint's rotation: its rotation channels in file order (radians,
+// unwrapped), or with k6d, for a joint with three rotation channels, r00 r10 r20 r01 r11 r21.
 // Heading is the yaw about y (up) of the root's local z axis; the displacement from frame t-1 to
 // t is expressed in frame t-1's heading frame (x' = cos h dx - sin h dz, z' = sin h dx + cos h dz).
 // Lengths are in file units. Frame 0 repeats frame 1's heading change and displacement (a clip
@@ -32,11 +40,13 @@ struct FeatureLayout {
 
   Skeleton skeleton;                       // the source skeleton (channel order, offsets)
   int up_axis = 1;                         // y up for CMU BVH
+  RotationFormat rotation = RotationFormat::kEuler;
   std::vector<std::string> names;          // one per feature
   std::vector<int> joint_of;               // joint index each feature belongs to
   int dim() const { return static_cast<int>(names.size()); }
 
-  static FeatureLayout for_skeleton(const Skeleton& skeleton);
+  static FeatureLayout for_skeleton(const Skeleton& skeleton,
+                                    RotationFormat rotation = RotationFormat::kEuler);
 };
 
 // Motion -> features at the motion's own fps (resample() first for another fps). Throws
@@ -44,6 +54,7 @@ struct FeatureLayout {
 FeatureClip to_features(const FeatureLayout& layout, const Motion& motion);
 // Features -> BVH channel frames on layout.skeleton: frame 0 at the given start heading (radians)
 // and planar position (file units), later frames integrating heading change and displacement.
+// 6d columns are orthonormalised (Gram-Schmidt), so any finite values give a rotation.
 Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, double frame_time,
                      double start_heading = 0, double start_x = 0, double start_z = 0);
 

@@ -80,4 +80,8 @@ std::pair<torch::Tensor, torch::Tensor> PosePacker::stats(const torch::Tensor& x
   return {mu, var.clamp_min(1e-12).sqrt()};
 }
 
+torch::Tensor PosePacker::rms(const torch::Tensor& x) const {
+  return ((x * x).matmul(mean_matrix_) + 1e-8).sqrt();
+}
+
 }  // namespace motion

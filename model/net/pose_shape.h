@@ -32,6 +32,8 @@ class PosePacker {
   // Equations 3-4: mean and (population) std of each joint's features, each (B, J); with
   // `whole_pose` one mean and std over all features, each (B, 1).
   std::pair<torch::Tensor, torch::Tensor> stats(const torch::Tensor& x, bool whole_pose) const;
+  // Root mean square of each joint's features, (B, J), differentiable at zero.
+  torch::Tensor rms(const torch::Tensor& x) const;
 
  private:
   PoseShape shape_;

@@ -53,14 +53,14 @@ int main(int argc, char** argv) {
   std::optional<std::string> data_root, variant, style_mode, release;
   std::optional<int> steps, threads, batch, rollout, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
-  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, free_bits, weight_decay,
-      input_noise, clip_grad, fps, style_bound;
+  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, free_bits,
+      weight_decay, input_noise, clip_grad, fps, style_bound;
   std::optional<bool> mirror, residual, previous_pose, conditional;
-  std::optional<std::string> style_stats, discriminator_input, input_noise_mode;
+  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation;
   std::optional<int> latent, condition_size;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
-  app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory");
+  app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory ([train] flags may change)");
   app.add_option("--data", data_root, "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu)");
   app.add_option("--release", release, "data release (mb, daz, ...)");
   app.add_option("--fps", fps, "model frame rate");
@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   app.add_option("--w-t", w_t, "temporal loss weight");
   app.add_option("--w-kl", w_kl, "KL weight");
   app.add_option("--w-d", w_d, "adversarial weight");
+  app.add_option("--w-speed", w_speed, "joint-speed matching weight (not in the paper)");
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
   app.add_option("--weight-decay", weight_decay, "VAE weight decay");
@@ -85,6 +86,7 @@ int main(int argc, char** argv) {
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
   app.add_option("--clip-grad", clip_grad, "gradient-norm clip (0: off)");
   app.add_option("--mirror", mirror, "add mirrored training clips (true/false)");
+  app.add_option("--rotation", rotation, "joint rotation features: euler | 6d");
   app.add_option("--residual", residual, "x_hat = x_t + decoder output (true/false)");
   app.add_option("--previous-pose", previous_pose, "encoder also reads x_t - x_t-1 (true/false)");
   app.add_option("--style-stats", style_stats, "style statistics: joint | pose");
@@ -102,11 +104,44 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "bar", "json"}));
   CLI11_PARSE(app, argc, argv);
 
+  // [train] settings may also change when a run is resumed (a fine-tuning stage); the data and
+  // the model may not, since the weights and the normaliser belong to them.
+  auto apply_train_flags = [&](motion::TrainConfig& t) {
+    if (steps) t.steps = *steps;
+    if (threads) t.threads = *threads;
+    if (style_dropout) t.style_dropout = *style_dropout;
+    if (style_mode) t.style_mode = *style_mode;
+    if (batch) t.batch = *batch;
+    if (rollout) t.rollout = *rollout;
+    if (lr_vae) t.lr_vae = *lr_vae;
+    if (lr_disc) t.lr_disc = *lr_disc;
+    if (w_t) t.w_t = *w_t;
+    if (w_kl) t.w_kl = *w_kl;
+    if (w_d) t.w_d = *w_d;
+    if (w_speed) t.w_speed = *w_speed;
+    if (kl_warmup) t.kl_warmup = *kl_warmup;
+    if (free_bits) t.free_bits = *free_bits;
+    if (weight_decay) t.weight_decay = *weight_decay;
+    if (input_noise) t.input_noise = *input_noise;
+    if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
+    if (clip_grad) t.clip_grad = *clip_grad;
+    if (val_every) t.val_every = *val_every;
+    if (checkpoint_every) t.checkpoint_every = *checkpoint_every;
+    if (log_every) t.log_every = *log_every;
+  };
+  const bool data_or_model_flag = data_root || release || fps || mirror || rotation || variant ||
+                                  residual || previous_pose || style_stats || latent || conditional ||
+                                  condition_size || discriminator_input || style_bound || seed ||
+                                  !config_path.empty();
+
   try {
     std::unique_ptr<motion::Trainer> trainer;
     if (!resume_dir.empty()) {
-      trainer = motion::Trainer::resume(resume_dir);
-      if (steps) trainer->set_total_steps(*steps);
+      if (data_or_model_flag)
+        throw motion::InvalidArgument(
+            "--resume continues a run with its own data, model and seed: only [train] flags "
+            "(steps, batch, rollout, learning rates, loss weights, noise, ...) may change");
+      trainer = motion::Trainer::resume(resume_dir, apply_train_flags);
     } else {
       if (!config_path.empty()) {
         const std::string root = c.data.data_root;
@@ -117,6 +152,7 @@ int main(int argc, char** argv) {
       if (release) c.data.release = *release;
       if (fps) c.data.fps = *fps;
       if (mirror) c.data.mirror = *mirror;
+      if (rotation) c.data.rotation = *rotation;
       if (variant) c.model.variant = *variant;
       if (residual) c.model.residual = *residual;
       if (previous_pose) c.model.previous_pose = *previous_pose;
@@ -126,27 +162,8 @@ int main(int argc, char** argv) {
       if (condition_size) c.model.condition_size = *condition_size;
       if (discriminator_input) c.model.discriminator_input = *discriminator_input;
       if (style_bound) c.model.style_bound = *style_bound;
-      if (steps) c.steps = *steps;
-      if (threads) c.threads = *threads;
       if (seed) c.seed = *seed;
-      if (style_dropout) c.style_dropout = *style_dropout;
-      if (style_mode) c.style_mode = *style_mode;
-      if (batch) c.batch = *batch;
-      if (rollout) c.rollout = *rollout;
-      if (lr_vae) c.lr_vae = *lr_vae;
-      if (lr_disc) c.lr_disc = *lr_disc;
-      if (w_t) c.w_t = *w_t;
-      if (w_kl) c.w_kl = *w_kl;
-      if (w_d) c.w_d = *w_d;
-      if (kl_warmup) c.kl_warmup = *kl_warmup;
-      if (free_bits) c.free_bits = *free_bits;
-      if (weight_decay) c.weight_decay = *weight_decay;
-      if (input_noise) c.input_noise = *input_noise;
-      if (input_noise_mode) c.input_noise_mode = *input_noise_mode;
-      if (clip_grad) c.clip_grad = *clip_grad;
-      if (val_every) c.val_every = *val_every;
-      if (checkpoint_every) c.checkpoint_every = *checkpoint_every;
-      if (log_every) c.log_every = *log_every;
+      apply_train_flags(c);
       c.validate();
       trainer = std::make_unique<motion::Trainer>(c, motion::Dataset::load(c.data));
     }

@@ -14,6 +14,10 @@ torch::Tensor kl_loss(const torch::Tensor& mu, const torch::Tensor& logvar, doub
   return per_dim.mean(0).clamp_min(free_bits).sum();
 }
 
+torch::Tensor speed_loss(const torch::Tensor& generated_speed, const torch::Tensor& real_speed) {
+  return (generated_speed - real_speed).pow(2).mean();
+}
+
 torch::Tensor discriminator_loss(const torch::Tensor& d_real, const torch::Tensor& d_fake) {
   return ((d_real - 1).pow(2).mean() + d_fake.pow(2).mean()) / 2;
 }

@@ -18,7 +18,8 @@ void TrainConfig::validate() const {
   if (!(lr_vae > 0 && lr_vae < 1)) fail(fmt::format("lr_vae {} out of range (0, 1)", lr_vae));
   if (!(lr_disc > 0 && lr_disc < 1)) fail(fmt::format("lr_disc {} out of range (0, 1)", lr_disc));
   if (!(weight_decay >= 0)) fail("weight_decay is negative");
-  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0)) fail("loss weights w_t, w_kl, w_d must be >= 0");
+  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0))
+    fail("loss weights w_t, w_kl, w_d, w_speed must be >= 0");
   if (kl_warmup < 0) fail("kl_warmup is negative");
   if (!(free_bits >= 0)) fail("free_bits is negative");
   if (!(clip_grad >= 0)) fail("clip_grad is negative");
@@ -33,13 +34,15 @@ void TrainConfig::validate() const {
   if (threads < 1 || threads > 256) fail(fmt::format("threads {} out of range [1, 256]", threads));
   if (val_every < 0 || checkpoint_every < 0 || log_every < 1)
     fail("val_every and checkpoint_every must be >= 0, log_every >= 1");
+  if (data.rotation != "euler" && data.rotation != "6d")
+    fail("data.rotation '" + data.rotation + "' is not euler or 6d");
   if (!(data.fps > 0 && data.fps <= 240)) fail(fmt::format("data.fps {} out of range", data.fps));
 }
 
 void to_json(nlohmann::json& j, const DatasetConfig& c) {
   j = {{"data_root", c.data_root}, {"index_path", c.index_path}, {"release", c.release},
        {"labels", c.labels},       {"fps", c.fps},               {"test_fraction", c.test_fraction},
-       {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"std_floor", c.std_floor},
+       {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"rotation", c.rotation},     {"std_floor", c.std_floor},
        {"window", c.window}};
 }
 
@@ -57,6 +60,7 @@ void from_json(const nlohmann::json& j, DatasetConfig& c) {
   get(j, "test_fraction", c.test_fraction);
   get(j, "split_seed", c.split_seed);
   get(j, "mirror", c.mirror);
+  get(j, "rotation", c.rotation);
   get(j, "std_floor", c.std_floor);
   get(j, "window", c.window);
 }
@@ -73,6 +77,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"w_t", c.w_t},
          {"w_kl", c.w_kl},
          {"w_d", c.w_d},
+         {"w_speed", c.w_speed},
          {"kl_warmup", c.kl_warmup},
          {"free_bits", c.free_bits},
          {"clip_grad", c.clip_grad},
@@ -101,6 +106,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "w_t", c.w_t);
   get(t, "w_kl", c.w_kl);
   get(t, "w_d", c.w_d);
+  get(t, "w_speed", c.w_speed);
   get(t, "kl_warmup", c.kl_warmup);
   get(t, "free_bits", c.free_bits);
   get(t, "clip_grad", c.clip_grad);

@@ -21,6 +21,10 @@ struct TrainConfig {
   double lr_disc = 1e-4;
   double weight_decay = 0;        // Adam L2 on the VAE
   double w_t = 1, w_kl = 1e-3, w_d = 0.01;  // eq. 8 weights
+  // Joint-speed matching (not in the paper): per joint, the squared difference between the speed
+  // of a rollout step and of the real step (normalised units); counters the damping an MSE
+  // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
+  double w_speed = 0;
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
   double clip_grad = 1.0;         // gradient-norm clipping of both optimisers (0: off)

@@ -108,7 +108,7 @@ struct Trainer::Impl {
                          : config.input_noise * torch::randn(prev.sizes(), gen) * mask);
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
-                          loss_adv = torch::zeros({});
+                          loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
     auto real = train.x.index_select(0, index);
@@ -127,6 +127,9 @@ struct Trainer::Impl {
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       auto from = k == 0 ? real : cur;
       if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(from, out.next));
+      if (config.w_speed > 0) {
+        loss_speed = loss_speed + speed_loss(vae->packer.rms(out.next - from), vae->packer.rms(target - real));
+      }
       fake_cur.push_back(from.detach());
       fake_next.push_back(out.next);
       real_cur.push_back(real);
@@ -139,7 +142,9 @@ struct Trainer::Impl {
     loss_t = loss_t / K;
     loss_kl = loss_kl / K;
     loss_adv = loss_adv / K;
-    auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv;
+    loss_speed = loss_speed / K;
+    auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
+                config.w_speed * loss_speed;
     vae_opt->zero_grad();
     loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
@@ -153,7 +158,8 @@ struct Trainer::Impl {
     disc_opt->step();
     ++step;
     return {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
-            {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()}};
+            {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
+            {"loss_speed", loss_speed.item<double>()}};
   }
 
   nlohmann::json validate() {
@@ -215,8 +221,17 @@ Trainer::Trainer(const TrainConfig& config, Dataset dataset)
 Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Trainer::~Trainer() = default;
 
-std::unique_ptr<Trainer> Trainer::resume(const std::string& dir) {
+std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
+                                         const std::function<void(TrainConfig&)>& adjust) {
   ModelSpec spec = read_model_spec(dir);
+  if (adjust) {
+    const TrainConfig saved = spec.train;
+    adjust(spec.train);
+    if (nlohmann::json(spec.train.data) != nlohmann::json(saved.data) ||
+        nlohmann::json(spec.train.model) != nlohmann::json(saved.model) || spec.train.seed != saved.seed)
+      throw InvalidArgument(dir + ": a resumed run keeps its data, model and seed");
+    spec.train.validate();
+  }
   const fs::path state_json = fs::path(dir) / "trainer.json";
   std::ifstream in(state_json);
   if (!in) throw NotFound(state_json.string() + ": missing (the checkpoint has no trainer state)");
@@ -238,6 +253,13 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir) {
     archive.read("disc_opt", disc_state);
     impl->vae_opt->load(vae_state);
     impl->disc_opt->load(disc_state);
+    // The loaded state carries the saved options; a fine-tuning stage may have changed them.
+    for (auto& group : impl->vae_opt->param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options())
+          .lr(impl->config.lr_vae)
+          .weight_decay(impl->config.weight_decay);
+    for (auto& group : impl->disc_opt->param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(impl->config.lr_disc);
     torch::Tensor generator;
     archive.read("generator", generator);
     impl->gen.set_state(generator);

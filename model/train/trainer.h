@@ -19,8 +19,11 @@ using ProgressFn = std::function<void(const nlohmann::json&)>;
 class Trainer {
  public:
   Trainer(const TrainConfig& config, Dataset dataset);
-  // Continues the run saved in `dir` (its manifest, weights and trainer state).
-  static std::unique_ptr<Trainer> resume(const std::string& dir);
+  // Continues the run saved in `dir` (its manifest, weights and trainer state). `adjust` may
+  // change [train] settings (a fine-tuning stage: rollout, loss weights, learning rates, steps);
+  // InvalidArgument if it changes the data, the model or the seed.
+  static std::unique_ptr<Trainer> resume(const std::string& dir,
+                                         const std::function<void(TrainConfig&)>& adjust = {});
   ~Trainer();
 
   const TrainConfig& config() const;

@@ -77,6 +77,47 @@ TEST(Features, AnglesAreUnwrapped) {
   for (int f = 1; f < c.frames; ++f) EXPECT_LT(std::fabs(c.frame(f)[d] - c.frame(f - 1)[d]), 0.5) << f;
 }
 
+TEST(Features, SixDLayoutHoldsTwoMatrixColumnsPerJoint) {
+  const Motion m = mb_trial("07_05");
+  const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton, RotationFormat::k6d);
+  EXPECT_EQ(l.dim(), 7 + 30 * 6);
+  EXPECT_EQ(l.names[FeatureLayout::kRootRotation], "Hips.Zrotation");  // the root's tilt stays Euler
+  EXPECT_EQ(l.names[FeatureLayout::kJointsBegin], "LHipJoint.r00");
+  EXPECT_EQ(l.names[FeatureLayout::kJointsBegin + 5], "LHipJoint.r21");
+  EXPECT_EQ(l.joint_of.back(), 30);
+  const FeatureClip c = to_features(l, m);
+  for (int f = 0; f < c.frames; f += 10) {
+    const float* x = c.frame(f) + FeatureLayout::kJointsBegin;
+    for (int j = 0; j < 30; ++j, x += 6) {  // two orthonormal columns
+      EXPECT_NEAR(x[0] * x[0] + x[1] * x[1] + x[2] * x[2], 1, 1e-5);
+      EXPECT_NEAR(x[3] * x[3] + x[4] * x[4] + x[5] * x[5], 1, 1e-5);
+      EXPECT_NEAR(x[0] * x[3] + x[1] * x[4] + x[2] * x[5], 0, 1e-5);
+    }
+  }
+  EXPECT_THROW(parse_rotation_format("quaternion"), InvalidArgument);
+}
+
+TEST(Features, SixDColumnsAreOrthonormalisedOnTheWayBack) {
+  // A model's output is not exactly orthonormal: scaling the first column and leaning the second
+  // towards it must give the same pose; zero columns must still give a finite pose.
+  const Motion m = mb_trial("07_05");
+  const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton, RotationFormat::k6d);
+  const FeatureClip c = to_features(l, m);
+  FeatureClip bent = c, zero = c;
+  for (int f = 0; f < c.frames; ++f) {
+    float* x = bent.values.data() + static_cast<size_t>(f) * c.dim + FeatureLayout::kJointsBegin;
+    for (int j = 0; j < 30; ++j, x += 6) {
+      for (int k = 0; k < 3; ++k) x[3 + k] += 0.3f * x[k];
+      for (int k = 0; k < 3; ++k) x[k] *= 2.5f;
+    }
+    float* z = zero.values.data() + static_cast<size_t>(f) * c.dim + FeatureLayout::kJointsBegin;
+    std::fill(z, z + 30 * 6, 0.0f);
+  }
+  const double d = test::max_joint_distance(joint_positions(invert(l, c, m)), joint_positions(invert(l, bent, m)));
+  EXPECT_LT(d, 1e-4);
+  for (double v : joint_positions(invert(l, zero, m))) ASSERT_TRUE(std::isfinite(v));
+}
+
 // Every walk/run trial of every release: BVH/AMC -> features -> BVH within 1 mm of FK.
 TEST(Features, RoundTripWithinOneMillimetreOnEveryWalkRunTrial) {
   int trials = 0;
@@ -84,11 +125,13 @@ TEST(Features, RoundTripWithinOneMillimetreOnEveryWalkRunTrial) {
   for (const IndexRow& r : read_index(test::kCmu + "/index.tsv")) {
     if (r.label != "walk" && r.label != "run") continue;
     const Motion m = read_trial(test::kCmu, r);
-    const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton);
-    const Motion back = invert(l, to_features(l, m), m);
-    const double d = test::max_joint_distance(joint_positions(m), joint_positions(back));
-    EXPECT_LT(d, 1e-3) << r.file;
-    worst = std::max(worst, d);
+    for (RotationFormat format : {RotationFormat::kEuler, RotationFormat::k6d}) {
+      const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton, format);
+      const Motion back = invert(l, to_features(l, m), m);
+      const double d = test::max_joint_distance(joint_positions(m), joint_positions(back));
+      EXPECT_LT(d, 1e-3) << r.file << (format == RotationFormat::k6d ? " (6d)" : " (euler)");
+      worst = std::max(worst, d);
+    }
     ++trials;
   }
   EXPECT_GE(trials, 43 + 45 + 8);

@@ -43,5 +43,11 @@ TEST(Losses, AdversarialIsMseAgainstOne) {
   EXPECT_NEAR(adversarial_loss(fake).item<float>(), (0.64 + 0.36) / 2, 1e-6);
 }
 
+TEST(Losses, SpeedIsMseOfJointSpeeds) {
+  auto generated = torch::tensor({{0.5f, 0.0f}, {1.0f, 2.0f}});
+  auto real = torch::tensor({{1.0f, 0.0f}, {1.0f, 1.0f}});
+  EXPECT_NEAR(speed_loss(generated, real).item<float>(), (0.25 + 0 + 0 + 1) / 4, 1e-6);
+}
+
 }  // namespace
 }  // namespace motion

@@ -53,6 +53,9 @@ TEST(PoseShape, JointStatisticsAreEquations3And4) {
   auto [mu1, sigma1] = packer.stats(torch::ones({1, 97}), false);
   EXPECT_NEAR(mu1.min().item<float>(), 1, 1e-6);
   EXPECT_NEAR(sigma1.max().item<float>(), 0, 1e-5);
+  // Root mean square per joint (the speed of the speed loss): sqrt(mu^2 + sigma^2).
+  auto rms = packer.rms(x);
+  EXPECT_NEAR(rms[1][5].item<float>(), joint5[1].pow(2).mean().sqrt().item<float>(), 1e-4);
 }
 
 void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<int>& enc_lengths,

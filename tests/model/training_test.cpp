@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/trainer.h"
@@ -48,12 +49,15 @@ TEST_P(VariantTraining, CutsTemporalLoss) {
 INSTANTIATE_TEST_SUITE_P(Variants, VariantTraining, ::testing::Values("adain", "none", "gru", "lstm"));
 
 TEST(Training, CutsTemporalLossOnDazSkeleton) {
-  TrainConfig c = testing::tiny_config("daz");
-  c.model.residual = false;
-  c.steps = 200;
-  c.log_every = 20;
-  auto [first, last] = first_and_last_loss(c, temp_dir("daz"));
-  EXPECT_LT(last, 0.5 * first) << "first " << first << " last " << last;
+  for (const char* rotation : {"euler", "6d"}) {
+    TrainConfig c = testing::tiny_config("daz");
+    c.data.rotation = rotation;
+    c.model.residual = false;
+    c.steps = 200;
+    c.log_every = 20;
+    auto [first, last] = first_and_last_loss(c, temp_dir(std::string("daz_") + rotation));
+    EXPECT_LT(last, 0.5 * first) << rotation << ": first " << first << " last " << last;
+  }
 }
 
 TEST(Training, RolloutAndStyleDropoutTrain) {
@@ -121,6 +125,36 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
 }
 
+// A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
+// speed loss and a lower learning rate) and then trains differently from the plain resume; it may
+// not change the data, the model or the seed.
+TEST(Training, ResumeMayChangeTrainSettingsOnly) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 20;
+  c.rollout = 2;
+  const fs::path part = temp_dir("stage1"), plain = temp_dir("stage2_plain"), tuned = temp_dir("stage2_tuned");
+  Trainer(c, Dataset::load(c.data)).run(part.string(), nullptr);
+  auto same = Trainer::resume(part.string(), [](TrainConfig& t) { t.steps = 30; });
+  same->run(plain.string(), nullptr);
+  auto stage = Trainer::resume(part.string(), [](TrainConfig& t) {
+    t.steps = 30;
+    t.rollout = 4;
+    t.w_speed = 1;
+    t.lr_vae = 1e-4;
+  });
+  EXPECT_EQ(stage->step(), 20);
+  stage->run(tuned.string(), nullptr);
+  EXPECT_EQ(stage->step(), 30);
+  const ModelSpec spec = read_model_spec(tuned.string());
+  EXPECT_EQ(spec.train.rollout, 4);
+  EXPECT_EQ(spec.train.w_speed, 1);
+  EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_speed").get<double>(), 0);
+  EXPECT_NE(fingerprint(plain), fingerprint(tuned));
+  EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }), InvalidArgument);
+  EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.data.rotation = "6d"; }), InvalidArgument);
+  EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.batch = 0; }), InvalidArgument);
+}
+
 // The generator's step is the trainer's forward pass: one step from every test frame, without
 // noise or joint limits, scores the trainer's validation loss (z = mu).
 void expect_generator_matches_validation(TrainConfig c, const std::string& name) {
@@ -176,6 +210,13 @@ TEST(Training, ConditionalModelWithEveryOptionMatchesItsValidation) {
   c.model.discriminator_input = "motion";
   c.input_noise_mode = "shared";
   expect_generator_matches_validation(c, "generator_step_conditional");
+}
+
+// 6-D rotation features (docs/MODEL.md, session 3) take the same path end to end.
+TEST(Training, SixDRotationFeaturesMatchTheirValidation) {
+  TrainConfig c = testing::tiny_config();
+  c.data.rotation = "6d";
+  expect_generator_matches_validation(c, "generator_step_6d");
 }
 
 }  // namespace
