@@ -18,6 +18,13 @@ PoseShape mb_shape() {
   return PoseShape::make(joint_of, constant);
 }
 
+// The mb layout with 6-D joint rotations (the shipped default): 30 joints with 6 features.
+PoseShape mb_6d_shape() {
+  std::vector<int> joint_of(7, 0);
+  for (int j = 1; j <= 30; ++j) joint_of.insert(joint_of.end(), 6, j);
+  return PoseShape::make(joint_of, std::vector<bool>(joint_of.size(), false));
+}
+
 // The daz layout: 43 joints.
 PoseShape daz_shape() {
   std::vector<int> joint_of(7, 0);
@@ -108,6 +115,15 @@ void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<i
 
 TEST(MotionVae, DefaultConfigShapes) {
   expect_shapes(ModelConfig{}, mb_shape(), {17, 9, 5, 3, 2}, {3, 3, 3, 5, 9, 17, 33});
+}
+
+TEST(MotionVae, SixDLayoutShapes) {
+  // W = 6 channels; the root's 7 features take 2 positions, so P = 32 (encoder 32 -> 16 -> ... ->
+  // 1; the decoder's 33 is cropped to 32).
+  const PoseShape s = mb_6d_shape();
+  EXPECT_EQ(s.width, 6);
+  EXPECT_EQ(s.positions, 32);
+  expect_shapes(ModelConfig{}, s, {16, 8, 4, 2, 1}, {3, 3, 3, 5, 9, 17, 33});
 }
 
 TEST(MotionVae, NonDefaultConfigShapes) {
