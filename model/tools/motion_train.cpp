@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   std::optional<std::string> data_root, variant, style_mode, release;
   std::optional<int> steps, threads, batch, rollout, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
-  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, free_bits,
+  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, clip_grad, fps, style_bound;
   std::optional<bool> mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation;
@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
   app.add_option("--w-kl", w_kl, "KL weight");
   app.add_option("--w-d", w_d, "adversarial weight");
   app.add_option("--w-speed", w_speed, "joint-speed matching weight (not in the paper)");
+  app.add_option("--w-accel", w_accel, "joint-acceleration matching weight (not in the paper)");
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
   app.add_option("--weight-decay", weight_decay, "VAE weight decay");
@@ -119,6 +120,7 @@ int main(int argc, char** argv) {
     if (w_kl) t.w_kl = *w_kl;
     if (w_d) t.w_d = *w_d;
     if (w_speed) t.w_speed = *w_speed;
+    if (w_accel) t.w_accel = *w_accel;
     if (kl_warmup) t.kl_warmup = *kl_warmup;
     if (free_bits) t.free_bits = *free_bits;
     if (weight_decay) t.weight_decay = *weight_decay;

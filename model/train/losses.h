@@ -11,7 +11,8 @@ torch::Tensor temporal_loss(const torch::Tensor& predicted, const torch::Tensor&
 // each latent dimension's batch-mean KL is floored at free_bits nats (a lever, off by default).
 torch::Tensor kl_loss(const torch::Tensor& mu, const torch::Tensor& logvar, double free_bits = 0);
 // Joint-speed matching (not in the paper): MSE between generated and real per-joint speeds, each
-// (B, J): the root mean square of the joint's feature change over one step (PosePacker::rms).
+// (B, J): the root mean square of the joint's feature change over one step (PosePacker::rms);
+// the acceleration term passes the change of that step instead.
 torch::Tensor speed_loss(const torch::Tensor& generated_speed, const torch::Tensor& real_speed);
 // Eq. 9-11: (MSE(d(real), 1) + MSE(d(fake), 0)) / 2; pass d(fake) of a detached fake.
 torch::Tensor discriminator_loss(const torch::Tensor& d_real, const torch::Tensor& d_fake);

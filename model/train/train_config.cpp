@@ -18,8 +18,8 @@ void TrainConfig::validate() const {
   if (!(lr_vae > 0 && lr_vae < 1)) fail(fmt::format("lr_vae {} out of range (0, 1)", lr_vae));
   if (!(lr_disc > 0 && lr_disc < 1)) fail(fmt::format("lr_disc {} out of range (0, 1)", lr_disc));
   if (!(weight_decay >= 0)) fail("weight_decay is negative");
-  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0))
-    fail("loss weights w_t, w_kl, w_d, w_speed must be >= 0");
+  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0))
+    fail("loss weights w_t, w_kl, w_d, w_speed, w_accel must be >= 0");
   if (kl_warmup < 0) fail("kl_warmup is negative");
   if (!(free_bits >= 0)) fail("free_bits is negative");
   if (!(clip_grad >= 0)) fail("clip_grad is negative");
@@ -78,6 +78,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"w_kl", c.w_kl},
          {"w_d", c.w_d},
          {"w_speed", c.w_speed},
+         {"w_accel", c.w_accel},
          {"kl_warmup", c.kl_warmup},
          {"free_bits", c.free_bits},
          {"clip_grad", c.clip_grad},
@@ -107,6 +108,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "w_kl", c.w_kl);
   get(t, "w_d", c.w_d);
   get(t, "w_speed", c.w_speed);
+  get(t, "w_accel", c.w_accel);
   get(t, "kl_warmup", c.kl_warmup);
   get(t, "free_bits", c.free_bits);
   get(t, "clip_grad", c.clip_grad);

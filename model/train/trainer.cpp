@@ -108,10 +108,14 @@ struct Trainer::Impl {
                          : config.input_noise * torch::randn(prev.sizes(), gen) * mask);
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
-                          loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
+                          loss_adv = torch::zeros({}), loss_speed = torch::zeros({}),
+                          loss_accel = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
     auto real = train.x.index_select(0, index);
+    // The last generated and real step (x_t - x_t-1), for the acceleration term; clean at k = 0.
+    auto real_step = real - train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    auto generated_step = real_step;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
@@ -127,9 +131,14 @@ struct Trainer::Impl {
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       auto from = k == 0 ? real : cur;
       if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(from, out.next));
-      if (config.w_speed > 0) {
-        loss_speed = loss_speed + speed_loss(vae->packer.rms(out.next - from), vae->packer.rms(target - real));
-      }
+      const auto step_generated = out.next - from, step_real = target - real;
+      if (config.w_speed > 0)
+        loss_speed = loss_speed + speed_loss(vae->packer.rms(step_generated), vae->packer.rms(step_real));
+      if (config.w_accel > 0)
+        loss_accel = loss_accel + speed_loss(vae->packer.rms(step_generated - generated_step),
+                                             vae->packer.rms(step_real - real_step));
+      generated_step = step_generated;
+      real_step = step_real;
       fake_cur.push_back(from.detach());
       fake_next.push_back(out.next);
       real_cur.push_back(real);
@@ -143,8 +152,9 @@ struct Trainer::Impl {
     loss_kl = loss_kl / K;
     loss_adv = loss_adv / K;
     loss_speed = loss_speed / K;
+    loss_accel = loss_accel / K;
     auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
-                config.w_speed * loss_speed;
+                config.w_speed * loss_speed + config.w_accel * loss_accel;
     vae_opt->zero_grad();
     loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
@@ -159,7 +169,7 @@ struct Trainer::Impl {
     ++step;
     return {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
             {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
-            {"loss_speed", loss_speed.item<double>()}};
+            {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
   }
 
   nlohmann::json validate() {

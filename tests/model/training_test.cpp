@@ -126,7 +126,7 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
 }
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
-// speed loss and a lower learning rate) and then trains differently from the plain resume; it may
+// speed and acceleration losses and a lower learning rate) and then trains differently from the plain resume; it may
 // not change the data, the model or the seed.
 TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   TrainConfig c = testing::tiny_config();
@@ -140,6 +140,7 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
     t.steps = 30;
     t.rollout = 4;
     t.w_speed = 1;
+    t.w_accel = 1;
     t.lr_vae = 1e-4;
   });
   EXPECT_EQ(stage->step(), 20);
@@ -149,6 +150,7 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   EXPECT_EQ(spec.train.rollout, 4);
   EXPECT_EQ(spec.train.w_speed, 1);
   EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_speed").get<double>(), 0);
+  EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_accel").get<double>(), 0);
   EXPECT_NE(fingerprint(plain), fingerprint(tuned));
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }), InvalidArgument);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.data.rotation = "6d"; }), InvalidArgument);
