@@ -82,12 +82,12 @@ DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim)
     in = width;
   }
   mlp->push_back(nn::Linear(in, 1));
-  mlp->push_back(nn::Sigmoid());
   register_module("mlp", mlp);
 }
 
 torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& cur, const torch::Tensor& next) {
-  return mlp->forward(motion ? torch::cat({next, next - cur}, 1) : next);
+  auto score = mlp->forward(motion ? torch::cat({next, next - cur}, 1) : next);
+  return least_squares ? score : torch::sigmoid(score);
 }
 
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)

@@ -46,9 +46,11 @@ TORCH_MODULE(Decoder);
 // discriminator_input "motion", on x_t+1 and its change x_t+1 - x_t.
 struct DiscriminatorImpl : torch::nn::Module {
   DiscriminatorImpl(const ModelConfig& config, int dim);
-  // cur, next: (B, D); cur is only read for "motion".
+  // cur, next: (B, D); cur is only read for "motion". A probability (sigmoid) unless
+  // `least_squares`, then the raw score a least-squares GAN compares with 1 and 0.
   torch::Tensor forward(const torch::Tensor& cur, const torch::Tensor& next);
   bool motion;
+  bool least_squares = false;  // set by the trainer (train.gan); no weights depend on it
   torch::nn::Sequential mlp{nullptr};
 };
 TORCH_MODULE(Discriminator);

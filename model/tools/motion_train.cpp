@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, clip_grad, fps, style_bound;
   std::optional<bool> mirror, residual, previous_pose, conditional;
-  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation;
+  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
   std::optional<int> latent, condition_size;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   app.add_option("--w-d", w_d, "adversarial weight");
   app.add_option("--w-speed", w_speed, "joint-speed matching weight (not in the paper)");
   app.add_option("--w-accel", w_accel, "joint-acceleration matching weight (not in the paper)");
+  app.add_option("--gan", gan, "probability (sigmoid discriminator) | least_squares (raw score)");
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
   app.add_option("--weight-decay", weight_decay, "VAE weight decay");
@@ -121,6 +122,7 @@ int main(int argc, char** argv) {
     if (w_d) t.w_d = *w_d;
     if (w_speed) t.w_speed = *w_speed;
     if (w_accel) t.w_accel = *w_accel;
+    if (gan) t.gan = *gan;
     if (kl_warmup) t.kl_warmup = *kl_warmup;
     if (free_bits) t.free_bits = *free_bits;
     if (weight_decay) t.weight_decay = *weight_decay;

@@ -29,6 +29,8 @@ void TrainConfig::validate() const {
     fail(fmt::format("style_mode '{}' is not ones or current", style_mode));
   if (rollout < 1 || rollout > 64) fail(fmt::format("rollout {} out of range [1, 64]", rollout));
   if (!(input_noise >= 0)) fail("input_noise is negative");
+  if (gan != "probability" && gan != "least_squares")
+    fail("gan '" + gan + "' is not probability or least_squares");
   if (input_noise_mode != "independent" && input_noise_mode != "shared")
     fail("input_noise_mode '" + input_noise_mode + "' is not independent or shared");
   if (threads < 1 || threads > 256) fail(fmt::format("threads {} out of range [1, 256]", threads));
@@ -79,6 +81,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"w_d", c.w_d},
          {"w_speed", c.w_speed},
          {"w_accel", c.w_accel},
+         {"gan", c.gan},
          {"kl_warmup", c.kl_warmup},
          {"free_bits", c.free_bits},
          {"clip_grad", c.clip_grad},
@@ -109,6 +112,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "w_d", c.w_d);
   get(t, "w_speed", c.w_speed);
   get(t, "w_accel", c.w_accel);
+  get(t, "gan", c.gan);
   get(t, "kl_warmup", c.kl_warmup);
   get(t, "free_bits", c.free_bits);
   get(t, "clip_grad", c.clip_grad);

@@ -26,6 +26,9 @@ struct TrainConfig {
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
   double w_speed = 0;
   double w_accel = 0;             // the same for the change of the step (acceleration)
+  // "probability": the discriminator ends in a sigmoid (the paper: d is a probability);
+  // "least_squares": its raw score meets the same MSEs (Mao et al. 2017), which do not saturate.
+  std::string gan = "probability";
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
   double clip_grad = 1.0;         // gradient-norm clipping of both optimisers (0: off)

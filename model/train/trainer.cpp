@@ -72,6 +72,7 @@ struct Trainer::Impl {
     shape = PoseShape::make(dataset.layout.joint_of, dataset.normalizer.constant);
     vae = MotionVae(config.model, shape);
     disc = Discriminator(config.model, shape.dim);
+    disc->least_squares = config.gan == "least_squares";
     vae_opt = std::make_unique<torch::optim::Adam>(
         vae->parameters(),
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));

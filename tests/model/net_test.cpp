@@ -192,6 +192,18 @@ TEST(Discriminator, MotionInputJudgesTheChangeToo) {
   EXPECT_FALSE(torch::equal(motion(next, next), motion(cur, next)));
 }
 
+TEST(Discriminator, LeastSquaresReturnsTheScoreBeforeTheSigmoid) {
+  const PoseShape s = mb_shape();
+  Discriminator d(ModelConfig{}, s.dim);
+  auto cur = torch::randn({4, s.dim}), next = 30 * torch::randn({4, s.dim});
+  torch::NoGradGuard no_grad;
+  const auto probability = d(cur, next);
+  d->least_squares = true;
+  const auto score = d(cur, next);
+  EXPECT_TRUE(torch::allclose(torch::sigmoid(score), probability, 1e-5, 1e-6));
+  EXPECT_GT(score.abs().max().item<float>(), 1);  // not squashed into (0, 1)
+}
+
 TEST(AdaptiveBlock, MatchesHandComputedEquation7) {
   AdaptiveBlock block(2, 2, true);
   torch::NoGradGuard no_grad;

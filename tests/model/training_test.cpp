@@ -2,6 +2,7 @@
 // skeleton; same seed + one thread is bit-identical; resume equals an uninterrupted run.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "model/data/error.h"
@@ -155,6 +156,19 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }), InvalidArgument);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.data.rotation = "6d"; }), InvalidArgument);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.batch = 0; }), InvalidArgument);
+}
+
+TEST(Training, LeastSquaresGanTrainsAndBadNamesAreRejected) {
+  TrainConfig c = testing::tiny_config();
+  c.gan = "least_squares";
+  c.rollout = 2;
+  c.steps = 20;
+  const fs::path dir = temp_dir("least_squares");
+  Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
+  const auto losses = read_model_spec(dir.string()).manifest.at("training").at("losses");
+  EXPECT_TRUE(std::isfinite(losses.at("loss_d").get<double>()));
+  c.gan = "wasserstein";
+  EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
 // The generator's step is the trainer's forward pass: one step from every test frame, without
