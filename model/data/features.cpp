@@ -20,12 +20,6 @@ std::vector<int> rotation_channels(const Joint& j) {
   return idx;
 }
 
-// A non-root joint written as six matrix entries under this layout.
-bool as_6d(const FeatureLayout& layout, const Joint& joint) {
-  std::array<int, 3> axes;
-  return layout.rotation == RotationFormat::k6d && euler_axes(joint, axes);
-}
-
 constexpr const char* k6dNames[6] = {"r00", "r10", "r20", "r01", "r11", "r21"};
 
 void append_6d(const Mat3& r, std::vector<double>& x) {
@@ -92,6 +86,7 @@ FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationForm
   FeatureLayout l;
   l.skeleton = skeleton;
   l.rotation = rotation;
+  l.six_d_axes.resize(skeleton.joints.size());
   auto add = [&](const std::string& name, int joint) {
     l.names.push_back(name);
     l.joint_of.push_back(joint);
@@ -103,7 +98,9 @@ FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationForm
   add(root.name + ".dz", 0);
   for (size_t j = 1; j < skeleton.joints.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
-    if (as_6d(l, joint)) {
+    std::array<int, 3> joint_axes;
+    if (rotation == RotationFormat::k6d && euler_axes(joint, joint_axes)) {
+      l.six_d_axes[j] = joint_axes;
       for (const char* n : k6dNames) add(joint.name + "." + n, static_cast<int>(j));
       continue;
     }
@@ -151,7 +148,7 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
     v += root.channels.size();
     for (size_t j = 1; j < sk.joints.size(); ++j) {
       const Joint& joint = sk.joints[j];
-      if (as_6d(layout, joint)) {
+      if (layout.six_d_axes[j]) {
         append_6d(joint_rotation(joint, v), x);
         v += joint.channels.size();
         continue;
@@ -218,10 +215,8 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
     int d = FeatureLayout::kJointsBegin;
     for (size_t j = 1; j < sk.joints.size(); ++j) {
       const Joint& joint = sk.joints[j];
-      if (as_6d(layout, joint)) {
-        std::array<int, 3> joint_axes;
-        euler_axes(joint, joint_axes);
-        joint_euler[j] = matrix_to_euler(joint_axes, matrix_from_6d(x + d), joint_euler[j]);
+      if (const auto& joint_axes = layout.six_d_axes[j]) {
+        joint_euler[j] = matrix_to_euler(*joint_axes, matrix_from_6d(x + d), joint_euler[j]);
         d += 6;
         int rot = 0;
         for (size_t ch = 0; ch < joint.channels.size(); ++ch)

@@ -1,5 +1,7 @@
 #pragma once
 // Pose features (DESIGN.md, Data): the vector x_t the model learns from, and its inverse.
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +43,9 @@ struct FeatureLayout {
   Skeleton skeleton;                       // the source skeleton (channel order, offsets)
   int up_axis = 1;                         // y up for CMU BVH
   RotationFormat rotation = RotationFormat::kEuler;
+  // Per joint: the Euler axes of a joint written as 6d (k6d and three rotation channels), empty
+  // otherwise; computed once so from_features, which runs per generated frame, does not.
+  std::vector<std::optional<std::array<int, 3>>> six_d_axes;
   std::vector<std::string> names;          // one per feature
   std::vector<int> joint_of;               // joint index each feature belongs to
   int dim() const { return static_cast<int>(names.size()); }
