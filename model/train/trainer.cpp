@@ -98,8 +98,10 @@ struct Trainer::Impl {
       prev_index[b] = train.previous[i];
     }
     auto index = torch::tensor(start, torch::kLong);
-    auto cur = train.x.index_select(0, index);
-    auto prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    // The clean x_t and x_t-1; the model reads them with input noise, the losses without.
+    const auto clean_cur = train.x.index_select(0, index);
+    const auto clean_prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    auto cur = clean_cur, prev = clean_prev;
     const auto mask = vae->packer.mask();
     if (config.input_noise > 0) {
       auto noise = config.input_noise * torch::randn(cur.sizes(), gen) * mask;
@@ -113,9 +115,9 @@ struct Trainer::Impl {
                           loss_accel = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
-    auto real = train.x.index_select(0, index);
+    auto real = clean_cur;
     // The last generated and real step (x_t - x_t-1), for the acceleration term; clean at k = 0.
-    auto real_step = real - train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    auto real_step = clean_cur - clean_prev;
     auto generated_step = real_step;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
@@ -290,7 +292,6 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
 
 const TrainConfig& Trainer::config() const { return impl_->config; }
 int Trainer::step() const { return impl_->step; }
-void Trainer::set_total_steps(int steps) { impl_->config.steps = steps; }
 nlohmann::json Trainer::train_step() { return impl_->train_step(); }
 nlohmann::json Trainer::validate() { return impl_->validate(); }
 void Trainer::save(const std::string& dir) { impl_->save(dir); }
