@@ -36,8 +36,11 @@ void TrainConfig::validate() const {
   if (threads < 1 || threads > 256) fail(fmt::format("threads {} out of range [1, 256]", threads));
   if (val_every < 0 || checkpoint_every < 0 || log_every < 1)
     fail("val_every and checkpoint_every must be >= 0, log_every >= 1");
-  if (data.rotation != "euler" && data.rotation != "6d")
-    fail("data.rotation '" + data.rotation + "' is not euler or 6d");
+  try {
+    parse_rotation_format(data.rotation);
+  } catch (const InvalidArgument& e) {
+    fail(std::string("data.") + e.what());
+  }
   if (!(data.fps > 0 && data.fps <= 240)) fail(fmt::format("data.fps {} out of range", data.fps));
 }
 

@@ -31,7 +31,6 @@ class Trainer {
   // Trains until `config().steps`, checkpointing into `out_dir` every checkpoint_every steps
   // and at the end.
   void run(const std::string& out_dir, const ProgressFn& progress);
-  void set_total_steps(int steps);
   // One optimisation step of both networks (no validation, no checkpoint); returns its losses.
   nlohmann::json train_step();
   // Test-split temporal loss with the inference style input: sampled z ("val_t"), z = mu

@@ -118,9 +118,8 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
   TrainConfig half = c;
   half.steps = 20;
   Trainer(half, data).run(part.string(), nullptr);
-  auto trainer = Trainer::resume(part.string());
+  auto trainer = Trainer::resume(part.string(), [](TrainConfig& t) { t.steps = 40; });
   EXPECT_EQ(trainer->step(), 20);
-  trainer->set_total_steps(40);
   trainer->run(resumed.string(), nullptr);
   EXPECT_EQ(trainer->step(), 40);
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
