@@ -51,10 +51,10 @@ int main(int argc, char** argv) {
   c.data.data_root = env_data ? std::string(env_data) + "/cmu" : "../shared/data/cmu";
   // Flags override the config file; remember which were given.
   std::optional<std::string> data_root, variant, style_mode, release;
-  std::optional<int> steps, threads, batch, rollout, kl_warmup, val_every, checkpoint_every, log_every;
+  std::optional<int> steps, threads, batch, rollout, recovery_pool, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
-      weight_decay, input_noise, clip_grad, fps, style_bound;
+      weight_decay, input_noise, recovery, clip_grad, fps, style_bound;
   std::optional<bool> mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
   std::optional<int> latent, condition_size;
@@ -83,6 +83,9 @@ int main(int argc, char** argv) {
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
   app.add_option("--weight-decay", weight_decay, "VAE weight decay");
+  app.add_option("--recovery", recovery,
+                 "fraction of each batch started from the model's own rollout ends (not in the paper)");
+  app.add_option("--recovery-pool", recovery_pool, "rollout end states kept for --recovery");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
   app.add_option("--input-noise-mode", input_noise_mode,
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
@@ -127,6 +130,8 @@ int main(int argc, char** argv) {
     if (free_bits) t.free_bits = *free_bits;
     if (weight_decay) t.weight_decay = *weight_decay;
     if (input_noise) t.input_noise = *input_noise;
+    if (recovery) t.recovery = *recovery;
+    if (recovery_pool) t.recovery_pool = *recovery_pool;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
     if (clip_grad) t.clip_grad = *clip_grad;
     if (val_every) t.val_every = *val_every;

@@ -29,6 +29,9 @@ void TrainConfig::validate() const {
     fail(fmt::format("style_mode '{}' is not ones or current", style_mode));
   if (rollout < 1 || rollout > 64) fail(fmt::format("rollout {} out of range [1, 64]", rollout));
   if (!(input_noise >= 0)) fail("input_noise is negative");
+  if (!(recovery >= 0 && recovery < 1)) fail(fmt::format("recovery {} out of range [0, 1)", recovery));
+  if (recovery_pool < 1 || recovery_pool > 1 << 20)
+    fail(fmt::format("recovery_pool {} out of range [1, 1048576]", recovery_pool));
   if (gan != "probability" && gan != "least_squares")
     fail("gan '" + gan + "' is not probability or least_squares");
   if (input_noise_mode != "independent" && input_noise_mode != "shared")
@@ -91,6 +94,8 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"style_dropout", c.style_dropout},
          {"style_mode", c.style_mode},
          {"rollout", c.rollout},
+         {"recovery", c.recovery},
+         {"recovery_pool", c.recovery_pool},
          {"input_noise", c.input_noise},
          {"input_noise_mode", c.input_noise_mode},
          {"seed", c.seed},
@@ -122,6 +127,8 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "style_dropout", c.style_dropout);
   get(t, "style_mode", c.style_mode);
   get(t, "rollout", c.rollout);
+  get(t, "recovery", c.recovery);
+  get(t, "recovery_pool", c.recovery_pool);
   get(t, "input_noise", c.input_noise);
   get(t, "input_noise_mode", c.input_noise_mode);
   get(t, "seed", c.seed);

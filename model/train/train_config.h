@@ -35,6 +35,12 @@ struct TrainConfig {
   double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
+  // Recovery training (not in the paper): this fraction of each batch starts from states the
+  // model itself reached at the end of earlier rollouts (a pool of recovery_pool states, so
+  // chained over steps they reach any depth), and is taught the real clip nearest to that state
+  // (docs/MODEL.md, session 4): the model sees, and learns to leave, the poses it drifts into.
+  double recovery = 0;
+  int recovery_pool = 4096;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
   // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.

@@ -55,6 +55,10 @@ struct Trainer::Impl {
   at::Generator gen;             // all of training's torch randomness
   std::mt19937_64 sampler;       // batch sampling
   Frames train;
+  // Recovery training: rollout end states (x_t, x_t-1), a ring of config.recovery_pool, and the
+  // masked (x_t, x_t-1) of every training start, to find the real clip nearest to a state.
+  torch::Tensor pool_cur, pool_prev, start_keys, start_key_norms;
+  int64_t pool_size = 0, pool_next = 0;
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
   nlohmann::json last_validation, last_losses;
@@ -82,6 +86,38 @@ struct Trainer::Impl {
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
+    if (config.recovery > 0) {
+      const auto mask = vae->packer.mask();
+      start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
+                               train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
+                              1) * torch::cat({mask, mask});
+      start_key_norms = start_keys.pow(2).sum(1);
+      pool_cur = torch::zeros({config.recovery_pool, shape.dim});
+      pool_prev = torch::zeros_like(pool_cur);
+    }
+  }
+
+  // Index into train.starts of the training start nearest to each state (x_t, x_t-1) (masked
+  // squared distance), and that distance per feature.
+  std::pair<std::vector<int64_t>, double> nearest_starts(const torch::Tensor& cur,
+                                                         const torch::Tensor& prev) const {
+    const auto mask = vae->packer.mask();
+    const auto query = torch::cat({cur, prev}, 1) * torch::cat({mask, mask});
+    // |q - k|^2 = |q|^2 - 2 q.k + |k|^2; |q|^2 does not change the argmin.
+    const auto [best, where] = (start_key_norms - 2 * torch::mm(query, start_keys.t())).min(1);
+    const double distance =
+        ((best + query.pow(2).sum(1)).mean() / (2 * mask.sum())).item<double>();
+    std::vector<int64_t> nearest(where.data_ptr<int64_t>(), where.data_ptr<int64_t>() + where.size(0));
+    return {nearest, distance};
+  }
+
+  void remember(const torch::Tensor& cur, const torch::Tensor& prev) {
+    const int64_t n = cur.size(0), capacity = pool_cur.size(0);
+    auto slots = (torch::arange(n, torch::kLong) + pool_next) % capacity;
+    pool_cur.index_copy_(0, slots, cur);
+    pool_prev.index_copy_(0, slots, prev);
+    pool_next = (pool_next + n) % capacity;
+    pool_size = std::min(capacity, pool_size + n);
   }
 
   torch::Tensor inference_style(const torch::Tensor& cur) const {
@@ -97,10 +133,34 @@ struct Trainer::Impl {
       start[b] = train.starts[i];
       prev_index[b] = train.previous[i];
     }
+    // The first R rows start from pooled states of the model's own, taught the nearest real clip.
+    const int R = config.recovery > 0 && pool_size >= B ? static_cast<int>(std::lround(B * config.recovery)) : 0;
+    torch::Tensor pooled_cur, pooled_prev;
+    double pool_distance = 0;
+    if (R > 0) {
+      std::uniform_int_distribution<int64_t> from_pool(0, pool_size - 1);
+      std::vector<int64_t> rows(R);
+      for (auto& r : rows) r = from_pool(sampler);
+      const auto row_index = torch::tensor(rows, torch::kLong);
+      pooled_cur = pool_cur.index_select(0, row_index);
+      pooled_prev = pool_prev.index_select(0, row_index);
+      auto [nearest, distance] = nearest_starts(pooled_cur, pooled_prev);
+      pool_distance = distance;
+      for (int r = 0; r < R; ++r) {
+        start[r] = train.starts[nearest[r]];
+        prev_index[r] = train.previous[nearest[r]];
+      }
+    }
     auto index = torch::tensor(start, torch::kLong);
-    // The clean x_t and x_t-1; the model reads them with input noise, the losses without.
-    const auto clean_cur = train.x.index_select(0, index);
-    const auto clean_prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    // The real x_t and x_t-1 the targets continue, and the clean ones the model starts from (the
+    // same but for pooled rows); the model reads them with input noise, the losses without.
+    const auto clip_cur = train.x.index_select(0, index);
+    const auto clip_prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    auto clean_cur = clip_cur, clean_prev = clip_prev;
+    if (R > 0) {
+      clean_cur = torch::cat({pooled_cur, clip_cur.narrow(0, R, B - R)});
+      clean_prev = torch::cat({pooled_prev, clip_prev.narrow(0, R, B - R)});
+    }
     auto cur = clean_cur, prev = clean_prev;
     const auto mask = vae->packer.mask();
     if (config.input_noise > 0) {
@@ -115,10 +175,10 @@ struct Trainer::Impl {
                           loss_accel = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
-    auto real = clean_cur;
+    auto real = clip_cur, from = clean_cur;
     // The last generated and real step (x_t - x_t-1), for the acceleration term; clean at k = 0.
-    auto real_step = clean_cur - clean_prev;
-    auto generated_step = real_step;
+    auto real_step = clip_cur - clip_prev;
+    auto generated_step = clean_cur - clean_prev;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
@@ -132,7 +192,7 @@ struct Trainer::Impl {
       loss_t = loss_t + temporal_loss(out.next, target, mask);
       loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
-      auto from = k == 0 ? real : cur;
+      if (k > 0) from = cur;
       if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(from, out.next));
       const auto step_generated = out.next - from, step_real = target - real;
       if (config.w_speed > 0)
@@ -151,6 +211,7 @@ struct Trainer::Impl {
       cur = out.next;
       hidden = out.hidden;
     }
+    if (config.recovery > 0) remember(cur.detach(), from.detach());
     loss_t = loss_t / K;
     loss_kl = loss_kl / K;
     loss_adv = loss_adv / K;
@@ -170,9 +231,12 @@ struct Trainer::Impl {
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(disc->parameters(), config.clip_grad);
     disc_opt->step();
     ++step;
-    return {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
-            {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
-            {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
+    nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
+                             {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
+                             {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
+    // How far the pooled states are from the data (per-feature squared distance): the drift.
+    if (config.recovery > 0) losses["pool_distance"] = pool_distance;
+    return losses;
   }
 
   nlohmann::json validate() {
@@ -222,9 +286,15 @@ struct Trainer::Impl {
       state.write("vae_opt", vae_state);
       state.write("disc_opt", disc_state);
       state.write("generator", gen.get_state());
+      if (pool_cur.defined()) {
+        state.write("pool_cur", pool_cur);
+        state.write("pool_prev", pool_prev);
+      }
       state.save_to((fs::path(tmp) / "trainer.pt").string());
       std::ofstream(fs::path(tmp) / "trainer.json")
-          << nlohmann::json{{"step", step}, {"seconds", seconds}, {"sampler", rng.str()}}.dump();
+          << nlohmann::json{{"step", step},          {"seconds", seconds}, {"sampler", rng.str()},
+                            {"pool_size", pool_size}, {"pool_next", pool_next}}
+                 .dump();
     });
   }
 };
@@ -276,6 +346,16 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
     torch::Tensor generator;
     archive.read("generator", generator);
     impl->gen.set_state(generator);
+    // A run saved without recovery (or with another pool size) starts with an empty pool.
+    torch::Tensor pool_cur, pool_prev;
+    if (impl->pool_cur.defined() && archive.try_read("pool_cur", pool_cur) &&
+        archive.try_read("pool_prev", pool_prev) && pool_cur.sizes() == impl->pool_cur.sizes() &&
+        pool_prev.sizes() == impl->pool_prev.sizes()) {
+      impl->pool_cur = pool_cur;
+      impl->pool_prev = pool_prev;
+      impl->pool_size = state.value("pool_size", int64_t{0});
+      impl->pool_next = state.value("pool_next", int64_t{0});
+    }
   } catch (const c10::Error& e) {
     throw ParseError(trainer_pt + ": " + std::string(e.what_without_backtrace()).substr(0, 200));
   }

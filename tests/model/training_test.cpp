@@ -106,13 +106,20 @@ TEST(Training, SameSeedIsBitIdentical) {
   EXPECT_NE(a.validate(), d.validate());
 }
 
-TEST(Training, ResumeEqualsUninterruptedRun) {
+// With recovery the pool of rollout end states is trainer state too: it must survive the resume.
+class ResumeTraining : public ::testing::TestWithParam<double> {};
+
+TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   TrainConfig c = testing::tiny_config();
   c.steps = 40;
   c.rollout = 2;
   c.style_dropout = 0.5;
   c.input_noise = 0.05;
-  const fs::path whole = temp_dir("whole"), part = temp_dir("part"), resumed = temp_dir("resumed");
+  c.recovery = GetParam();
+  c.recovery_pool = 3 * c.batch;  // wraps round within the run
+  const std::string name = "resume" + std::to_string(c.recovery);
+  const fs::path whole = temp_dir(name + "whole"), part = temp_dir(name + "part"),
+                 resumed = temp_dir(name + "resumed");
   const Dataset data = Dataset::load(c.data);
   Trainer(c, data).run(whole.string(), nullptr);
   TrainConfig half = c;
@@ -123,6 +130,28 @@ TEST(Training, ResumeEqualsUninterruptedRun) {
   trainer->run(resumed.string(), nullptr);
   EXPECT_EQ(trainer->step(), 40);
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
+}
+
+INSTANTIATE_TEST_SUITE_P(Recovery, ResumeTraining, ::testing::Values(0.0, 0.5));
+
+// Recovery rows start from the model's own states and report how far those are from the data.
+TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
+  TrainConfig c = testing::tiny_config();
+  c.rollout = 3;
+  c.recovery = 0.5;
+  c.steps = 4;
+  Trainer trainer(c, Dataset::load(c.data));
+  EXPECT_EQ(trainer.train_step().at("pool_distance").get<double>(), 0);  // empty pool: no such rows
+  const double distance = trainer.train_step().at("pool_distance").get<double>();
+  EXPECT_TRUE(std::isfinite(distance));
+  EXPECT_GT(distance, 0);
+  for (double bad : {-0.1, 1.0}) {
+    c.recovery = bad;
+    EXPECT_THROW(c.validate(), InvalidArgument) << bad;
+  }
+  c.recovery = 0.5;
+  c.recovery_pool = 0;
+  EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
