@@ -24,6 +24,9 @@ struct RolloutOptions {
 struct RolloutResult {
   std::string trial, label;
   double tail_speed = 0;         // m/s, mean over joints (root-relative) and the tail frames
+  // Mean |normalised feature| over the tail (non-constant channels): how far from the data the
+  // pose has drifted; compare with the real clips' value (the 'drift' of a plausible pose).
+  double tail_drift = 0;
   bool finite = true;
   bool frozen = false, exploded = false;
   std::string worst_channel;     // the channel furthest outside (or nearest to) the widened range
@@ -32,6 +35,7 @@ struct RolloutResult {
 
 struct RolloutReport {
   double real_speed = 0;         // m/s over the seed (test) clips
+  double real_drift = 0;         // mean |normalised feature| over the seed clips
   std::vector<RolloutResult> results;
   bool pass() const;
 };

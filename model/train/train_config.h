@@ -36,9 +36,10 @@ struct TrainConfig {
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
   // Recovery training (not in the paper): this fraction of each batch starts from states the
-  // model itself reached at the end of earlier rollouts (a pool of recovery_pool states, so
-  // chained over steps they reach any depth), and is taught the real clip nearest to that state
-  // (docs/MODEL.md, session 4): the model sees, and learns to leave, the poses it drifts into.
+  // model itself reached at the end of earlier rollouts (a pool of recovery_pool states; the
+  // pooled rows' ends go back into it, so the rollouts chain to any length), and is taught the
+  // real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and learns to
+  // leave, the poses it drifts into.
   double recovery = 0;
   int recovery_pool = 4096;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)

@@ -211,7 +211,12 @@ struct Trainer::Impl {
       cur = out.next;
       hidden = out.hidden;
     }
-    if (config.recovery > 0) remember(cur.detach(), from.detach());
+    // Until the pool is full every row's end state enters it, then only the pooled rows': chained
+    // over steps the pool holds the states of ever longer generations, where drift shows.
+    if (config.recovery > 0) {
+      const int64_t n = R > 0 && pool_size == pool_cur.size(0) ? R : B;
+      remember(cur.detach().narrow(0, 0, n), from.detach().narrow(0, 0, n));
+    }
     loss_t = loss_t / K;
     loss_kl = loss_kl / K;
     loss_adv = loss_adv / K;

@@ -2,6 +2,7 @@
 // NaN/Inf over 10,000 frames in either style mode, and BVH output the reader reads back.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -36,9 +37,13 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
   const RolloutReport report = check_rollouts(kModel, few_seed_rollouts());
   ASSERT_EQ(report.results.size(), 3u);
   EXPECT_GT(report.real_speed, 0.1);
+  // Normalised real features have unit variance: their mean magnitude is below 1 but not near 0.
+  EXPECT_GT(report.real_drift, 0.4);
+  EXPECT_LT(report.real_drift, 1.0);
   for (const auto& r : report.results) {
     EXPECT_TRUE(r.finite) << r.trial;
     EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
+    EXPECT_TRUE(std::isfinite(r.tail_drift) && r.tail_drift > 0) << r.trial;
     EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;
   }
 }
