@@ -1,11 +1,15 @@
 #!/bin/bash
 # Trains the shipped default model into OUT_DIR (models/README.md): 6,000 steps of
-# models/default.toml, then two fine-tuning stages with the joint-speed loss (docs/MODEL.md,
-# "Session 3"). A resumed stage at one thread continues bit-identically, so each stage is one
-# command; copy OUT_DIR/manifest.json and OUT_DIR/weights.pt to models/default/.
+# models/default.toml, two fine-tuning stages with the joint-speed loss (docs/MODEL.md,
+# "Session 3"), then three of recovery training ("Session 4"). A resumed stage at one thread
+# continues bit-identically, so each stage is one command; copy OUT_DIR/manifest.json and
+# OUT_DIR/weights.pt to models/default/.
 set -euo pipefail
 out=${1:?usage: models/train_default.sh OUT_DIR}
 train=${MOTION_TRAIN:-build/release/model/tools/motion-train}
 "$train" --config models/default.toml --threads 1 --out "$out"
 "$train" --resume "$out" --out "$out" --steps 9000 --w-speed 10
 "$train" --resume "$out" --out "$out" --steps 15000 --w-speed 30
+"$train" --resume "$out" --out "$out" --steps 18000 --recovery 0.5 --recovery-chain false
+"$train" --resume "$out" --out "$out" --steps 24000 --recovery 0.75
+"$train" --resume "$out" --out "$out" --steps 30000 --recovery-chain true --w-speed 60

@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, recovery, recovery_half_life, clip_grad, fps, style_bound;
-  std::optional<bool> mirror, residual, previous_pose, conditional;
+  std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
   std::optional<int> latent, condition_size;
   app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
@@ -86,6 +86,8 @@ int main(int argc, char** argv) {
   app.add_option("--recovery", recovery,
                  "fraction of each batch started from the model's own rollout ends (not in the paper)");
   app.add_option("--recovery-pool", recovery_pool, "rollout end states kept for --recovery");
+  app.add_option("--recovery-chain", recovery_chain,
+                 "true: only recovery rows' ends refill the full pool (chained rollouts); false: every row's");
   app.add_option("--recovery-half-life", recovery_half_life,
                  "frames over which a recovery row's offset from its nearest clip halves (0: none)");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
@@ -134,6 +136,7 @@ int main(int argc, char** argv) {
     if (input_noise) t.input_noise = *input_noise;
     if (recovery) t.recovery = *recovery;
     if (recovery_pool) t.recovery_pool = *recovery_pool;
+    if (recovery_chain) t.recovery_chain = *recovery_chain;
     if (recovery_half_life) t.recovery_half_life = *recovery_half_life;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
     if (clip_grad) t.clip_grad = *clip_grad;

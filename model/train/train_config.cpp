@@ -98,6 +98,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"rollout", c.rollout},
          {"recovery", c.recovery},
          {"recovery_pool", c.recovery_pool},
+         {"recovery_chain", c.recovery_chain},
          {"recovery_half_life", c.recovery_half_life},
          {"input_noise", c.input_noise},
          {"input_noise_mode", c.input_noise_mode},
@@ -132,6 +133,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "rollout", c.rollout);
   get(t, "recovery", c.recovery);
   get(t, "recovery_pool", c.recovery_pool);
+  get(t, "recovery_chain", c.recovery_chain);
   get(t, "recovery_half_life", c.recovery_half_life);
   get(t, "input_noise", c.input_noise);
   get(t, "input_noise_mode", c.input_noise_mode);

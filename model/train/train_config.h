@@ -36,12 +36,14 @@ struct TrainConfig {
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
   // Recovery training (not in the paper): this fraction of each batch starts from states the
-  // model itself reached at the end of earlier rollouts (a pool of recovery_pool states; the
-  // pooled rows' ends go back into it, so the rollouts chain to any length), and is taught the
-  // real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and learns to
-  // leave, the poses it drifts into.
+  // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is
+  // taught the real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and
+  // learns to leave, the poses it drifts into.
   double recovery = 0;
   int recovery_pool = 4096;
+  // true: once the pool is full only the pooled rows' ends go back into it, so its rollouts chain
+  // to any length; false: every row's end does (mean depth rollout / (1 - recovery)).
+  bool recovery_chain = true;
   // A pooled row's targets are the nearest clip plus the state's offset from it, halved every
   // this many frames (as inertialization blends a transition): a smooth way back, not a jump.
   // 0: the clip itself from the first step.

@@ -215,10 +215,10 @@ struct Trainer::Impl {
       cur = out.next;
       hidden = out.hidden;
     }
-    // Until the pool is full every row's end state enters it, then only the pooled rows': chained
-    // over steps the pool holds the states of ever longer generations, where drift shows.
+    // Until the pool is full every row's end state enters it; then, chained, only the pooled
+    // rows', so over steps the pool holds the states of ever longer generations.
     if (config.recovery > 0) {
-      const int64_t n = R > 0 && pool_size == pool_cur.size(0) ? R : B;
+      const int64_t n = config.recovery_chain && R > 0 && pool_size == pool_cur.size(0) ? R : B;
       remember(cur.detach().narrow(0, 0, n), from.detach().narrow(0, 0, n));
     }
     loss_t = loss_t / K;
