@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   std::optional<int> steps, threads, batch, rollout, recovery_pool, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
-      weight_decay, input_noise, recovery, recovery_half_life, clip_grad, fps, style_bound;
+      weight_decay, input_noise, recovery, clip_grad, fps, style_bound;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
   std::optional<int> latent, condition_size;
@@ -88,8 +88,6 @@ int main(int argc, char** argv) {
   app.add_option("--recovery-pool", recovery_pool, "rollout end states kept for --recovery");
   app.add_option("--recovery-chain", recovery_chain,
                  "true: only recovery rows' ends refill the full pool (chained rollouts); false: every row's");
-  app.add_option("--recovery-half-life", recovery_half_life,
-                 "frames over which a recovery row's offset from its nearest clip halves (0: none)");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
   app.add_option("--input-noise-mode", input_noise_mode,
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
@@ -137,7 +135,6 @@ int main(int argc, char** argv) {
     if (recovery) t.recovery = *recovery;
     if (recovery_pool) t.recovery_pool = *recovery_pool;
     if (recovery_chain) t.recovery_chain = *recovery_chain;
-    if (recovery_half_life) t.recovery_half_life = *recovery_half_life;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
     if (clip_grad) t.clip_grad = *clip_grad;
     if (val_every) t.val_every = *val_every;

@@ -30,8 +30,6 @@ void TrainConfig::validate() const {
   if (rollout < 1 || rollout > 64) fail(fmt::format("rollout {} out of range [1, 64]", rollout));
   if (!(input_noise >= 0)) fail("input_noise is negative");
   if (!(recovery >= 0 && recovery < 1)) fail(fmt::format("recovery {} out of range [0, 1)", recovery));
-  if (!(recovery_half_life >= 0 && recovery_half_life <= 1000))
-    fail(fmt::format("recovery_half_life {} out of range [0, 1000]", recovery_half_life));
   if (recovery_pool < 1 || recovery_pool > 1 << 20)
     fail(fmt::format("recovery_pool {} out of range [1, 1048576]", recovery_pool));
   if (gan != "probability" && gan != "least_squares")
@@ -99,7 +97,6 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"recovery", c.recovery},
          {"recovery_pool", c.recovery_pool},
          {"recovery_chain", c.recovery_chain},
-         {"recovery_half_life", c.recovery_half_life},
          {"input_noise", c.input_noise},
          {"input_noise_mode", c.input_noise_mode},
          {"seed", c.seed},
@@ -134,7 +131,6 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "recovery", c.recovery);
   get(t, "recovery_pool", c.recovery_pool);
   get(t, "recovery_chain", c.recovery_chain);
-  get(t, "recovery_half_life", c.recovery_half_life);
   get(t, "input_noise", c.input_noise);
   get(t, "input_noise_mode", c.input_noise_mode);
   get(t, "seed", c.seed);

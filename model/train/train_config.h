@@ -44,10 +44,6 @@ struct TrainConfig {
   // true: once the pool is full only the pooled rows' ends go back into it, so its rollouts chain
   // to any length; false: every row's end does (mean depth rollout / (1 - recovery)).
   bool recovery_chain = true;
-  // A pooled row's targets are the nearest clip plus the state's offset from it, halved every
-  // this many frames (as inertialization blends a transition): a smooth way back, not a jump.
-  // 0: the clip itself from the first step.
-  double recovery_half_life = 0;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
   // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.

@@ -175,17 +175,13 @@ struct Trainer::Impl {
                           loss_accel = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
-    // A pooled row's offset from its clip; its targets carry it, decaying (zero for data rows).
-    const auto offset = clean_cur - clip_cur;
-    const double decay = config.recovery_half_life > 0 ? std::pow(0.5, 1 / config.recovery_half_life) : 0;
-    auto real = R > 0 && decay > 0 ? clean_cur : clip_cur, from = clean_cur;
+    auto real = clip_cur, from = clean_cur;
     // The last generated and real step (x_t - x_t-1), for the acceleration term; clean at k = 0.
     auto real_step = clip_cur - clip_prev;
     auto generated_step = clean_cur - clean_prev;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
-      if (R > 0 && decay > 0) target = target + offset * std::pow(decay, k + 1);
       auto style = target;
       if (config.style_dropout > 0) {
         auto drop = torch::rand({B, 1}, gen) < config.style_dropout;

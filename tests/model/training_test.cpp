@@ -117,7 +117,6 @@ TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   c.input_noise = 0.05;
   c.recovery = GetParam();
   c.recovery_pool = 3 * c.batch;  // wraps round within the run
-  c.recovery_half_life = 4;
   const std::string name = "resume" + std::to_string(c.recovery);
   const fs::path whole = temp_dir(name + "whole"), part = temp_dir(name + "part"),
                  resumed = temp_dir(name + "resumed");
@@ -152,9 +151,6 @@ TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
   }
   c.recovery = 0.5;
   c.recovery_pool = 0;
-  EXPECT_THROW(c.validate(), InvalidArgument);
-  c.recovery_pool = 64;
-  c.recovery_half_life = -1;
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
