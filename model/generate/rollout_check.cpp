@@ -45,6 +45,15 @@ double speed(const FeatureLayout& layout, const std::vector<float>& raw, int fir
   return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
 }
 
+// Mean |x| over the channels that are not constant: how far a normalised frame is from the data's mean.
+double mean_magnitude(const float* x, const std::vector<bool>& constant) {
+  double sum = 0;
+  int terms = 0;
+  for (size_t d = 0; d < constant.size(); ++d)
+    if (!constant[d]) sum += std::abs(x[d]), ++terms;
+  return sum / std::max(1, terms);
+}
+
 }  // namespace
 
 bool RolloutReport::pass() const {
@@ -67,7 +76,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   RolloutReport report;
   // Real statistics over the test seed clips: speed, and per-channel range (normalised units).
   std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
-  double speed_sum = 0, speed_frames = 0, drift_sum = 0, drift_terms = 0;
+  double speed_sum = 0, speed_frames = 0, drift_sum = 0, frames = 0;
   for (const SeedClip& s : spec.seeds) {
     speed_sum += speed(spec.layout, s.clip.values, 0, s.clip.frames, fps) * (s.clip.frames - 1);
     speed_frames += s.clip.frames - 1;
@@ -76,11 +85,13 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     for (size_t i = 0; i < v.size(); ++i) {
       lo[i % D] = std::min(lo[i % D], v[i]);
       hi[i % D] = std::max(hi[i % D], v[i]);
-      if (!spec.normalizer.constant[i % D]) drift_sum += std::abs(v[i]), ++drift_terms;
     }
+    frames += s.clip.frames;
+    for (int f = 0; f < s.clip.frames; ++f)
+      drift_sum += mean_magnitude(v.data() + static_cast<size_t>(f) * D, spec.normalizer.constant);
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
-  report.real_drift = drift_sum / std::max(1.0, drift_terms);
+  report.real_drift = drift_sum / std::max(1.0, frames);
   // The real range is that of all real frames the checkpoint describes: the test seeds and,
   // when recorded, the training split (manifest "limits").
   for (size_t d = 0; d < spec.limit_min.size(); ++d) {
@@ -110,8 +121,6 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   std::vector<double> excess(states.size(), -std::numeric_limits<double>::max());
   std::vector<int> worst(states.size(), 0);
   std::vector<double> drift(states.size(), 0);
-  const double varying = std::max<double>(
-      1, D - std::count(spec.normalizer.constant.begin(), spec.normalizer.constant.end(), true));
   for (int f = 0; f < o.frames; ++f) {
     generator->step(batch, out);
     for (size_t i = 0; i < states.size(); ++i) {
@@ -129,8 +138,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
         if (e > excess[i]) excess[i] = e, worst[i] = d;
       }
       if (f >= o.frames - tail) {
-        for (int d = 0; d < D; ++d)
-          if (!spec.normalizer.constant[d]) drift[i] += std::abs(out[i][d]) / (varying * tail);
+        drift[i] += mean_magnitude(out[i].data(), spec.normalizer.constant) / tail;
         std::vector<float> raw(out[i]);
         spec.normalizer.denormalize(raw);
         tail_raw[i].insert(tail_raw[i].end(), raw.begin(), raw.end());
