@@ -57,7 +57,7 @@ struct Trainer::Impl {
   Frames train;
   // Recovery training: rollout end states (x_t, x_t-1), a ring of config.recovery_pool, and the
   // masked (x_t, x_t-1) of every training start, to find the real clip nearest to a state.
-  torch::Tensor pool_cur, pool_prev, start_keys, start_key_norms;
+  torch::Tensor pool_cur, pool_prev, key_mask, start_keys, start_key_norms;
   int64_t pool_size = 0, pool_next = 0;
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
@@ -87,10 +87,10 @@ struct Trainer::Impl {
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
     if (config.recovery > 0) {
-      const auto mask = vae->packer.mask();
+      key_mask = torch::cat({vae->packer.mask(), vae->packer.mask()});
       start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
                                train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
-                              1) * torch::cat({mask, mask});
+                              1) * key_mask;
       start_key_norms = start_keys.pow(2).sum(1);
       pool_cur = torch::zeros({config.recovery_pool, shape.dim});
       pool_prev = torch::zeros_like(pool_cur);
@@ -101,12 +101,11 @@ struct Trainer::Impl {
   // squared distance), and that distance per feature.
   std::pair<std::vector<int64_t>, double> nearest_starts(const torch::Tensor& cur,
                                                          const torch::Tensor& prev) const {
-    const auto mask = vae->packer.mask();
-    const auto query = torch::cat({cur, prev}, 1) * torch::cat({mask, mask});
+    const auto query = torch::cat({cur, prev}, 1) * key_mask;
     // |q - k|^2 = |q|^2 - 2 q.k + |k|^2; |q|^2 does not change the argmin.
     const auto [best, where] = (start_key_norms - 2 * torch::mm(query, start_keys.t())).min(1);
     const double distance =
-        ((best + query.pow(2).sum(1)).mean() / (2 * mask.sum())).item<double>();
+        ((best + query.pow(2).sum(1)).mean() / key_mask.sum()).item<double>();
     std::vector<int64_t> nearest(where.data_ptr<int64_t>(), where.data_ptr<int64_t>() + where.size(0));
     return {nearest, distance};
   }
