@@ -74,6 +74,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   const int D = spec.layout.dim();
   const double fps = spec.train.data.fps;
   RolloutReport report;
+  report.style = o.style.value_or(generator->info().default_style);
   // Real statistics over the test seed clips: speed, and per-channel range (normalised units).
   std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
   double speed_sum = 0, speed_frames = 0, drift_sum = 0, frames = 0;
@@ -106,7 +107,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     seed.kind = Seed::Kind::kDataset;
     seed.trial = s.trial;
     seed.frame = std::min(o.seed_frame, s.clip.frames - 1);
-    states.push_back(generator->start(seed, o.rng_seed + states.size(), o.noise_scale, o.style,
+    states.push_back(generator->start(seed, o.rng_seed + states.size(), o.noise_scale, report.style,
                                       OutputFormat::kFeatures));
     RolloutResult r;
     r.trial = s.trial;

@@ -3,6 +3,7 @@
 // bar, models/README.md): no freezing (mean joint speed over the last frames at least half the
 // real mean) and no explosion (every feature channel inside the real range, train and test,
 // widened by 50%).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,7 +15,7 @@ struct RolloutOptions {
   int frames = 10000;
   int tail = 1000;               // frames at the end whose speed is compared with real
   float noise_scale = 1;
-  StyleMode style = StyleMode::kCurrent;
+  std::optional<StyleMode> style;  // unset: the model's default style
   uint64_t rng_seed = 1;
   int max_seeds = 0;             // 0: every seed trial of the model
   int seed_frame = 1;            // frame of each seed trial to start at
@@ -36,6 +37,7 @@ struct RolloutResult {
 struct RolloutReport {
   double real_speed = 0;         // m/s over the seed (test) clips
   double real_drift = 0;         // mean |normalised feature| over the seed clips
+  StyleMode style = StyleMode::kCurrent;  // the style mode the rollouts used
   std::vector<RolloutResult> results;
   bool pass() const;
 };

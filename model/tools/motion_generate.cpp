@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <random>
 
 #include <CLI/CLI.hpp>
@@ -12,7 +13,7 @@
 #include "model/data/bvh.h"
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
-#include "model/generate/filmstrip.h"
+#include "model/data/filmstrip.h"
 #include "model/generate/generator.h"
 #include "model/generate/rollout_check.h"
 
@@ -48,22 +49,22 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const auto generator = motion::load_generator(model_dir, threads, !no_joint_limits);
-    const motion::ModelInfo& info = generator->info();
-    const motion::StyleMode style = style_name == "default" ? info.default_style
-                                    : style_name == "ones"  ? motion::StyleMode::kOnes
-                                                            : motion::StyleMode::kCurrent;
+    // Unset: the model's default style.
+    std::optional<motion::StyleMode> requested_style;
+    if (style_name != "default")
+      requested_style = style_name == "ones" ? motion::StyleMode::kOnes : motion::StyleMode::kCurrent;
     if (check) {
       motion::RolloutOptions o;
       o.frames = frames;
       o.tail = std::min(1000, frames);
       o.noise_scale = noise;
-      o.style = style;
+      o.style = requested_style;
       o.rng_seed = seed;
       o.joint_limits = !no_joint_limits;
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
       nlohmann::json j = {{"real_speed", report.real_speed}, {"real_drift", report.real_drift}, {"pass", report.pass()},
-                          {"frames", frames}, {"joint_limits", !no_joint_limits}, {"style", style == motion::StyleMode::kOnes ? "ones" : "current"}};
+                          {"frames", frames}, {"joint_limits", !no_joint_limits},
+                          {"style", report.style == motion::StyleMode::kOnes ? "ones" : "current"}};
       for (const auto& r : report.results)
         j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
                                  {"tail_drift", r.tail_drift},
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
       std::cout << j.dump(1) << "\n";
       return report.pass() ? 0 : 1;
     }
+    const auto generator = motion::load_generator(model_dir, threads, !no_joint_limits);
+    const motion::ModelInfo& info = generator->info();
+    const motion::StyleMode style = requested_style.value_or(info.default_style);
     if (out_dir.empty() && preview.empty()) throw motion::InvalidArgument("give --out and/or --preview");
     std::vector<std::string> labels;
     for (size_t a = 0; !seed_labels.empty() && a <= seed_labels.size();) {

@@ -18,13 +18,12 @@ namespace fs = std::filesystem;
 const std::string kModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
 // The bar on a few test seeds: 1,000 frames each (the speed of the last 1,000 frames is
-// the whole rollout's), the model's default style.
+// the whole rollout's), the model's default style (RolloutOptions::style unset).
 RolloutOptions few_seed_rollouts() {
   RolloutOptions o;
   o.frames = 1000;
   o.tail = 1000;
   o.max_seeds = 3;
-  o.style = load_generator(kModel, 1)->info().default_style;
   return o;
 }
 
