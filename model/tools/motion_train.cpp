@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "model/data/error.h"
@@ -58,16 +59,18 @@ int main(int argc, char** argv) {
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
   std::optional<int> latent, condition_size;
-  app.add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
+  // The data, the model and the seed belong to a run's weights and normaliser: --resume refuses them.
+  CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume)");
+  fixed->add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
   app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory ([train] flags may change)");
-  app.add_option("--data", data_root, "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu)");
-  app.add_option("--release", release, "data release (mb, daz, ...)");
-  app.add_option("--fps", fps, "model frame rate");
+  fixed->add_option("--data", data_root, "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu)");
+  fixed->add_option("--release", release, "data release (mb, daz, ...)");
+  fixed->add_option("--fps", fps, "model frame rate");
   app.add_option("--steps", steps, "total optimisation steps");
   app.add_option("--threads", threads, "intra-op threads");
-  app.add_option("--seed", seed, "seed of initialisation, sampling and noise");
-  app.add_option("--variant", variant, "adain | none | gru | lstm");
+  fixed->add_option("--seed", seed, "seed of initialisation, sampling and noise");
+  fixed->add_option("--variant", variant, "adain | none | gru | lstm");
   app.add_option("--style-dropout", style_dropout, "probability of replacing the style input by the inference input");
   app.add_option("--style-mode", style_mode, "inference style input: ones | current");
   app.add_option("--batch", batch, "batch size");
@@ -92,17 +95,17 @@ int main(int argc, char** argv) {
   app.add_option("--input-noise-mode", input_noise_mode,
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
   app.add_option("--clip-grad", clip_grad, "gradient-norm clip (0: off)");
-  app.add_option("--mirror", mirror, "add mirrored training clips (true/false)");
-  app.add_option("--rotation", rotation, "joint rotation features: euler | 6d");
-  app.add_option("--residual", residual, "x_hat = x_t + decoder output (true/false)");
-  app.add_option("--previous-pose", previous_pose, "encoder also reads x_t - x_t-1 (true/false)");
-  app.add_option("--style-stats", style_stats, "style statistics: joint | pose");
-  app.add_option("--latent", latent, "latent size");
-  app.add_option("--conditional", conditional,
+  fixed->add_option("--mirror", mirror, "add mirrored training clips (true/false)");
+  fixed->add_option("--rotation", rotation, "joint rotation features: euler | 6d");
+  fixed->add_option("--residual", residual, "x_hat = x_t + decoder output (true/false)");
+  fixed->add_option("--previous-pose", previous_pose, "encoder also reads x_t - x_t-1 (true/false)");
+  fixed->add_option("--style-stats", style_stats, "style statistics: joint | pose");
+  fixed->add_option("--latent", latent, "latent size");
+  fixed->add_option("--conditional", conditional,
                  "encoder reads x_t+1, decoder reads a condition of x_t, z ~ N(0, I) at inference (true/false)");
-  app.add_option("--condition-size", condition_size, "size of the conditional model's condition");
-  app.add_option("--style-bound", style_bound, "squash the style input to b * tanh(s / b) (0: off)");
-  app.add_option("--discriminator-input", discriminator_input,
+  fixed->add_option("--condition-size", condition_size, "size of the conditional model's condition");
+  fixed->add_option("--style-bound", style_bound, "squash the style input to b * tanh(s / b) (0: off)");
+  fixed->add_option("--discriminator-input", discriminator_input,
                  "pose (x_t+1) | motion (x_t+1 and x_t+1 - x_t)");
   app.add_option("--val-every", val_every, "steps between test-split validations");
   app.add_option("--checkpoint-every", checkpoint_every, "steps between checkpoints");
@@ -141,18 +144,18 @@ int main(int argc, char** argv) {
     if (checkpoint_every) t.checkpoint_every = *checkpoint_every;
     if (log_every) t.log_every = *log_every;
   };
-  const bool data_or_model_flag = data_root || release || fps || mirror || rotation || variant ||
-                                  residual || previous_pose || style_stats || latent || conditional ||
-                                  condition_size || discriminator_input || style_bound || seed ||
-                                  !config_path.empty();
+  std::vector<std::string> fixed_flags;
+  for (const CLI::Option* o : fixed->get_options())
+    if (o->count() > 0) fixed_flags.push_back(o->get_name());
 
   try {
     std::unique_ptr<motion::Trainer> trainer;
     if (!resume_dir.empty()) {
-      if (data_or_model_flag)
-        throw motion::InvalidArgument(
-            "--resume continues a run with its own data, model and seed: only [train] flags "
-            "(steps, batch, rollout, learning rates, loss weights, noise, ...) may change");
+      if (!fixed_flags.empty())
+        throw motion::InvalidArgument(fmt::format(
+            "--resume continues a run with its own data, model and seed, so {} may not be given: "
+            "only [train] flags (steps, batch, rollout, learning rates, loss weights, noise, ...) may change",
+            fmt::join(fixed_flags, ", ")));
       trainer = motion::Trainer::resume(resume_dir, apply_train_flags);
     } else {
       if (!config_path.empty()) {
