@@ -26,6 +26,7 @@ find_package(Threads REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(PNG REQUIRED)
 
 if(MOTION_FUZZ)
   # Fuzzing builds just the torch-free data readers with libFuzzer.
@@ -39,7 +40,6 @@ find_package(Torch REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
-find_package(PNG REQUIRED)
 
 enable_testing()
 add_subdirectory(proto)

@@ -1,4 +1,4 @@
-#include "model/generate/filmstrip.h"
+#include "model/data/filmstrip.h"
 
 #include <png.h>
 

@@ -1,4 +1,4 @@
-// motion-data: inspect the CMU data, convert between formats, dump pose features.
+// motion-data: inspect the CMU data, convert between formats, dump pose features, preview a clip.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -12,6 +12,8 @@
 #include "model/data/dataset.h"
 #include "model/data/error.h"
 #include "model/data/features.h"
+#include "model/data/filmstrip.h"
+#include "model/data/kinematics.h"
 
 namespace {
 
@@ -143,6 +145,29 @@ int features(const std::string& in, const std::string& asf, double fps, int phas
   return 0;
 }
 
+// A filmstrip of real motion drawn like motion-generate's --preview, to compare the two.
+int preview(const std::string& in, const std::string& asf, double fps, int start, int frames, int every,
+            const std::string& out) {
+  const std::string release = release_of_path(in);
+  Motion m = read_any(in, asf, has_rest_frame(release));
+  if (fps > 0) m = resample(m, fps, 0);
+  if (start >= m.frames)
+    throw InvalidArgument(fmt::format("{}: --start {} is past its last frame ({} frames)", in, start, m.frames));
+  const int n = std::min(frames, m.frames - start);
+  const size_t C = m.skeleton.channel_count();
+  m.values = std::vector<double>(m.values.begin() + start * C, m.values.begin() + (start + n) * C);
+  m.frames = n;
+  std::vector<std::string> names;
+  std::vector<int> parents;
+  for (const Joint& j : m.skeleton.joints) {
+    names.push_back(j.name);
+    parents.push_back(j.parent);
+  }
+  write_filmstrip(out, {{in, joint_positions(m), n}}, names, parents, every);
+  fmt::print("wrote {} frames ({} to {}) of {} to {}\n", n, start, start + n - 1, in, out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -185,11 +210,24 @@ int main(int argc, char** argv) {
   feat->add_flag("--keep-rest-frame", keep_rest, "keep the first frame of mb/daz files");
   feat->add_option("-o,--output", out_csv, "CSV file (default: stdout)");
 
+  auto* prev = app.add_subcommand("preview", "a filmstrip PNG of a clip (side view, every k-th frame)");
+  std::string png;
+  double preview_fps = 30;
+  int start = 0, preview_frames = 300, every = 10;
+  prev->add_option("input", in, "BVH or AMC file")->required();
+  prev->add_option("output", png, "PNG file to write")->required();
+  prev->add_option("--asf", asf, "ASF skeleton of an AMC (default: SS.asf beside SS_TT.amc)");
+  prev->add_option("--fps", preview_fps, "resample to this fps first (0: the file's own)")->capture_default_str();
+  prev->add_option("--start", start, "first frame")->check(CLI::NonNegativeNumber)->capture_default_str();
+  prev->add_option("--frames", preview_frames, "frames from --start")->check(CLI::Range(1, 100000))->capture_default_str();
+  prev->add_option("--every", every, "draw every k-th frame")->check(CLI::Range(1, 1000))->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*ins) return inspect(root, config, stride > 0 ? stride : std::max(1, config.window / 2));
     if (*conv) return convert(in, out, asf, fps, phase, do_mirror, drop_rest, precision);
     if (*feat) return features(in, asf, feat_fps, phase, keep_rest, out_csv);
+    if (*prev) return preview(in, asf, preview_fps, start, preview_frames, every, png);
   } catch (const NotFound& e) {
     fmt::print(stderr, "motion-data: not found: {}\n", e.what());
     return 3;

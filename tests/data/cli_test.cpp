@@ -74,6 +74,26 @@ TEST_F(Cli, FeaturesCsvNamesEveryChannel) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 131);
 }
 
+// One cell per drawn frame: 130 frames at 30 fps, every 10th, fit one line of 13 cells (64 x 104
+// pixels each, 6-pixel margins).
+TEST_F(Cli, PreviewDrawsEveryKthFrameOfARealClip) {
+  const std::string in = test::kCmu + "/mb/07/07_05.bvh", out = path("p.png");
+  std::string log;
+  ASSERT_EQ(run("preview " + in + " " + out + " --every 10", log), 0) << log;
+  const std::string png = read_file(out);
+  ASSERT_GT(png.size(), 24u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  auto be32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(png[at + i]);
+    return v;
+  };
+  EXPECT_EQ(be32(16), 13u * 64 + 12);  // IHDR width
+  EXPECT_EQ(be32(20), 104u + 12);      // IHDR height
+  EXPECT_NE(run("preview " + in + " " + out + " --start 500", log), 0);
+  EXPECT_NE(log.find("--start 500 is past its last frame (130 frames)"), std::string::npos) << log;
+}
+
 TEST_F(Cli, BadInputFailsWithTheFileAndLine) {
   const std::string bad = path("bad.bvh");
   std::FILE* f = std::fopen(bad.c_str(), "w");
