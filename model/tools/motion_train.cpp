@@ -55,9 +55,9 @@ int main(int argc, char** argv) {
   std::optional<int> steps, threads, batch, rollout, recovery_pool, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
-      weight_decay, input_noise, recovery, clip_grad, fps, style_bound;
+      weight_decay, input_noise, recovery, w_window, w_root, clip_grad, fps, style_bound;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
-  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan;
+  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling;
   std::optional<int> latent, condition_size;
   // The data, the model and the seed belong to a run's weights and normaliser: --resume refuses them.
   CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume)");
@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
   app.add_option("--style-mode", style_mode, "inference style input: ones | current");
   app.add_option("--batch", batch, "batch size");
   app.add_option("--rollout", rollout, "steps per sample fed back (1 = the paper's pairs)");
+  app.add_option("--sampling", sampling, "frames (training windows uniformly) | labels (each label equally often)");
   app.add_option("--lr-vae", lr_vae, "VAE Adam learning rate");
   app.add_option("--lr-disc", lr_disc, "discriminator Adam learning rate");
   app.add_option("--w-t", w_t, "temporal loss weight");
@@ -82,6 +83,8 @@ int main(int argc, char** argv) {
   app.add_option("--w-d", w_d, "adversarial weight");
   app.add_option("--w-speed", w_speed, "joint-speed matching weight (not in the paper)");
   app.add_option("--w-accel", w_accel, "joint-acceleration matching weight (not in the paper)");
+  app.add_option("--w-window", w_window, "weight of the discriminator on rollout windows (not in the paper)");
+  app.add_option("--w-root", w_root, "weight of an extra MSE on the root's features (not in the paper)");
   app.add_option("--gan", gan, "probability (sigmoid discriminator) | least_squares (raw score)");
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
     if (style_mode) t.style_mode = *style_mode;
     if (batch) t.batch = *batch;
     if (rollout) t.rollout = *rollout;
+    if (sampling) t.sampling = *sampling;
     if (lr_vae) t.lr_vae = *lr_vae;
     if (lr_disc) t.lr_disc = *lr_disc;
     if (w_t) t.w_t = *w_t;
@@ -130,6 +134,8 @@ int main(int argc, char** argv) {
     if (w_d) t.w_d = *w_d;
     if (w_speed) t.w_speed = *w_speed;
     if (w_accel) t.w_accel = *w_accel;
+    if (w_window) t.w_window = *w_window;
+    if (w_root) t.w_root = *w_root;
     if (gan) t.gan = *gan;
     if (kl_warmup) t.kl_warmup = *kl_warmup;
     if (free_bits) t.free_bits = *free_bits;

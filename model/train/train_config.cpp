@@ -18,8 +18,9 @@ void TrainConfig::validate() const {
   if (!(lr_vae > 0 && lr_vae < 1)) fail(fmt::format("lr_vae {} out of range (0, 1)", lr_vae));
   if (!(lr_disc > 0 && lr_disc < 1)) fail(fmt::format("lr_disc {} out of range (0, 1)", lr_disc));
   if (!(weight_decay >= 0)) fail("weight_decay is negative");
-  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0))
-    fail("loss weights w_t, w_kl, w_d, w_speed, w_accel must be >= 0");
+  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0 && w_window >= 0 && w_root >= 0))
+    fail("loss weights w_t, w_kl, w_d, w_speed, w_accel, w_window, w_root must be >= 0");
+  if (w_window > 0 && rollout < 2) fail("w_window needs rollout >= 2 (a window of generated poses)");
   if (kl_warmup < 0) fail("kl_warmup is negative");
   if (!(free_bits >= 0)) fail("free_bits is negative");
   if (!(clip_grad >= 0)) fail("clip_grad is negative");
@@ -32,6 +33,8 @@ void TrainConfig::validate() const {
   if (!(recovery >= 0 && recovery < 1)) fail(fmt::format("recovery {} out of range [0, 1)", recovery));
   if (recovery_pool < 1 || recovery_pool > 1 << 20)
     fail(fmt::format("recovery_pool {} out of range [1, 1048576]", recovery_pool));
+  if (sampling != "frames" && sampling != "labels")
+    fail("sampling '" + sampling + "' is not frames or labels");
   if (gan != "probability" && gan != "least_squares")
     fail("gan '" + gan + "' is not probability or least_squares");
   if (input_noise_mode != "independent" && input_noise_mode != "shared")
@@ -87,6 +90,8 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"w_d", c.w_d},
          {"w_speed", c.w_speed},
          {"w_accel", c.w_accel},
+         {"w_window", c.w_window},
+         {"w_root", c.w_root},
          {"gan", c.gan},
          {"kl_warmup", c.kl_warmup},
          {"free_bits", c.free_bits},
@@ -94,6 +99,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"style_dropout", c.style_dropout},
          {"style_mode", c.style_mode},
          {"rollout", c.rollout},
+         {"sampling", c.sampling},
          {"recovery", c.recovery},
          {"recovery_pool", c.recovery_pool},
          {"recovery_chain", c.recovery_chain},
@@ -121,6 +127,8 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "w_d", c.w_d);
   get(t, "w_speed", c.w_speed);
   get(t, "w_accel", c.w_accel);
+  get(t, "w_window", c.w_window);
+  get(t, "w_root", c.w_root);
   get(t, "gan", c.gan);
   get(t, "kl_warmup", c.kl_warmup);
   get(t, "free_bits", c.free_bits);
@@ -128,6 +136,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "style_dropout", c.style_dropout);
   get(t, "style_mode", c.style_mode);
   get(t, "rollout", c.rollout);
+  get(t, "sampling", c.sampling);
   get(t, "recovery", c.recovery);
   get(t, "recovery_pool", c.recovery_pool);
   get(t, "recovery_chain", c.recovery_chain);

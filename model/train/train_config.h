@@ -26,6 +26,13 @@ struct TrainConfig {
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
   double w_speed = 0;
   double w_accel = 0;             // the same for the change of the step (acceleration)
+  // Least-squares adversarial weight of a discriminator on the rollout's whole window of
+  // generated poses against the real clip's (not in the paper; 0: off; docs/MODEL.md, session 5).
+  double w_window = 0;
+  // Extra MSE on the root's features alone (height, tilt, heading change, planar displacement),
+  // not in the paper: errors there integrate into the path, so a run that drifts into turning
+  // spins on the spot (docs/MODEL.md, session 5). 0: off.
+  double w_root = 0;
   // "probability": the discriminator ends in a sigmoid (the paper: d is a probability);
   // "least_squares": its raw score meets the same MSEs (Mao et al. 2017), which do not saturate.
   std::string gan = "probability";
@@ -35,6 +42,9 @@ struct TrainConfig {
   double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
+  // "frames": training windows uniformly (labels as often as they have frames); "labels": each
+  // label equally often, then uniformly within it (not in the paper; docs/MODEL.md, session 5).
+  std::string sampling = "frames";
   // Recovery training (not in the paper): this fraction of each batch starts from states the
   // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is
   // taught the real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and

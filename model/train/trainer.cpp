@@ -1,8 +1,10 @@
 #include "model/train/trainer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -11,6 +13,7 @@
 
 #include "model/data/error.h"
 #include "model/net/motion_vae.h"
+#include "model/net/window_discriminator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
 
@@ -23,6 +26,7 @@ struct Frames {
   torch::Tensor x;               // (N, D)
   std::vector<int64_t> starts;   // frame t of each window: needs t+rollout inside the clip
   std::vector<int64_t> previous; // index of x_t-1 for each start (x_t itself at a clip's start)
+  std::vector<std::vector<size_t>> by_label;  // indices into starts, one list per label
 };
 
 static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalizer& normalizer,
@@ -30,16 +34,24 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
   Frames f;
   std::vector<float> all;
   int64_t offset = 0;
+  std::map<std::string, size_t> label_slot;
   for (const FeatureClip& clip : clips) {
+    const size_t slot = label_slot.emplace(clip.label, label_slot.size()).first->second;
+    if (slot == f.by_label.size()) f.by_label.emplace_back();
     std::vector<float> v(clip.values);
     normalizer.normalize(v);
     all.insert(all.end(), v.begin(), v.end());
     for (int t = 0; t + rollout < clip.frames; ++t) {
+      f.by_label[slot].push_back(f.starts.size());
       f.starts.push_back(offset + t);
       f.previous.push_back(offset + (t > 0 ? t - 1 : 0));
     }
     offset += clip.frames;
   }
+  // A label whose clips are all shorter than the rollout has no windows to sample.
+  f.by_label.erase(std::remove_if(f.by_label.begin(), f.by_label.end(),
+                                  [](const std::vector<size_t>& w) { return w.empty(); }),
+                   f.by_label.end());
   const int64_t D = clips.empty() ? 0 : clips.front().dim;
   f.x = torch::from_blob(all.data(), {offset, D}).clone();
   return f;
@@ -51,13 +63,15 @@ struct Trainer::Impl {
   PoseShape shape;
   MotionVae vae{nullptr};
   Discriminator disc{nullptr};
-  std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt;
+  WindowDiscriminator window_disc{nullptr};  // only with train.w_window > 0
+  std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt, window_opt;
   at::Generator gen;             // all of training's torch randomness
   std::mt19937_64 sampler;       // batch sampling
   Frames train;
   // Recovery training: rollout end states (x_t, x_t-1), a ring of config.recovery_pool, and the
   // masked (x_t, x_t-1) of every training start, to find the real clip nearest to a state.
   torch::Tensor pool_cur, pool_prev, key_mask, start_keys, start_key_norms;
+  torch::Tensor root_mask;       // the modelled channels of the root (joint 0), for train.w_root
   int64_t pool_size = 0, pool_next = 0;
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
@@ -82,6 +96,13 @@ struct Trainer::Impl {
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
     disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
                                                     torch::optim::AdamOptions(config.lr_disc));
+    if (config.w_window > 0) {
+      window_disc = WindowDiscriminator(shape.dim);
+      window_opt = std::make_unique<torch::optim::Adam>(window_disc->parameters(),
+                                                        torch::optim::AdamOptions(config.lr_disc));
+    }
+    root_mask = vae->packer.mask() *
+                torch::tensor(std::vector<int>(shape.joint_of.begin(), shape.joint_of.end())).eq(0);
     train = make_frames(dataset.train, dataset.normalizer, config.rollout);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
@@ -128,7 +149,14 @@ struct Trainer::Impl {
     std::uniform_int_distribution<size_t> pick(0, train.starts.size() - 1);
     std::vector<int64_t> start(B), prev_index(B);
     for (int b = 0; b < B; ++b) {
-      const size_t i = pick(sampler);
+      size_t i;
+      if (config.sampling == "labels") {
+        const auto& windows = train.by_label[std::uniform_int_distribution<size_t>(
+            0, train.by_label.size() - 1)(sampler)];
+        i = windows[std::uniform_int_distribution<size_t>(0, windows.size() - 1)(sampler)];
+      } else {
+        i = pick(sampler);
+      }
       start[b] = train.starts[i];
       prev_index[b] = train.previous[i];
     }
@@ -171,7 +199,8 @@ struct Trainer::Impl {
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                           loss_adv = torch::zeros({}), loss_speed = torch::zeros({}),
-                          loss_accel = torch::zeros({});
+                          loss_accel = torch::zeros({}), loss_window = torch::zeros({}),
+                          loss_root = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
     auto real = clip_cur, from = clean_cur;
@@ -189,6 +218,7 @@ struct Trainer::Impl {
       auto eps = torch::randn({B, config.model.latent}, gen);
       auto out = vae->forward(cur, prev, style, eps, hidden, target);
       loss_t = loss_t + temporal_loss(out.next, target, mask);
+      if (config.w_root > 0) loss_root = loss_root + temporal_loss(out.next, target, root_mask);
       loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       if (k > 0) from = cur;
@@ -221,8 +251,17 @@ struct Trainer::Impl {
     loss_adv = loss_adv / K;
     loss_speed = loss_speed / K;
     loss_accel = loss_accel / K;
+    loss_root = loss_root / K;
+    // The rollout's generated window against the real clip it should have followed, (B, K, D).
+    torch::Tensor fake_window, real_window;
+    if (window_disc) {
+      fake_window = torch::stack(fake_next, 1);
+      real_window = torch::stack(real_next, 1);
+      loss_window = adversarial_loss(window_disc->forward(fake_window));
+    }
     auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
-                config.w_speed * loss_speed + config.w_accel * loss_accel;
+                config.w_speed * loss_speed + config.w_accel * loss_accel +
+                config.w_window * loss_window + config.w_root * loss_root;
     vae_opt->zero_grad();
     loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
@@ -234,10 +273,21 @@ struct Trainer::Impl {
     d_loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(disc->parameters(), config.clip_grad);
     disc_opt->step();
-    ++step;
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
                              {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
+    if (config.w_root > 0) losses["loss_root"] = loss_root.item<double>();
+    if (window_disc) {
+      auto window_d_loss = discriminator_loss(window_disc->forward(real_window),
+                                              window_disc->forward(fake_window.detach()));
+      window_opt->zero_grad();
+      window_d_loss.backward();
+      if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(window_disc->parameters(), config.clip_grad);
+      window_opt->step();
+      losses["loss_window"] = loss_window.item<double>();
+      losses["loss_window_d"] = window_d_loss.item<double>();
+    }
+    ++step;
     // How far the pooled states are from the data (per-feature squared distance): the drift.
     if (config.recovery > 0) losses["pool_distance"] = pool_distance;
     return losses;
@@ -293,6 +343,13 @@ struct Trainer::Impl {
       if (pool_cur.defined()) {
         state.write("pool_cur", pool_cur);
         state.write("pool_prev", pool_prev);
+      }
+      if (window_disc) {
+        torch::serialize::OutputArchive window_weights, window_state;
+        window_disc->save(window_weights);
+        window_opt->save(window_state);
+        state.write("window_disc", window_weights);
+        state.write("window_opt", window_state);
       }
       state.save_to((fs::path(tmp) / "trainer.pt").string());
       std::ofstream(fs::path(tmp) / "trainer.json")
@@ -359,6 +416,15 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
       impl->pool_prev = pool_prev;
       impl->pool_size = state.value("pool_size", int64_t{0});
       impl->pool_next = state.value("pool_next", int64_t{0});
+    }
+    // Likewise a run saved without the window discriminator starts with a new one.
+    torch::serialize::InputArchive window_weights, window_state;
+    if (impl->window_disc && archive.try_read("window_disc", window_weights) &&
+        archive.try_read("window_opt", window_state)) {
+      impl->window_disc->load(window_weights);
+      impl->window_opt->load(window_state);
+      for (auto& group : impl->window_opt->param_groups())
+        static_cast<torch::optim::AdamOptions&>(group.options()).lr(impl->config.lr_disc);
     }
   } catch (const c10::Error& e) {
     throw ParseError(trainer_pt + ": " + std::string(e.what_without_backtrace()).substr(0, 200));

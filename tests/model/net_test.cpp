@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/net/motion_vae.h"
+#include "model/net/window_discriminator.h"
 
 namespace motion {
 namespace {
@@ -202,6 +203,19 @@ TEST(Discriminator, LeastSquaresReturnsTheScoreBeforeTheSigmoid) {
   const auto score = d(cur, next);
   EXPECT_TRUE(torch::allclose(torch::sigmoid(score), probability, 1e-5, 1e-6));
   EXPECT_GT(score.abs().max().item<float>(), 1);  // not squashed into (0, 1)
+}
+
+// One score per window whatever its length, and it depends on the order of the poses (a shuffled
+// walk is not a walk), which a discriminator of single poses cannot see.
+TEST(WindowDiscriminator, ScoresWholeWindowsInOrder) {
+  const PoseShape s = mb_6d_shape();
+  WindowDiscriminator d(s.dim);
+  torch::NoGradGuard no_grad;
+  const auto window = torch::randn({5, 16, s.dim});
+  EXPECT_EQ(d(window).sizes(), (std::vector<int64_t>{5, 1}));
+  EXPECT_EQ(d(torch::randn({2, 3, s.dim})).sizes(), (std::vector<int64_t>{2, 1}));
+  EXPECT_FALSE(torch::allclose(d(window), d(window.flip(1))));
+  EXPECT_THROW(d(torch::randn({2, 1, s.dim})), c10::Error);
 }
 
 TEST(AdaptiveBlock, MatchesHandComputedEquation7) {

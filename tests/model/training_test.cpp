@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <tuple>
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
@@ -106,8 +107,10 @@ TEST(Training, SameSeedIsBitIdentical) {
   EXPECT_NE(a.validate(), d.validate());
 }
 
-// With recovery the pool of rollout end states is trainer state too: it must survive the resume.
-class ResumeTraining : public ::testing::TestWithParam<double> {};
+// With recovery the pool of rollout end states is trainer state too, and with w_window the
+// window discriminator and its optimiser: they must survive the resume. Parameters: recovery,
+// w_window.
+class ResumeTraining : public ::testing::TestWithParam<std::tuple<double, double>> {};
 
 TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   TrainConfig c = testing::tiny_config();
@@ -115,9 +118,9 @@ TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   c.rollout = 2;
   c.style_dropout = 0.5;
   c.input_noise = 0.05;
-  c.recovery = GetParam();
+  std::tie(c.recovery, c.w_window) = GetParam();
   c.recovery_pool = 3 * c.batch;  // wraps round within the run
-  const std::string name = "resume" + std::to_string(c.recovery);
+  const std::string name = "resume" + std::to_string(c.recovery) + "_" + std::to_string(c.w_window);
   const fs::path whole = temp_dir(name + "whole"), part = temp_dir(name + "part"),
                  resumed = temp_dir(name + "resumed");
   const Dataset data = Dataset::load(c.data);
@@ -132,7 +135,38 @@ TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
 }
 
-INSTANTIATE_TEST_SUITE_P(Recovery, ResumeTraining, ::testing::Values(0.0, 0.5));
+INSTANTIATE_TEST_SUITE_P(TrainerState, ResumeTraining,
+                         ::testing::Values(std::make_tuple(0.0, 0.0), std::make_tuple(0.5, 0.0),
+                                           std::make_tuple(0.0, 1.0)));
+
+// The window discriminator reports both its terms, can be added to a run saved without it (a
+// fine-tuning stage), and needs a window to judge.
+TEST(Training, WindowDiscriminatorTrainsAndCanJoinARunSavedWithoutIt) {
+  TrainConfig c = testing::tiny_config();
+  c.rollout = 4;
+  c.steps = 10;
+  const fs::path plain = temp_dir("window_plain"), tuned = temp_dir("window_tuned");
+  Trainer(c, Dataset::load(c.data)).run(plain.string(), nullptr);
+  auto stage = Trainer::resume(plain.string(), [](TrainConfig& t) {
+    t.steps = 20;
+    t.w_window = 1;
+  });
+  const nlohmann::json first = stage->train_step();
+  EXPECT_FALSE(read_model_spec(plain.string()).manifest.at("training").at("losses").contains("loss_window"));
+  for (const char* key : {"loss_window", "loss_window_d"}) {
+    EXPECT_TRUE(std::isfinite(first.at(key).get<double>())) << key;
+    EXPECT_GT(first.at(key).get<double>(), 0) << key;
+  }
+  stage->run(tuned.string(), nullptr);
+  const auto losses = read_model_spec(tuned.string()).manifest.at("training").at("losses");
+  EXPECT_LT(losses.at("loss_window_d").get<double>(), first.at("loss_window_d").get<double>());
+  EXPECT_NE(fingerprint(plain), fingerprint(tuned));
+  c.w_window = -1;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+  c.w_window = 1;
+  c.rollout = 1;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+}
 
 // Recovery rows start from the model's own states and report how far those are from the data.
 TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
@@ -151,6 +185,50 @@ TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
   }
   c.recovery = 0.5;
   c.recovery_pool = 0;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+}
+
+// Label-balanced sampling (runs are 8% of the mb walk + run frames) trains, differently from
+// uniform windows; an unknown mode is rejected by name.
+TEST(Training, LabelSamplingTrainsAndBadModesAreRejected) {
+  TrainConfig c = testing::tiny_config();
+  c.data.labels = {"walk", "run"};
+  c.rollout = 2;
+  c.steps = 10;
+  const Dataset data = Dataset::load(c.data);
+  const fs::path frames = temp_dir("sampling_frames"), labels = temp_dir("sampling_labels");
+  Trainer(c, data).run(frames.string(), nullptr);
+  c.sampling = "labels";
+  Trainer trainer(c, data);
+  trainer.run(labels.string(), nullptr);
+  EXPECT_EQ(read_model_spec(labels.string()).train.sampling, "labels");
+  EXPECT_TRUE(std::isfinite(trainer.validate().at("val_t").get<double>()));
+  EXPECT_NE(fingerprint(frames), fingerprint(labels));
+  c.sampling = "trials";
+  try {
+    c.validate();
+    ADD_FAILURE() << "sampling 'trials' accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("sampling 'trials'"), std::string::npos) << e.what();
+  }
+}
+
+// The root term is an extra MSE over the root's channels only: reported, part of the gradient.
+TEST(Training, RootLossIsReportedAndChangesTraining) {
+  TrainConfig c = testing::tiny_config();
+  c.rollout = 2;
+  c.steps = 10;
+  const Dataset data = Dataset::load(c.data);
+  const fs::path plain = temp_dir("root_plain"), weighted = temp_dir("root_weighted");
+  Trainer(c, data).run(plain.string(), nullptr);
+  c.w_root = 5;
+  Trainer trainer(c, data);
+  const nlohmann::json first = trainer.train_step();
+  EXPECT_TRUE(std::isfinite(first.at("loss_root").get<double>()));
+  EXPECT_GT(first.at("loss_root").get<double>(), 0);
+  trainer.run(weighted.string(), nullptr);
+  EXPECT_NE(fingerprint(plain), fingerprint(weighted));
+  c.w_root = -1;
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
