@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   std::optional<int> steps, threads, batch, rollout, recovery_pool, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
-      weight_decay, input_noise, recovery, w_window, w_root, clip_grad, fps, style_bound;
+      weight_decay, input_noise, recovery, w_window, clip_grad, fps, style_bound;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling;
   std::optional<int> latent, condition_size;
@@ -84,7 +84,6 @@ int main(int argc, char** argv) {
   app.add_option("--w-speed", w_speed, "joint-speed matching weight (not in the paper)");
   app.add_option("--w-accel", w_accel, "joint-acceleration matching weight (not in the paper)");
   app.add_option("--w-window", w_window, "weight of the discriminator on rollout windows (not in the paper)");
-  app.add_option("--w-root", w_root, "weight of an extra MSE on the root's features (not in the paper)");
   app.add_option("--gan", gan, "probability (sigmoid discriminator) | least_squares (raw score)");
   app.add_option("--kl-warmup", kl_warmup, "steps of linear KL warm-up");
   app.add_option("--free-bits", free_bits, "KL floor per latent dimension (nats)");
@@ -135,7 +134,6 @@ int main(int argc, char** argv) {
     if (w_speed) t.w_speed = *w_speed;
     if (w_accel) t.w_accel = *w_accel;
     if (w_window) t.w_window = *w_window;
-    if (w_root) t.w_root = *w_root;
     if (gan) t.gan = *gan;
     if (kl_warmup) t.kl_warmup = *kl_warmup;
     if (free_bits) t.free_bits = *free_bits;

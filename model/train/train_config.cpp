@@ -18,8 +18,8 @@ void TrainConfig::validate() const {
   if (!(lr_vae > 0 && lr_vae < 1)) fail(fmt::format("lr_vae {} out of range (0, 1)", lr_vae));
   if (!(lr_disc > 0 && lr_disc < 1)) fail(fmt::format("lr_disc {} out of range (0, 1)", lr_disc));
   if (!(weight_decay >= 0)) fail("weight_decay is negative");
-  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0 && w_window >= 0 && w_root >= 0))
-    fail("loss weights w_t, w_kl, w_d, w_speed, w_accel, w_window, w_root must be >= 0");
+  if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0 && w_window >= 0))
+    fail("loss weights w_t, w_kl, w_d, w_speed, w_accel, w_window must be >= 0");
   if (w_window > 0 && rollout < 2) fail("w_window needs rollout >= 2 (a window of generated poses)");
   if (kl_warmup < 0) fail("kl_warmup is negative");
   if (!(free_bits >= 0)) fail("free_bits is negative");
@@ -91,7 +91,6 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"w_speed", c.w_speed},
          {"w_accel", c.w_accel},
          {"w_window", c.w_window},
-         {"w_root", c.w_root},
          {"gan", c.gan},
          {"kl_warmup", c.kl_warmup},
          {"free_bits", c.free_bits},
@@ -128,7 +127,6 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "w_speed", c.w_speed);
   get(t, "w_accel", c.w_accel);
   get(t, "w_window", c.w_window);
-  get(t, "w_root", c.w_root);
   get(t, "gan", c.gan);
   get(t, "kl_warmup", c.kl_warmup);
   get(t, "free_bits", c.free_bits);

@@ -29,10 +29,6 @@ struct TrainConfig {
   // Least-squares adversarial weight of a discriminator on the rollout's whole window of
   // generated poses against the real clip's (not in the paper; 0: off; docs/MODEL.md, session 5).
   double w_window = 0;
-  // Extra MSE on the root's features alone (height, tilt, heading change, planar displacement),
-  // not in the paper: errors there integrate into the path, so a run that drifts into turning
-  // spins on the spot (docs/MODEL.md, session 5). 0: off.
-  double w_root = 0;
   // "probability": the discriminator ends in a sigmoid (the paper: d is a probability);
   // "least_squares": its raw score meets the same MSEs (Mao et al. 2017), which do not saturate.
   std::string gan = "probability";

@@ -71,7 +71,6 @@ struct Trainer::Impl {
   // Recovery training: rollout end states (x_t, x_t-1), a ring of config.recovery_pool, and the
   // masked (x_t, x_t-1) of every training start, to find the real clip nearest to a state.
   torch::Tensor pool_cur, pool_prev, key_mask, start_keys, start_key_norms;
-  torch::Tensor root_mask;       // the modelled channels of the root (joint 0), for train.w_root
   int64_t pool_size = 0, pool_next = 0;
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
@@ -101,8 +100,6 @@ struct Trainer::Impl {
       window_opt = std::make_unique<torch::optim::Adam>(window_disc->parameters(),
                                                         torch::optim::AdamOptions(config.lr_disc));
     }
-    root_mask = vae->packer.mask() *
-                torch::tensor(std::vector<int>(shape.joint_of.begin(), shape.joint_of.end())).eq(0);
     train = make_frames(dataset.train, dataset.normalizer, config.rollout);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
@@ -199,8 +196,7 @@ struct Trainer::Impl {
     }
     torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                           loss_adv = torch::zeros({}), loss_speed = torch::zeros({}),
-                          loss_accel = torch::zeros({}), loss_window = torch::zeros({}),
-                          loss_root = torch::zeros({});
+                          loss_accel = torch::zeros({}), loss_window = torch::zeros({});
     // The discriminator's real and generated (x_t, x_t+1) pairs.
     std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
     auto real = clip_cur, from = clean_cur;
@@ -218,7 +214,6 @@ struct Trainer::Impl {
       auto eps = torch::randn({B, config.model.latent}, gen);
       auto out = vae->forward(cur, prev, style, eps, hidden, target);
       loss_t = loss_t + temporal_loss(out.next, target, mask);
-      if (config.w_root > 0) loss_root = loss_root + temporal_loss(out.next, target, root_mask);
       loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       if (k > 0) from = cur;
@@ -251,7 +246,6 @@ struct Trainer::Impl {
     loss_adv = loss_adv / K;
     loss_speed = loss_speed / K;
     loss_accel = loss_accel / K;
-    loss_root = loss_root / K;
     // The rollout's generated window against the real clip it should have followed, (B, K, D).
     torch::Tensor fake_window, real_window;
     if (window_disc) {
@@ -261,7 +255,7 @@ struct Trainer::Impl {
     }
     auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
                 config.w_speed * loss_speed + config.w_accel * loss_accel +
-                config.w_window * loss_window + config.w_root * loss_root;
+                config.w_window * loss_window;
     vae_opt->zero_grad();
     loss.backward();
     if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
@@ -276,7 +270,6 @@ struct Trainer::Impl {
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
                              {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
-    if (config.w_root > 0) losses["loss_root"] = loss_root.item<double>();
     if (window_disc) {
       auto window_d_loss = discriminator_loss(window_disc->forward(real_window),
                                               window_disc->forward(fake_window.detach()));

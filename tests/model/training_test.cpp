@@ -213,25 +213,6 @@ TEST(Training, LabelSamplingTrainsAndBadModesAreRejected) {
   }
 }
 
-// The root term is an extra MSE over the root's channels only: reported, part of the gradient.
-TEST(Training, RootLossIsReportedAndChangesTraining) {
-  TrainConfig c = testing::tiny_config();
-  c.rollout = 2;
-  c.steps = 10;
-  const Dataset data = Dataset::load(c.data);
-  const fs::path plain = temp_dir("root_plain"), weighted = temp_dir("root_weighted");
-  Trainer(c, data).run(plain.string(), nullptr);
-  c.w_root = 5;
-  Trainer trainer(c, data);
-  const nlohmann::json first = trainer.train_step();
-  EXPECT_TRUE(std::isfinite(first.at("loss_root").get<double>()));
-  EXPECT_GT(first.at("loss_root").get<double>(), 0);
-  trainer.run(weighted.string(), nullptr);
-  EXPECT_NE(fingerprint(plain), fingerprint(weighted));
-  c.w_root = -1;
-  EXPECT_THROW(c.validate(), InvalidArgument);
-}
-
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
 // speed and acceleration losses and a lower learning rate) and then trains differently from the plain resume; it may
 // not change the data, the model or the seed.
