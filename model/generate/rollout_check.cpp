@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 #include "model/data/kinematics.h"
 #include "model/train/checkpoint.h"
@@ -43,6 +45,19 @@ double speed(const FeatureLayout& layout, const std::vector<float>& raw, int fir
     before.swap(now);
   }
   return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
+}
+
+// Planar root speed (m/s) and net turn rate (deg/s) of raw feature frames [0, frames).
+std::pair<double, double> root_path(const FeatureLayout& layout, const float* raw, int frames, double fps) {
+  const int D = layout.dim();
+  double distance = 0, heading = 0;
+  for (int f = 0; f < frames; ++f) {
+    const float* x = raw + static_cast<size_t>(f) * D;
+    distance += std::hypot(x[FeatureLayout::kDisplacement], x[FeatureLayout::kDisplacement + 1]);
+    heading += x[FeatureLayout::kHeadingChange];
+  }
+  const double seconds = std::max(1, frames) / fps;
+  return {distance * layout.skeleton.unit_metres / seconds, std::abs(heading) * 180 / M_PI / seconds};
 }
 
 // Mean |x| over the channels that are not constant: how far a normalised frame is from the data's mean.
@@ -88,6 +103,9 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       hi[i % D] = std::max(hi[i % D], v[i]);
     }
     frames += s.clip.frames;
+    const auto [root_speed, turn_rate] = root_path(spec.layout, s.clip.values.data(), s.clip.frames, fps);
+    report.real_root_speed += root_speed / spec.seeds.size();
+    report.real_turn_rate += turn_rate / spec.seeds.size();
     for (int f = 0; f < s.clip.frames; ++f)
       drift_sum += mean_magnitude(v.data() + static_cast<size_t>(f) * D, spec.normalizer.constant);
   }
@@ -153,6 +171,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     r.exploded = !r.finite || excess[i] > 0;
     r.tail_speed = r.finite ? speed(spec.layout, tail_raw[i], 0, tail, fps) : 0;
     r.tail_drift = r.finite ? drift[i] : std::numeric_limits<double>::infinity();
+    if (r.finite) std::tie(r.tail_root_speed, r.tail_turn_rate) = root_path(spec.layout, tail_raw[i].data(), tail, fps);
     r.frozen = r.tail_speed < 0.5 * report.real_speed;
   }
   return report;

@@ -28,6 +28,9 @@ struct RolloutResult {
   // Mean |normalised feature| over the tail (non-constant channels): how far from the data the
   // pose has drifted; compare with the real clips' value (the 'drift' of a plausible pose).
   double tail_drift = 0;
+  // The root's path over the tail: planar speed (m/s) and net turn rate (|sum of heading
+  // changes| / duration, deg/s). A character that circles on the spot turns fast and goes nowhere.
+  double tail_root_speed = 0, tail_turn_rate = 0;
   bool finite = true;
   bool frozen = false, exploded = false;
   std::string worst_channel;     // the channel furthest outside (or nearest to) the widened range
@@ -37,6 +40,8 @@ struct RolloutResult {
 struct RolloutReport {
   double real_speed = 0;         // m/s over the seed (test) clips
   double real_drift = 0;         // mean |normalised feature| over the seed clips
+  double real_root_speed = 0;    // m/s, mean over the seed clips
+  double real_turn_rate = 0;     // deg/s, mean over the seed clips of their net turn rate
   StyleMode style = StyleMode::kCurrent;  // the style mode the rollouts used
   std::vector<RolloutResult> results;
   bool pass() const;

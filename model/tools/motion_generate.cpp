@@ -62,12 +62,15 @@ int main(int argc, char** argv) {
       o.rng_seed = seed;
       o.joint_limits = !no_joint_limits;
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
-      nlohmann::json j = {{"real_speed", report.real_speed}, {"real_drift", report.real_drift}, {"pass", report.pass()},
+      nlohmann::json j = {{"real_speed", report.real_speed}, {"real_drift", report.real_drift},
+                          {"real_root_speed", report.real_root_speed}, {"real_turn_rate", report.real_turn_rate},
+                          {"pass", report.pass()},
                           {"frames", frames}, {"joint_limits", !no_joint_limits},
                           {"style", report.style == motion::StyleMode::kOnes ? "ones" : "current"}};
       for (const auto& r : report.results)
         j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
-                                 {"tail_drift", r.tail_drift},
+                                 {"tail_drift", r.tail_drift}, {"tail_root_speed", r.tail_root_speed},
+                                 {"tail_turn_rate", r.tail_turn_rate},
                                  {"frozen", r.frozen}, {"exploded", r.exploded}, {"finite", r.finite},
                                  {"worst_channel", r.worst_channel}, {"worst_excess", r.worst_excess}});
       std::cout << j.dump(1) << "\n";

@@ -39,10 +39,15 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
   // Normalised real features have unit variance: their mean magnitude is below 1 but not near 0.
   EXPECT_GT(report.real_drift, 0.4);
   EXPECT_LT(report.real_drift, 1.0);
+  // The test clips walk and run roughly straight at human speeds.
+  EXPECT_GT(report.real_root_speed, 0.3);
+  EXPECT_LT(report.real_root_speed, 5.0);
+  EXPECT_LT(report.real_turn_rate, 30.0);
   for (const auto& r : report.results) {
     EXPECT_TRUE(r.finite) << r.trial;
     EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
     EXPECT_TRUE(std::isfinite(r.tail_drift) && r.tail_drift > 0) << r.trial;
+    EXPECT_TRUE(std::isfinite(r.tail_turn_rate) && r.tail_root_speed > 0) << r.trial;
     EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;
   }
 }
