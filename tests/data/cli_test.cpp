@@ -11,22 +11,14 @@
 #include "model/data/kinematics.h"
 #include "model/data/text_scan.h"
 #include "test_util.h"
+#include "tests/run_tool.h"
 
 namespace motion {
 namespace {
 
 const std::string kTool = MOTION_BINARY_DIR "/model/tools/motion-data";
 
-// Runs the tool; returns its exit code and stdout+stderr.
-int run(const std::string& args, std::string& output) {
-  std::FILE* p = popen((kTool + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  output.clear();
-  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) output.append(buf, n);
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+int run(const std::string& args, std::string& output) { return test::run_tool(kTool, args, output); }
 
 class Cli : public ::testing::Test {
  protected:

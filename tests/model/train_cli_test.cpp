@@ -1,25 +1,16 @@
 // motion-train's command line: what --resume refuses, named.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
-#include <sys/wait.h>
+
+#include "tests/run_tool.h"
 
 namespace motion {
 namespace {
 
 const std::string kTool = MOTION_BINARY_DIR "/model/tools/motion-train";
 
-// Runs the tool; returns its exit code and stdout+stderr.
-int run(const std::string& args, std::string& output) {
-  std::FILE* p = popen((kTool + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  output.clear();
-  for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) output.append(buf, n);
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+int run(const std::string& args, std::string& output) { return test::run_tool(kTool, args, output); }
 
 TEST(TrainCli, ResumeRefusesDataAndModelFlagsByName) {
   std::string out;
