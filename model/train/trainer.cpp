@@ -353,6 +353,12 @@ struct Trainer::Impl {
   }
 };
 
+// A loaded Adam state carries the options it was saved with; a resumed stage sets its own.
+static void set_options(torch::optim::Adam& optimizer, double lr, double weight_decay = 0) {
+  for (auto& group : optimizer.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr).weight_decay(weight_decay);
+}
+
 Trainer::Trainer(const TrainConfig& config, Dataset dataset)
     : impl_(std::make_unique<Impl>(config, std::move(dataset))) {}
 Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -390,13 +396,8 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
     archive.read("disc_opt", disc_state);
     impl->vae_opt->load(vae_state);
     impl->disc_opt->load(disc_state);
-    // The loaded state carries the saved options; a fine-tuning stage may have changed them.
-    for (auto& group : impl->vae_opt->param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options())
-          .lr(impl->config.lr_vae)
-          .weight_decay(impl->config.weight_decay);
-    for (auto& group : impl->disc_opt->param_groups())
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(impl->config.lr_disc);
+    set_options(*impl->vae_opt, impl->config.lr_vae, impl->config.weight_decay);
+    set_options(*impl->disc_opt, impl->config.lr_disc);
     torch::Tensor generator;
     archive.read("generator", generator);
     impl->gen.set_state(generator);
@@ -416,8 +417,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
         archive.try_read("window_opt", window_state)) {
       impl->window_disc->load(window_weights);
       impl->window_opt->load(window_state);
-      for (auto& group : impl->window_opt->param_groups())
-        static_cast<torch::optim::AdamOptions&>(group.options()).lr(impl->config.lr_disc);
+      set_options(*impl->window_opt, impl->config.lr_disc);
     }
   } catch (const c10::Error& e) {
     throw ParseError(trainer_pt + ": " + std::string(e.what_without_backtrace()).substr(0, 200));
