@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, recovery, w_window, clip_grad, fps, style_bound;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
-  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling;
+  std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling,
+      recovery_match;
   std::optional<int> latent, condition_size;
   // The data, the model and the seed belong to a run's weights and normaliser: --resume refuses them.
   CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume)");
@@ -75,7 +76,7 @@ int main(int argc, char** argv) {
   app.add_option("--style-mode", style_mode, "inference style input: ones | current");
   app.add_option("--batch", batch, "batch size");
   app.add_option("--rollout", rollout, "steps per sample fed back (1 = the paper's pairs)");
-  app.add_option("--sampling", sampling, "frames (training windows uniformly) | labels (each label equally often)");
+  app.add_option("--sampling", sampling, "frames (training windows uniformly) | labels (each label equally often) | trials (each label, then each of its trials, equally often)");
   app.add_option("--lr-vae", lr_vae, "VAE Adam learning rate");
   app.add_option("--lr-disc", lr_disc, "discriminator Adam learning rate");
   app.add_option("--w-t", w_t, "temporal loss weight");
@@ -93,6 +94,8 @@ int main(int argc, char** argv) {
   app.add_option("--recovery-pool", recovery_pool, "rollout end states kept for --recovery");
   app.add_option("--recovery-chain", recovery_chain,
                  "true: only recovery rows' ends refill the full pool (chained rollouts); false: every row's");
+  app.add_option("--recovery-match", recovery_match,
+                 "features that find the nearest real clip: all | body (without the root's heading change and displacement)");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
   app.add_option("--input-noise-mode", input_noise_mode,
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
@@ -142,6 +145,7 @@ int main(int argc, char** argv) {
     if (recovery) t.recovery = *recovery;
     if (recovery_pool) t.recovery_pool = *recovery_pool;
     if (recovery_chain) t.recovery_chain = *recovery_chain;
+    if (recovery_match) t.recovery_match = *recovery_match;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
     if (clip_grad) t.clip_grad = *clip_grad;
     if (val_every) t.val_every = *val_every;

@@ -33,8 +33,10 @@ void TrainConfig::validate() const {
   if (!(recovery >= 0 && recovery < 1)) fail(fmt::format("recovery {} out of range [0, 1)", recovery));
   if (recovery_pool < 1 || recovery_pool > 1 << 20)
     fail(fmt::format("recovery_pool {} out of range [1, 1048576]", recovery_pool));
-  if (sampling != "frames" && sampling != "labels")
-    fail("sampling '" + sampling + "' is not frames or labels");
+  if (sampling != "frames" && sampling != "labels" && sampling != "trials")
+    fail("sampling '" + sampling + "' is not frames, labels or trials");
+  if (recovery_match != "all" && recovery_match != "body")
+    fail("recovery_match '" + recovery_match + "' is not all or body");
   if (gan != "probability" && gan != "least_squares")
     fail("gan '" + gan + "' is not probability or least_squares");
   if (input_noise_mode != "independent" && input_noise_mode != "shared")
@@ -102,6 +104,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"recovery", c.recovery},
          {"recovery_pool", c.recovery_pool},
          {"recovery_chain", c.recovery_chain},
+         {"recovery_match", c.recovery_match},
          {"input_noise", c.input_noise},
          {"input_noise_mode", c.input_noise_mode},
          {"seed", c.seed},
@@ -138,6 +141,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "recovery", c.recovery);
   get(t, "recovery_pool", c.recovery_pool);
   get(t, "recovery_chain", c.recovery_chain);
+  get(t, "recovery_match", c.recovery_match);
   get(t, "input_noise", c.input_noise);
   get(t, "input_noise_mode", c.input_noise_mode);
   get(t, "seed", c.seed);

@@ -39,7 +39,9 @@ struct TrainConfig {
   std::string style_mode = "current";  // inference style input: ones | current
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
   // "frames": training windows uniformly (labels as often as they have frames); "labels": each
-  // label equally often, then uniformly within it (not in the paper; docs/MODEL.md, session 5).
+  // label equally often, then uniformly within it (not in the paper; docs/MODEL.md, session 5);
+  // "trials": each label equally often, then each of its source trials (with its mirrored copy
+  // and resampling phases), then uniformly within it (docs/MODEL.md, session 6).
   std::string sampling = "frames";
   // Recovery training (not in the paper): this fraction of each batch starts from states the
   // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is
@@ -50,6 +52,10 @@ struct TrainConfig {
   // true: once the pool is full only the pooled rows' ends go back into it, so its rollouts chain
   // to any length; false: every row's end does (mean depth rollout / (1 - recovery)).
   bool recovery_chain = true;
+  // Which features find the nearest real clip: "all" (x_t and x_t-1 whole) or "body" (without the
+  // root's heading change and planar displacement, so the path the clip teaches follows from the
+  // body's pose, not from the path the model drifted into; docs/MODEL.md, session 6).
+  std::string recovery_match = "all";
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
   // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.

@@ -27,6 +27,8 @@ struct Frames {
   std::vector<int64_t> starts;   // frame t of each window: needs t+rollout inside the clip
   std::vector<int64_t> previous; // index of x_t-1 for each start (x_t itself at a clip's start)
   std::vector<std::vector<size_t>> by_label;  // indices into starts, one list per label
+  // The same per label and source trial (its mirrored copy and resampling phases together).
+  std::vector<std::vector<std::vector<size_t>>> by_trial;
 };
 
 static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalizer& normalizer,
@@ -35,23 +37,35 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
   std::vector<float> all;
   int64_t offset = 0;
   std::map<std::string, size_t> label_slot;
+  std::vector<std::map<std::string, size_t>> trial_slot;
   for (const FeatureClip& clip : clips) {
     const size_t slot = label_slot.emplace(clip.label, label_slot.size()).first->second;
-    if (slot == f.by_label.size()) f.by_label.emplace_back();
+    if (slot == f.by_label.size()) {
+      f.by_label.emplace_back();
+      f.by_trial.emplace_back();
+      trial_slot.emplace_back();
+    }
+    const size_t trial = trial_slot[slot].emplace(clip.trial, trial_slot[slot].size()).first->second;
+    if (trial == f.by_trial[slot].size()) f.by_trial[slot].emplace_back();
     std::vector<float> v(clip.values);
     normalizer.normalize(v);
     all.insert(all.end(), v.begin(), v.end());
     for (int t = 0; t + rollout < clip.frames; ++t) {
       f.by_label[slot].push_back(f.starts.size());
+      f.by_trial[slot][trial].push_back(f.starts.size());
       f.starts.push_back(offset + t);
       f.previous.push_back(offset + (t > 0 ? t - 1 : 0));
     }
     offset += clip.frames;
   }
-  // A label whose clips are all shorter than the rollout has no windows to sample.
-  f.by_label.erase(std::remove_if(f.by_label.begin(), f.by_label.end(),
-                                  [](const std::vector<size_t>& w) { return w.empty(); }),
-                   f.by_label.end());
+  // A label or trial whose clips are all shorter than the rollout has no windows to sample.
+  auto drop_empty = [](auto& lists) {
+    lists.erase(std::remove_if(lists.begin(), lists.end(), [](const auto& w) { return w.empty(); }),
+                lists.end());
+  };
+  for (auto& trials : f.by_trial) drop_empty(trials);
+  drop_empty(f.by_label);
+  drop_empty(f.by_trial);
   const int64_t D = clips.empty() ? 0 : clips.front().dim;
   f.x = torch::from_blob(all.data(), {offset, D}).clone();
   return f;
@@ -105,7 +119,10 @@ struct Trainer::Impl {
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
     if (config.recovery > 0) {
-      key_mask = torch::cat({vae->packer.mask(), vae->packer.mask()});
+      auto mask = vae->packer.mask().clone();
+      if (config.recovery_match == "body")
+        mask.narrow(0, FeatureLayout::kHeadingChange, 3).zero_();  // heading change, displacement
+      key_mask = torch::cat({mask, mask});
       start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
                                train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
                               1) * key_mask;
@@ -141,6 +158,11 @@ struct Trainer::Impl {
     return config.style_mode == "ones" ? torch::ones_like(cur) : cur;
   }
 
+  template <class T>
+  const T& pick_one(const std::vector<T>& items) {
+    return items[std::uniform_int_distribution<size_t>(0, items.size() - 1)(sampler)];
+  }
+
   nlohmann::json train_step() {
     const int B = config.batch, K = config.rollout;
     std::uniform_int_distribution<size_t> pick(0, train.starts.size() - 1);
@@ -148,9 +170,9 @@ struct Trainer::Impl {
     for (int b = 0; b < B; ++b) {
       size_t i;
       if (config.sampling == "labels") {
-        const auto& windows = train.by_label[std::uniform_int_distribution<size_t>(
-            0, train.by_label.size() - 1)(sampler)];
-        i = windows[std::uniform_int_distribution<size_t>(0, windows.size() - 1)(sampler)];
+        i = pick_one(pick_one(train.by_label));
+      } else if (config.sampling == "trials") {
+        i = pick_one(pick_one(pick_one(train.by_trial)));
       } else {
         i = pick(sampler);
       }

@@ -188,28 +188,61 @@ TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
-// Label-balanced sampling (runs are 8% of the mb walk + run frames) trains, differently from
-// uniform windows; an unknown mode is rejected by name.
-TEST(Training, LabelSamplingTrainsAndBadModesAreRejected) {
+// Label-balanced and trial-balanced sampling (runs are 8% of the mb walk + run frames, the two
+// long uneven-terrain walks 47% of the walk frames) train, each differently from uniform windows
+// and from each other; an unknown mode is rejected by name.
+TEST(Training, BalancedSamplingTrainsAndBadModesAreRejected) {
   TrainConfig c = testing::tiny_config();
   c.data.labels = {"walk", "run"};
   c.rollout = 2;
   c.steps = 10;
   const Dataset data = Dataset::load(c.data);
-  const fs::path frames = temp_dir("sampling_frames"), labels = temp_dir("sampling_labels");
-  Trainer(c, data).run(frames.string(), nullptr);
-  c.sampling = "labels";
-  Trainer trainer(c, data);
-  trainer.run(labels.string(), nullptr);
-  EXPECT_EQ(read_model_spec(labels.string()).train.sampling, "labels");
-  EXPECT_TRUE(std::isfinite(trainer.validate().at("val_t").get<double>()));
-  EXPECT_NE(fingerprint(frames), fingerprint(labels));
-  c.sampling = "trials";
+  std::vector<std::vector<std::vector<float>>> prints;
+  for (const char* mode : {"frames", "labels", "trials"}) {
+    c.sampling = mode;
+    const fs::path out = temp_dir(std::string("sampling_") + mode);
+    Trainer trainer(c, data);
+    trainer.run(out.string(), nullptr);
+    EXPECT_EQ(read_model_spec(out.string()).train.sampling, mode);
+    EXPECT_TRUE(std::isfinite(trainer.validate().at("val_t").get<double>())) << mode;
+    prints.push_back(fingerprint(out));
+  }
+  EXPECT_NE(prints[0], prints[1]);
+  EXPECT_NE(prints[0], prints[2]);
+  EXPECT_NE(prints[1], prints[2]);
+  c.sampling = "clips";
   try {
     c.validate();
-    ADD_FAILURE() << "sampling 'trials' accepted";
+    ADD_FAILURE() << "sampling 'clips' accepted";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("sampling 'trials'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sampling 'clips'"), std::string::npos) << e.what();
+  }
+}
+
+// Recovery matched on the body alone (not the root's path) finds other clips, so trains
+// differently; an unknown match is rejected by name.
+TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
+  TrainConfig c = testing::tiny_config();
+  c.rollout = 3;
+  c.recovery = 0.5;
+  c.recovery_pool = 2 * c.batch;
+  c.steps = 12;
+  const Dataset data = Dataset::load(c.data);
+  std::vector<std::vector<std::vector<float>>> prints;
+  for (const char* match : {"all", "body"}) {
+    c.recovery_match = match;
+    const fs::path out = temp_dir(std::string("match_") + match);
+    Trainer(c, data).run(out.string(), nullptr);
+    EXPECT_EQ(read_model_spec(out.string()).train.recovery_match, match);
+    prints.push_back(fingerprint(out));
+  }
+  EXPECT_NE(prints[0], prints[1]);
+  c.recovery_match = "root";
+  try {
+    c.validate();
+    ADD_FAILURE() << "recovery_match 'root' accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("recovery_match 'root'"), std::string::npos) << e.what();
   }
 }
 
