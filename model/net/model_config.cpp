@@ -33,6 +33,8 @@ void ModelConfig::validate() const {
     fail(fmt::format("style_stats '{}' is not joint or pose", style_stats));
   if (discriminator_input != "pose" && discriminator_input != "motion")
     fail(fmt::format("discriminator_input '{}' is not pose or motion", discriminator_input));
+  if (root_path != "state" && root_path != "output")
+    fail(fmt::format("root_path '{}' is not state or output", root_path));
   if (!(style_bound >= 0 && style_bound <= 100))
     fail(fmt::format("style_bound {} out of range [0, 100]", style_bound));
   if (condition_size < 1 || condition_size > 4096)
@@ -53,7 +55,8 @@ void to_json(nlohmann::json& j, const ModelConfig& c) {
        {"conditional", c.conditional},
        {"condition_size", c.condition_size},
        {"discriminator_input", c.discriminator_input},
-       {"style_bound", c.style_bound}};
+       {"style_bound", c.style_bound},
+       {"root_path", c.root_path}};
 }
 
 void from_json(const nlohmann::json& j, ModelConfig& c) {
@@ -74,6 +77,7 @@ void from_json(const nlohmann::json& j, ModelConfig& c) {
   get("condition_size", c.condition_size);
   get("discriminator_input", c.discriminator_input);
   get("style_bound", c.style_bound);
+  get("root_path", c.root_path);
 }
 
 }  // namespace motion

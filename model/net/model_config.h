@@ -31,6 +31,12 @@ struct ModelConfig {
   // What the discriminator judges: "pose" (section 3.4: x_t+1 alone) or "motion" (x_t+1 and
   // x_t+1 - x_t, so a pose that stops moving is told apart from a real one).
   std::string discriminator_input = "pose";
+  // The root's path (heading change and planar displacement, features 4-6): "state" reads it
+  // from x_t and x_t-1 like every feature (and, residual, adds to it); "output" only predicts it:
+  // zeroed in the input and the style, predicted absolutely, so a drift of the turn rate is not
+  // fed back and integrated (docs/MODEL.md, session 6). Weights are the same shape either way,
+  // so a resumed run may switch it.
+  std::string root_path = "state";
 
   bool recurrent() const { return variant == "gru" || variant == "lstm"; }
   // Throws InvalidArgument naming the bad field.

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "model/data/error.h"
+#include "model/data/features.h"
 
 namespace motion {
 
@@ -93,6 +94,8 @@ torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& cur, const torch::
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     : config(c), packer(shape) {
   c.validate();
+  seen = torch::ones({shape.dim});
+  if (c.root_path == "output") seen.narrow(0, FeatureLayout::kHeadingChange, 3).zero_();
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
   // The conditional encoder also reads x_t+1 - x_t (W more channels).
   encoder = register_module("encoder", Encoder(c, in_channels + (c.conditional ? shape.width : 0),
@@ -124,12 +127,13 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
                                  const torch::Tensor& style, const torch::Tensor& eps,
                                  const torch::Tensor& hidden, const torch::Tensor& next) {
   VaeOutput out;
-  auto input = packer.pack(cur);
-  if (config.previous_pose) input = torch::cat({input, packer.pack(cur - prev)}, 1);
+  const auto seen_cur = cur * seen;
+  auto input = packer.pack(seen_cur);
+  if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
   torch::Tensor z = eps;  // the conditional model at inference samples the prior
   if (!config.conditional || next.defined()) {
     std::tie(out.mu, out.logvar) =
-        encoder(config.conditional ? torch::cat({input, packer.pack(next - cur)}, 1) : input);
+        encoder(config.conditional ? torch::cat({input, packer.pack(next - seen_cur)}, 1) : input);
     z = out.mu + torch::exp(0.5 * out.logvar) * eps;
   }
   const int64_t B = cur.size(0);
@@ -145,11 +149,13 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
     z = h;
   }
   if (config.conditional) z = torch::cat({z, condition(input).first}, 1);
-  const auto bounded =
-      config.style_bound > 0 ? config.style_bound * torch::tanh(style / config.style_bound) : style;
+  const auto seen_style = style * seen;
+  const auto bounded = config.style_bound > 0
+                           ? config.style_bound * torch::tanh(seen_style / config.style_bound)
+                           : seen_style;
   auto [style_mu, style_sigma] = packer.stats(bounded, config.style_stats == "pose");
   auto delta = packer.unpack(decoder(z, style_mu, style_sigma));
-  out.next = (config.residual ? cur + delta : delta) * packer.mask();
+  out.next = (config.residual ? seen_cur + delta : delta) * packer.mask();
   return out;
 }
 

@@ -392,8 +392,13 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
   if (adjust) {
     const TrainConfig saved = spec.train;
     adjust(spec.train);
+    // root_path changes what the network reads, not its weights' shapes: a stage may switch it.
+    auto model_json = [](ModelConfig m) {
+      m.root_path.clear();
+      return nlohmann::json(m);
+    };
     if (nlohmann::json(spec.train.data) != nlohmann::json(saved.data) ||
-        nlohmann::json(spec.train.model) != nlohmann::json(saved.model) || spec.train.seed != saved.seed)
+        model_json(spec.train.model) != model_json(saved.model) || spec.train.seed != saved.seed)
       throw InvalidArgument(dir + ": a resumed run keeps its data, model and seed");
     spec.train.validate();
   }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "model/data/error.h"
 #include "model/net/motion_vae.h"
 #include "model/net/window_discriminator.h"
 
@@ -265,6 +266,28 @@ TEST(MotionVae, StyleInputChangesOnlyAdainOutput) {
   EXPECT_TRUE(torch::equal(none->forward(x, x, x, eps).next, none->forward(x, x, other, eps).next));
 }
 
+// root_path "output": the root's heading change and displacement (features 4-6) of x_t, x_t-1
+// and the style are not read, and the path is predicted absolutely. With the same weights it
+// equals "state" fed poses whose path is zero; the body is still read.
+TEST(MotionVae, OutputRootPathIsNotRead) {
+  ModelConfig c;
+  const PoseShape s = mb_shape();
+  torch::NoGradGuard no_grad;
+  auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
+  auto no_path = x.clone(), body_moved = x.clone();
+  no_path.narrow(1, 4, 3).zero_();
+  body_moved.narrow(1, 10, 3).add_(1);
+  MotionVae state(c, s);
+  c.root_path = "output";
+  MotionVae output(c, s);
+  auto to = output->named_parameters();
+  for (const auto& p : state->named_parameters()) to[p.key()].copy_(p.value());
+  EXPECT_FALSE(torch::allclose(state->forward(x, x, x, eps).next, state->forward(no_path, no_path, no_path, eps).next));
+  const auto next = output->forward(x, x, x, eps).next;
+  EXPECT_TRUE(torch::allclose(next, state->forward(no_path, no_path, no_path, eps).next));
+  EXPECT_FALSE(torch::allclose(next, output->forward(body_moved, body_moved, body_moved, eps).next));
+}
+
 TEST(ModelConfig, RejectsBadValuesByName) {
   ModelConfig c;
   c.variant = "transformer";
@@ -284,6 +307,9 @@ TEST(ModelConfig, RejectsBadValuesByName) {
   c = ModelConfig{};
   c.decoder_length = 1;
   EXPECT_THROW(c.validate(), std::exception);
+  c = ModelConfig{};
+  c.root_path = "input";
+  EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
 }  // namespace
