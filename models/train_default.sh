@@ -1,9 +1,10 @@
 #!/bin/bash
 # Trains the shipped default model into OUT_DIR (models/README.md): 6,000 steps of
 # models/default.toml, two fine-tuning stages with the joint-speed loss (docs/MODEL.md,
-# "Session 3"), then three of recovery training ("Session 4"). A resumed stage at one thread
-# continues bit-identically, so each stage is one command; copy OUT_DIR/manifest.json and
-# OUT_DIR/weights.pt to models/default/.
+# "Session 3"), three of recovery training ("Session 4"), then three with the root's path
+# predicted without being read back, recovery matched on the body and trial-balanced sampling
+# ("Session 6"). A resumed stage at one thread continues bit-identically, so each stage is one
+# command; copy OUT_DIR/manifest.json and OUT_DIR/weights.pt to models/default/.
 set -euo pipefail
 out=${1:?usage: models/train_default.sh OUT_DIR}
 train=${MOTION_TRAIN:-build/release/model/tools/motion-train}
@@ -13,3 +14,7 @@ train=${MOTION_TRAIN:-build/release/model/tools/motion-train}
 "$train" --resume "$out" --out "$out" --steps 18000 --recovery 0.5 --recovery-chain false
 "$train" --resume "$out" --out "$out" --steps 24000 --recovery 0.75
 "$train" --resume "$out" --out "$out" --steps 30000 --recovery-chain true --w-speed 60
+"$train" --resume "$out" --out "$out" --steps 33000 --lr-vae 3e-4 --root-path output \
+  --recovery-match body --sampling trials
+"$train" --resume "$out" --out "$out" --steps 36000 --w-speed 120
+"$train" --resume "$out" --out "$out" --steps 39000 --lr-vae 1.5e-4

@@ -48,6 +48,8 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
     EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
     EXPECT_TRUE(std::isfinite(r.tail_drift) && r.tail_drift > 0) << r.trial;
     EXPECT_TRUE(std::isfinite(r.tail_turn_rate) && r.tail_root_speed > 0) << r.trial;
+    // It travels like the test clips instead of turning on the spot (session 5's models: 120-210).
+    EXPECT_LT(r.tail_turn_rate, 30.0) << r.trial << ": turns on the spot";
     EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;
   }
 }
