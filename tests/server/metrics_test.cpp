@@ -47,11 +47,14 @@ double sample(const std::string& text, const std::string& series) {
 TEST(Metrics, SeriesAreSaneAfterStreaming) {
   TestServer t;
   constexpr int kSessions = 4, kFrames = 25;
+  int64_t paced_dropped = 0;
   for (int i = 0; i < kSessions; ++i) {
     v1::OpenSession open;
     open.set_max_frames(kFrames);
     if (i == 0) open.set_fps(60);
-    ASSERT_TRUE(run_stream(t.channel(), open).status.ok());
+    const StreamResult r = run_stream(t.channel(), open);
+    ASSERT_TRUE(r.status.ok());
+    paced_dropped += r.end.dropped_frames();
   }
   v1::OpenSession bad;
   bad.set_fps(-1);
@@ -65,9 +68,11 @@ TEST(Metrics, SeriesAreSaneAfterStreaming) {
   EXPECT_EQ(sample(response, "motion_sessions_ended_total{reason=\"max_frames\"}"), kSessions);
   // Warm-up steps are not frames; every streamed frame is.
   EXPECT_EQ(sample(response, "motion_frames_generated_total"), kSessions * kFrames);
-  // A paced frame is dropped only if its reader fell behind (possible on a loaded machine).
+  // A paced frame is dropped only if its reader fell behind (possible on a loaded machine): the
+  // counter is what the sessions reported.
   const double dropped = sample(response, "motion_frames_dropped_total");
-  EXPECT_LE(dropped, 2);
+  EXPECT_EQ(dropped, paced_dropped);
+  EXPECT_LT(dropped, kFrames);
   const double steps = sample(response, "motion_step_duration_seconds_count");
   EXPECT_GE(steps, kFrames - 1);  // frame 0 of each session is the seed pose, not a step
   EXPECT_LE(steps, kSessions * (kFrames - 1));

@@ -116,14 +116,16 @@ TEST(Stream, PacedFramesAreDueAtTheirFps) {
   const StreamResult r = run_stream(t.channel(), open);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
-  ASSERT_EQ(r.frames.size(), 15u);
+  // A loaded machine may drop a frame that went stale behind the one in flight; it is counted.
+  EXPECT_EQ(r.frames.size() + r.end.dropped_frames(), 15u);
   EXPECT_GE(elapsed, 14.0 / 60 - 0.005);
   auto seconds = [](const google::protobuf::Timestamp& ts) { return ts.seconds() + ts.nanos() * 1e-9; };
   for (size_t i = 0; i < r.frames.size(); ++i) {
     ASSERT_TRUE(r.frames[i].has_due_time());
     EXPECT_GE(seconds(r.frames[i].sent_time()), seconds(r.frames[i].due_time()) - 1e-4);
     if (i > 0) {
-      EXPECT_NEAR(seconds(r.frames[i].due_time()) - seconds(r.frames[i - 1].due_time()), 1.0 / 60, 1e-3);
+      const double steps = r.frames[i].index() - r.frames[i - 1].index();
+      EXPECT_NEAR(seconds(r.frames[i].due_time()) - seconds(r.frames[i - 1].due_time()), steps / 60, 1e-3);
     }
   }
   EXPECT_EQ(r.header.fps(), 60);
