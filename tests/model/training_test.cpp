@@ -188,6 +188,17 @@ TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
+// The message of validating `c`, which must throw InvalidArgument.
+std::string validation_error(const TrainConfig& c) {
+  try {
+    c.validate();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "config accepted";
+  return "";
+}
+
 // Label-balanced and trial-balanced sampling (runs are 8% of the mb walk + run frames, the two
 // long uneven-terrain walks 47% of the walk frames) train, each differently from uniform windows
 // and from each other; an unknown mode is rejected by name.
@@ -211,12 +222,8 @@ TEST(Training, BalancedSamplingTrainsAndBadModesAreRejected) {
   EXPECT_NE(prints[0], prints[2]);
   EXPECT_NE(prints[1], prints[2]);
   c.sampling = "clips";
-  try {
-    c.validate();
-    ADD_FAILURE() << "sampling 'clips' accepted";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("sampling 'clips'"), std::string::npos) << e.what();
-  }
+  const std::string error = validation_error(c);
+  EXPECT_NE(error.find("sampling 'clips'"), std::string::npos) << error;
 }
 
 // Recovery matched on the body alone (not the root's path) finds other clips, so trains
@@ -238,12 +245,8 @@ TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
   }
   EXPECT_NE(prints[0], prints[1]);
   c.recovery_match = "root";
-  try {
-    c.validate();
-    ADD_FAILURE() << "recovery_match 'root' accepted";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("recovery_match 'root'"), std::string::npos) << e.what();
-  }
+  const std::string error = validation_error(c);
+  EXPECT_NE(error.find("recovery_match 'root'"), std::string::npos) << error;
 }
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
