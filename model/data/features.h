@@ -39,6 +39,8 @@ RotationFormat parse_rotation_format(const std::string& name);  // "euler" | "6d
 // Non-root position channels (rare) are not features; from_features restores their offsets.
 struct FeatureLayout {
   static constexpr int kHeight = 0, kRootRotation = 1, kHeadingChange = 4, kDisplacement = 5, kJointsBegin = 7;
+  // The root's path: heading change and planar displacement, features [kHeadingChange, +3).
+  static constexpr int kPathBegin = kHeadingChange, kPathSize = 3;
 
   Skeleton skeleton;                       // the source skeleton (channel order, offsets)
   int up_axis = 1;                         // y up for CMU BVH

@@ -121,7 +121,7 @@ struct Trainer::Impl {
     if (config.recovery > 0) {
       auto mask = vae->packer.mask().clone();
       if (config.recovery_match == "body")
-        mask.narrow(0, FeatureLayout::kHeadingChange, 3).zero_();  // heading change, displacement
+        mask.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
       key_mask = torch::cat({mask, mask});
       start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
                                train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
