@@ -35,6 +35,8 @@ void ModelConfig::validate() const {
     fail(fmt::format("discriminator_input '{}' is not pose or motion", discriminator_input));
   if (root_path != "state" && root_path != "output")
     fail(fmt::format("root_path '{}' is not state or output", root_path));
+  if (root_height != "state" && root_height != "output")
+    fail(fmt::format("root_height '{}' is not state or output", root_height));
   if (!(style_bound >= 0 && style_bound <= 100))
     fail(fmt::format("style_bound {} out of range [0, 100]", style_bound));
   if (condition_size < 1 || condition_size > 4096)
@@ -56,7 +58,7 @@ void to_json(nlohmann::json& j, const ModelConfig& c) {
        {"condition_size", c.condition_size},
        {"discriminator_input", c.discriminator_input},
        {"style_bound", c.style_bound},
-       {"root_path", c.root_path}};
+       {"root_path", c.root_path}, {"root_height", c.root_height}};
 }
 
 void from_json(const nlohmann::json& j, ModelConfig& c) {
@@ -78,6 +80,7 @@ void from_json(const nlohmann::json& j, ModelConfig& c) {
   get("discriminator_input", c.discriminator_input);
   get("style_bound", c.style_bound);
   get("root_path", c.root_path);
+  get("root_height", c.root_height);
 }
 
 }  // namespace motion

@@ -37,6 +37,9 @@ struct ModelConfig {
   // fed back and integrated (docs/MODEL.md, session 6). Weights are the same shape either way,
   // so a resumed run may switch it.
   std::string root_path = "state";
+  // The root's height (feature 0), the same two readings: "output" predicts it from the body (and
+  // the latent) without reading it, so it cannot random-walk away from the legs' reach.
+  std::string root_height = "state";
 
   bool recurrent() const { return variant == "gru" || variant == "lstm"; }
   // Throws InvalidArgument naming the bad field.

@@ -96,6 +96,7 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
   c.validate();
   seen = torch::ones({shape.dim});
   if (c.root_path == "output") seen.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
+  if (c.root_height == "output") seen[FeatureLayout::kHeight] = 0;
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
   // The conditional encoder also reads x_t+1 - x_t (W more channels).
   encoder = register_module("encoder", Encoder(c, in_channels + (c.conditional ? shape.width : 0),

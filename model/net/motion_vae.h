@@ -76,7 +76,7 @@ struct MotionVaeImpl : torch::nn::Module {
 
   ModelConfig config;
   PosePacker packer;
-  torch::Tensor seen;  // (D) 1 for the features the network reads (root_path "output": not 4-6)
+  torch::Tensor seen;  // (D) 1 for the features the network reads (root_path "output": not 4-6; root_height: not 0)
   Encoder encoder{nullptr};
   Encoder condition{nullptr};  // conditional model only
   Decoder decoder{nullptr};

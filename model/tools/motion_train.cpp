@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       weight_decay, input_noise, recovery, w_window, clip_grad, fps, style_bound;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling,
-      recovery_match, root_path;
+      recovery_match, root_path, root_height;
   std::optional<int> latent, condition_size;
   // The data, the model and the seed belong to a run's weights and normaliser: --resume refuses them.
   CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume)");
@@ -96,6 +96,8 @@ int main(int argc, char** argv) {
                  "true: only recovery rows' ends refill the full pool (chained rollouts); false: every row's");
   app.add_option("--root-path", root_path,
                  "state (the root's heading change and displacement are read and added to, like every feature) | output (only predicted); may change on --resume");
+  app.add_option("--root-height", root_height,
+                 "state (the root's height is read and added to) | output (only predicted, from the body); may change on --resume");
   app.add_option("--recovery-match", recovery_match,
                  "features that find the nearest real clip: all | body (without the root's heading change and displacement)");
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
@@ -149,6 +151,7 @@ int main(int argc, char** argv) {
     if (recovery_chain) t.recovery_chain = *recovery_chain;
     if (recovery_match) t.recovery_match = *recovery_match;
     if (root_path) t.model.root_path = *root_path;
+    if (root_height) t.model.root_height = *root_height;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
     if (clip_grad) t.clip_grad = *clip_grad;
     if (val_every) t.val_every = *val_every;

@@ -392,9 +392,11 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
   if (adjust) {
     const TrainConfig saved = spec.train;
     adjust(spec.train);
-    // root_path changes what the network reads, not its weights' shapes: a stage may switch it.
+    // root_path and root_height change what the network reads, not its weights' shapes: a stage
+    // may switch them.
     auto model_json = [](ModelConfig m) {
       m.root_path.clear();
+      m.root_height.clear();
       return nlohmann::json(m);
     };
     if (nlohmann::json(spec.train.data) != nlohmann::json(saved.data) ||

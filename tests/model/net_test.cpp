@@ -288,6 +288,26 @@ TEST(MotionVae, OutputRootPathIsNotRead) {
   EXPECT_FALSE(torch::allclose(next, output->forward(body_moved, body_moved, body_moved, eps).next));
 }
 
+// root_height "output": likewise for the root's height (feature 0) alone.
+TEST(MotionVae, OutputRootHeightIsNotRead) {
+  ModelConfig c;
+  const PoseShape s = mb_shape();
+  torch::NoGradGuard no_grad;
+  auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
+  auto no_height = x.clone(), body_moved = x.clone();
+  no_height.select(1, 0).zero_();
+  body_moved.narrow(1, 10, 3).add_(1);
+  MotionVae state(c, s);
+  c.root_height = "output";
+  MotionVae output(c, s);
+  auto to = output->named_parameters();
+  for (const auto& p : state->named_parameters()) to[p.key()].copy_(p.value());
+  const auto next = output->forward(x, x, x, eps).next;
+  EXPECT_FALSE(torch::allclose(state->forward(x, x, x, eps).next, next));
+  EXPECT_TRUE(torch::allclose(next, state->forward(no_height, no_height, no_height, eps).next));
+  EXPECT_FALSE(torch::allclose(next, output->forward(body_moved, body_moved, body_moved, eps).next));
+}
+
 TEST(ModelConfig, RejectsBadValuesByName) {
   ModelConfig c;
   c.variant = "transformer";
@@ -309,6 +329,9 @@ TEST(ModelConfig, RejectsBadValuesByName) {
   EXPECT_THROW(c.validate(), std::exception);
   c = ModelConfig{};
   c.root_path = "input";
+  EXPECT_THROW(c.validate(), InvalidArgument);
+  c = ModelConfig{};
+  c.root_height = "input";
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 

@@ -251,7 +251,7 @@ TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
 // speed and acceleration losses and a lower learning rate) and then trains differently from the plain resume; it may
-// not change the data, the model (but for root_path) or the seed.
+// not change the data, the model (but for root_path and root_height) or the seed.
 TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   TrainConfig c = testing::tiny_config();
   c.steps = 20;
@@ -277,11 +277,14 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_accel").get<double>(), 0);
   EXPECT_NE(fingerprint(plain), fingerprint(tuned));
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }), InvalidArgument);
-  // The one model setting a stage may switch: the weights keep their shapes.
+  // The model settings a stage may switch: the weights keep their shapes.
   const fs::path switched = temp_dir("stage2_root_path");
-  Trainer::resume(part.string(), [](TrainConfig& t) { t.model.root_path = "output"; })
-      ->run(switched.string(), nullptr);
+  Trainer::resume(part.string(), [](TrainConfig& t) {
+    t.model.root_path = "output";
+    t.model.root_height = "output";
+  })->run(switched.string(), nullptr);
   EXPECT_EQ(read_model_spec(switched.string()).train.model.root_path, "output");
+  EXPECT_EQ(read_model_spec(switched.string()).train.model.root_height, "output");
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.data.rotation = "6d"; }), InvalidArgument);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.batch = 0; }), InvalidArgument);
 }
