@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <tuple>
-#include <utility>
 
 #include "model/data/kinematics.h"
 #include "model/train/checkpoint.h"
@@ -47,17 +45,23 @@ double speed(const FeatureLayout& layout, const std::vector<float>& raw, int fir
   return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
 }
 
-// Planar root speed (m/s) and net turn rate (deg/s) of raw feature frames [0, frames).
-std::pair<double, double> root_path(const FeatureLayout& layout, const float* raw, int frames, double fps) {
+struct RootPath {
+  double speed, turn_rate, height;  // m/s, deg/s, m
+};
+
+// Planar root speed, net turn rate and mean root height of raw feature frames [0, frames).
+RootPath root_path(const FeatureLayout& layout, const float* raw, int frames, double fps) {
   const int D = layout.dim();
-  double distance = 0, heading = 0;
+  double distance = 0, heading = 0, height = 0;
   for (int f = 0; f < frames; ++f) {
     const float* x = raw + static_cast<size_t>(f) * D;
     distance += std::hypot(x[FeatureLayout::kDisplacement], x[FeatureLayout::kDisplacement + 1]);
     heading += x[FeatureLayout::kHeadingChange];
+    height += x[FeatureLayout::kHeight];
   }
-  const double seconds = std::max(1, frames) / fps;
-  return {distance * layout.skeleton.unit_metres / seconds, std::abs(heading) * 180 / M_PI / seconds};
+  const double seconds = std::max(1, frames) / fps, metres = layout.skeleton.unit_metres;
+  return {distance * metres / seconds, std::abs(heading) * 180 / M_PI / seconds,
+          height * metres / std::max(1, frames)};
 }
 
 // Mean |x| over the channels that are not constant: how far a normalised frame is from the data's mean.
@@ -93,6 +97,8 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   // Real statistics over the test seed clips: speed, and per-channel range (normalised units).
   std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
   double speed_sum = 0, speed_frames = 0, drift_sum = 0, frames = 0;
+  report.real_root_height_min = std::numeric_limits<double>::max();
+  report.real_root_height_max = -std::numeric_limits<double>::max();
   for (const SeedClip& s : spec.seeds) {
     speed_sum += speed(spec.layout, s.clip.values, 0, s.clip.frames, fps) * (s.clip.frames - 1);
     speed_frames += s.clip.frames - 1;
@@ -103,11 +109,15 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       hi[i % D] = std::max(hi[i % D], v[i]);
     }
     frames += s.clip.frames;
-    const auto [root_speed, turn_rate] = root_path(spec.layout, s.clip.values.data(), s.clip.frames, fps);
-    report.real_root_speed += root_speed / spec.seeds.size();
-    report.real_turn_rate += turn_rate / spec.seeds.size();
-    for (int f = 0; f < s.clip.frames; ++f)
+    const RootPath path = root_path(spec.layout, s.clip.values.data(), s.clip.frames, fps);
+    report.real_root_speed += path.speed / spec.seeds.size();
+    report.real_turn_rate += path.turn_rate / spec.seeds.size();
+    for (int f = 0; f < s.clip.frames; ++f) {
       drift_sum += mean_magnitude(v.data() + static_cast<size_t>(f) * D, spec.normalizer.constant);
+      const double height = s.clip.frame(f)[FeatureLayout::kHeight] * spec.layout.skeleton.unit_metres;
+      report.real_root_height_min = std::min(report.real_root_height_min, height);
+      report.real_root_height_max = std::max(report.real_root_height_max, height);
+    }
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
   report.real_drift = drift_sum / std::max(1.0, frames);
@@ -171,7 +181,12 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     r.exploded = !r.finite || excess[i] > 0;
     r.tail_speed = r.finite ? speed(spec.layout, tail_raw[i], 0, tail, fps) : 0;
     r.tail_drift = r.finite ? drift[i] : std::numeric_limits<double>::infinity();
-    if (r.finite) std::tie(r.tail_root_speed, r.tail_turn_rate) = root_path(spec.layout, tail_raw[i].data(), tail, fps);
+    if (r.finite) {
+      const RootPath path = root_path(spec.layout, tail_raw[i].data(), tail, fps);
+      r.tail_root_speed = path.speed;
+      r.tail_turn_rate = path.turn_rate;
+      r.tail_root_height = path.height;
+    }
     r.frozen = r.tail_speed < 0.5 * report.real_speed;
   }
   return report;

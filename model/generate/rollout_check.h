@@ -31,6 +31,7 @@ struct RolloutResult {
   // The root's path over the tail: planar speed (m/s) and net turn rate (|sum of heading
   // changes| / duration, deg/s). A character that circles on the spot turns fast and goes nowhere.
   double tail_root_speed = 0, tail_turn_rate = 0;
+  double tail_root_height = 0;   // m, mean over the tail: a body floating above its legs' reach
   bool finite = true;
   bool frozen = false, exploded = false;
   std::string worst_channel;     // the channel furthest outside (or nearest to) the widened range
@@ -42,6 +43,7 @@ struct RolloutReport {
   double real_drift = 0;         // mean |normalised feature| over the seed clips
   double real_root_speed = 0;    // m/s, mean over the seed clips
   double real_turn_rate = 0;     // deg/s, mean over the seed clips of their net turn rate
+  double real_root_height_min = 0, real_root_height_max = 0;  // m, over the seed clips' frames
   StyleMode style = StyleMode::kCurrent;  // the style mode the rollouts used
   std::vector<RolloutResult> results;
   bool pass() const;

@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
       nlohmann::json j = {{"real_speed", report.real_speed}, {"real_drift", report.real_drift},
                           {"real_root_speed", report.real_root_speed}, {"real_turn_rate", report.real_turn_rate},
+                          {"real_root_height_min", report.real_root_height_min},
+                          {"real_root_height_max", report.real_root_height_max},
                           {"pass", report.pass()},
                           {"frames", frames}, {"joint_limits", !no_joint_limits},
                           {"style", report.style == motion::StyleMode::kOnes ? "ones" : "current"}};
@@ -71,6 +73,7 @@ int main(int argc, char** argv) {
         j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
                                  {"tail_drift", r.tail_drift}, {"tail_root_speed", r.tail_root_speed},
                                  {"tail_turn_rate", r.tail_turn_rate},
+                                 {"tail_root_height", r.tail_root_height},
                                  {"frozen", r.frozen}, {"exploded", r.exploded}, {"finite", r.finite},
                                  {"worst_channel", r.worst_channel}, {"worst_excess", r.worst_excess}});
       std::cout << j.dump(1) << "\n";
