@@ -3,7 +3,8 @@
 # models/default.toml, two fine-tuning stages with the joint-speed loss (docs/MODEL.md,
 # "Session 3"), three of recovery training ("Session 4"), then three with the root's path
 # predicted without being read back, recovery matched on the body and trial-balanced sampling
-# ("Session 6"). A resumed stage at one thread continues bit-identically, so each stage is one
+# ("Session 6"), then two with the root's height predicted without being read back
+# ("Session 7"). A resumed stage at one thread continues bit-identically, so each stage is one
 # command; copy OUT_DIR/manifest.json and OUT_DIR/weights.pt to models/default/.
 set -euo pipefail
 out=${1:?usage: models/train_default.sh OUT_DIR}
@@ -18,3 +19,5 @@ train=${MOTION_TRAIN:-build/release/model/tools/motion-train}
   --recovery-match body --sampling trials
 "$train" --resume "$out" --out "$out" --steps 36000 --w-speed 120
 "$train" --resume "$out" --out "$out" --steps 39000 --lr-vae 1.5e-4
+"$train" --resume "$out" --out "$out" --steps 42000 --root-height output
+"$train" --resume "$out" --out "$out" --steps 45000

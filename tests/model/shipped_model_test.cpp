@@ -43,6 +43,8 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
   EXPECT_GT(report.real_root_speed, 0.3);
   EXPECT_LT(report.real_root_speed, 5.0);
   EXPECT_LT(report.real_turn_rate, 30.0);
+  EXPECT_GT(report.real_root_height_min, 0.5);  // the hips of a standing adult, in metres
+  EXPECT_LT(report.real_root_height_max, 1.2);
   for (const auto& r : report.results) {
     EXPECT_TRUE(r.finite) << r.trial;
     EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
@@ -50,6 +52,10 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
     EXPECT_TRUE(std::isfinite(r.tail_turn_rate) && r.tail_root_speed > 0) << r.trial;
     // It travels like the test clips instead of turning on the spot (session 5's models: 120-210).
     EXPECT_LT(r.tail_turn_rate, 30.0) << r.trial << ": turns on the spot";
+    // Its hips stay at the height the real clips' legs reach (session 6's model: runs floated
+    // 0.12 m above the highest real run frame).
+    EXPECT_GE(r.tail_root_height, report.real_root_height_min) << r.trial;
+    EXPECT_LE(r.tail_root_height, report.real_root_height_max) << r.trial << ": floats";
     EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;
   }
 }
