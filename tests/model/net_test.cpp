@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/data/error.h"
+#include "model/data/features.h"
 #include "model/net/motion_vae.h"
 #include "model/net/window_discriminator.h"
 
@@ -266,46 +267,37 @@ TEST(MotionVae, StyleInputChangesOnlyAdainOutput) {
   EXPECT_TRUE(torch::equal(none->forward(x, x, x, eps).next, none->forward(x, x, other, eps).next));
 }
 
-// root_path "output": the root's heading change and displacement (features 4-6) of x_t, x_t-1
-// and the style are not read, and the path is predicted absolutely. With the same weights it
-// equals "state" fed poses whose path is zero; the body is still read.
-TEST(MotionVae, OutputRootPathIsNotRead) {
+// A span of root features read as "output" (`set` switches it on): not read from x_t, x_t-1 or
+// the style, and predicted absolutely. With the same weights the model equals "state" fed poses
+// whose span is zero; the body is still read.
+void expect_span_not_read(void (*set)(ModelConfig&), int begin, int size) {
   ModelConfig c;
   const PoseShape s = mb_shape();
   torch::NoGradGuard no_grad;
   auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
-  auto no_path = x.clone(), body_moved = x.clone();
-  no_path.narrow(1, 4, 3).zero_();
+  auto no_span = x.clone(), body_moved = x.clone();
+  no_span.narrow(1, begin, size).zero_();
   body_moved.narrow(1, 10, 3).add_(1);
   MotionVae state(c, s);
-  c.root_path = "output";
+  set(c);
   MotionVae output(c, s);
   auto to = output->named_parameters();
   for (const auto& p : state->named_parameters()) to[p.key()].copy_(p.value());
-  EXPECT_FALSE(torch::allclose(state->forward(x, x, x, eps).next, state->forward(no_path, no_path, no_path, eps).next));
+  EXPECT_FALSE(torch::allclose(state->forward(x, x, x, eps).next, state->forward(no_span, no_span, no_span, eps).next));
   const auto next = output->forward(x, x, x, eps).next;
-  EXPECT_TRUE(torch::allclose(next, state->forward(no_path, no_path, no_path, eps).next));
+  EXPECT_TRUE(torch::allclose(next, state->forward(no_span, no_span, no_span, eps).next));
   EXPECT_FALSE(torch::allclose(next, output->forward(body_moved, body_moved, body_moved, eps).next));
 }
 
-// root_height "output": likewise for the root's height (feature 0) alone.
+// root_path "output": the root's heading change and displacement (features 4-6).
+TEST(MotionVae, OutputRootPathIsNotRead) {
+  expect_span_not_read([](ModelConfig& c) { c.root_path = "output"; }, FeatureLayout::kPathBegin,
+                       FeatureLayout::kPathSize);
+}
+
+// root_height "output": the root's height (feature 0).
 TEST(MotionVae, OutputRootHeightIsNotRead) {
-  ModelConfig c;
-  const PoseShape s = mb_shape();
-  torch::NoGradGuard no_grad;
-  auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
-  auto no_height = x.clone(), body_moved = x.clone();
-  no_height.select(1, 0).zero_();
-  body_moved.narrow(1, 10, 3).add_(1);
-  MotionVae state(c, s);
-  c.root_height = "output";
-  MotionVae output(c, s);
-  auto to = output->named_parameters();
-  for (const auto& p : state->named_parameters()) to[p.key()].copy_(p.value());
-  const auto next = output->forward(x, x, x, eps).next;
-  EXPECT_FALSE(torch::allclose(state->forward(x, x, x, eps).next, next));
-  EXPECT_TRUE(torch::allclose(next, state->forward(no_height, no_height, no_height, eps).next));
-  EXPECT_FALSE(torch::allclose(next, output->forward(body_moved, body_moved, body_moved, eps).next));
+  expect_span_not_read([](ModelConfig& c) { c.root_height = "output"; }, FeatureLayout::kHeight, 1);
 }
 
 TEST(ModelConfig, RejectsBadValuesByName) {
