@@ -7,6 +7,7 @@
 #include <random>
 #include <limits>
 #include <set>
+#include <system_error>
 
 #include <fmt/format.h>
 
@@ -67,9 +68,16 @@ Skeleton skeleton_from_json(const nlohmann::json& j) {
   return s;
 }
 
+// The commit of the checkout this program was built in: git runs in the executable's directory
+// (a build directory inside the checkout), not the caller's working directory, and "-dirty"
+// marks uncommitted changes.
 static std::string git_commit() {
+  std::error_code ec;
+  const std::string dir = fs::read_symlink("/proc/self/exe", ec).parent_path().string();
+  if (ec || dir.find('\'') != std::string::npos) return "unknown";
+  const std::string command = "git -C '" + dir + "' describe --always --dirty --abbrev=40 --exclude='*' 2>/dev/null";
   std::string out;
-  if (FILE* pipe = popen("git rev-parse HEAD 2>/dev/null", "r")) {
+  if (FILE* pipe = popen(command.c_str(), "r")) {
     char buffer[128];
     while (fgets(buffer, sizeof buffer, pipe)) out += buffer;
     pclose(pipe);

@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -98,6 +99,24 @@ TEST_F(CheckpointTest, SaveLoadGivesIdenticalOutputs) {
   trainer->save(again.string());
   EXPECT_EQ(run(*load_generator((root_ / "mb").string(), 1), 5, OutputFormat::kFeatures),
             run(*load_generator(again.string(), 1), 5, OutputFormat::kFeatures));
+}
+
+// The manifest names the commit the trainer was built from, wherever it is run from.
+TEST_F(CheckpointTest, ManifestRecordsTheBuildsCommit) {
+  std::string head;
+  if (FILE* pipe = popen("git -C '" MOTION_SOURCE_DIR "' rev-parse HEAD 2>/dev/null", "r")) {
+    char buffer[128];
+    while (fgets(buffer, sizeof buffer, pipe)) head += buffer;
+    pclose(pipe);
+  }
+  if (head.size() < 40) GTEST_SKIP() << "the source tree is not a git checkout";
+  const fs::path cwd = fs::current_path(), out = root_ / "mb_elsewhere";
+  fs::current_path(fs::temp_directory_path());
+  Trainer::resume((root_ / "mb").string())->save(out.string());
+  fs::current_path(cwd);
+  const std::string commit = read_model_spec(out.string()).manifest.at("git_commit").get<std::string>();
+  EXPECT_EQ(commit.substr(0, 40), head.substr(0, 40));
+  EXPECT_TRUE(commit.size() == 40 || commit.substr(40) == "-dirty") << commit;
 }
 
 TEST_F(CheckpointTest, MissingFilesAreNamed) {
