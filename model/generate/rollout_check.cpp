@@ -45,6 +45,15 @@ double speed(const FeatureLayout& layout, const std::vector<float>& raw, int fir
   return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
 }
 
+// Height above the ground (y = 0) of one raw frame's lowest joint, in metres: the feet's
+// clearance, which a body floating above its legs' reach or a crouch with lifted feet raises.
+double lowest_joint_height(const FeatureLayout& layout, const float* raw) {
+  const std::vector<double> p = local_positions(layout, raw);
+  double lowest = 0;  // the root itself
+  for (size_t j = 1; j < p.size() / 3; ++j) lowest = std::min(lowest, p[3 * j + layout.up_axis]);
+  return raw[FeatureLayout::kHeight] * layout.skeleton.unit_metres + lowest;
+}
+
 struct RootPath {
   double speed, turn_rate, height;  // m/s, deg/s, m
 };
@@ -117,10 +126,12 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       const double height = s.clip.frame(f)[FeatureLayout::kHeight] * spec.layout.skeleton.unit_metres;
       report.real_root_height_min = std::min(report.real_root_height_min, height);
       report.real_root_height_max = std::max(report.real_root_height_max, height);
+      report.real_foot_height += lowest_joint_height(spec.layout, s.clip.frame(f));
     }
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
   report.real_drift = drift_sum / std::max(1.0, frames);
+  report.real_foot_height /= std::max(1.0, frames);
   // The real range is that of all real frames the checkpoint describes: the test seeds and,
   // when recorded, the training split (manifest "limits").
   for (size_t d = 0; d < spec.limit_min.size(); ++d) {
@@ -186,6 +197,8 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       r.tail_root_speed = path.speed;
       r.tail_turn_rate = path.turn_rate;
       r.tail_root_height = path.height;
+      for (int f = 0; f < tail; ++f)
+        r.tail_foot_height += lowest_joint_height(spec.layout, tail_raw[i].data() + static_cast<size_t>(f) * D) / tail;
     }
     r.frozen = r.tail_speed < 0.5 * report.real_speed;
   }

@@ -32,6 +32,7 @@ struct RolloutResult {
   // changes| / duration, deg/s). A character that circles on the spot turns fast and goes nowhere.
   double tail_root_speed = 0, tail_turn_rate = 0;
   double tail_root_height = 0;   // m, mean over the tail: a body floating above its legs' reach
+  double tail_foot_height = 0;   // m, mean over the tail of the lowest joint's height above y = 0
   bool finite = true;
   bool frozen = false, exploded = false;
   std::string worst_channel;     // the channel furthest outside (or nearest to) the widened range
@@ -44,6 +45,7 @@ struct RolloutReport {
   double real_root_speed = 0;    // m/s, mean over the seed clips
   double real_turn_rate = 0;     // deg/s, mean over the seed clips of their net turn rate
   double real_root_height_min = 0, real_root_height_max = 0;  // m, over the seed clips' frames
+  double real_foot_height = 0;   // m, mean over the seed clips' frames of the lowest joint's height
   StyleMode style = StyleMode::kCurrent;  // the style mode the rollouts used
   std::vector<RolloutResult> results;
   bool pass() const;

@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
                           {"real_root_speed", report.real_root_speed}, {"real_turn_rate", report.real_turn_rate},
                           {"real_root_height_min", report.real_root_height_min},
                           {"real_root_height_max", report.real_root_height_max},
+                          {"real_foot_height", report.real_foot_height},
                           {"pass", report.pass()},
                           {"frames", frames}, {"joint_limits", !no_joint_limits},
                           {"style", report.style == motion::StyleMode::kOnes ? "ones" : "current"}};
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
                                  {"tail_drift", r.tail_drift}, {"tail_root_speed", r.tail_root_speed},
                                  {"tail_turn_rate", r.tail_turn_rate},
                                  {"tail_root_height", r.tail_root_height},
+                                 {"tail_foot_height", r.tail_foot_height},
                                  {"frozen", r.frozen}, {"exploded", r.exploded}, {"finite", r.finite},
                                  {"worst_channel", r.worst_channel}, {"worst_excess", r.worst_excess}});
       std::cout << j.dump(1) << "\n";

@@ -45,6 +45,7 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
   EXPECT_LT(report.real_turn_rate, 30.0);
   EXPECT_GT(report.real_root_height_min, 0.5);  // the hips of a standing adult, in metres
   EXPECT_LT(report.real_root_height_max, 1.2);
+  EXPECT_LT(std::abs(report.real_foot_height), 0.05);  // real feet are on the ground
   for (const auto& r : report.results) {
     EXPECT_TRUE(r.finite) << r.trial;
     EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
