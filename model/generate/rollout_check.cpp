@@ -28,30 +28,38 @@ std::vector<double> local_positions(const FeatureLayout& layout, const float* ra
   return p;
 }
 
-double speed(const FeatureLayout& layout, const std::vector<float>& raw, int first, int frames,
-             double fps) {
-  if (frames < 2) return 0;
+struct BodyMotion {
+  double speed = 0;        // m/s, mean over frames and non-root joints of the root-relative speed
+  double foot_height = 0;  // m, mean over frames of the lowest joint's height above y = 0
+};
+
+// One forward-kinematics pass over raw feature frames [first, first + frames): the joints' speed
+// relative to the root (heading removed), and the feet's clearance, which a body floating above
+// its legs' reach or a crouch with lifted feet raises.
+BodyMotion body_motion(const FeatureLayout& layout, const std::vector<float>& raw, int first,
+                       int frames, double fps) {
+  BodyMotion m;
+  if (frames < 1) return m;
   const int D = layout.dim();
-  double sum = 0;
-  std::vector<double> before = local_positions(layout, raw.data() + static_cast<size_t>(first) * D);
-  const size_t J = before.size() / 3;
-  for (int f = first + 1; f < first + frames; ++f) {
-    std::vector<double> now = local_positions(layout, raw.data() + static_cast<size_t>(f) * D);
-    for (size_t j = 1; j < J; ++j)
-      sum += std::hypot(now[3 * j] - before[3 * j], now[3 * j + 1] - before[3 * j + 1],
-                        now[3 * j + 2] - before[3 * j + 2]);
+  double sum = 0, clearance = 0;
+  std::vector<double> before;
+  size_t J = 0;
+  for (int f = first; f < first + frames; ++f) {
+    const float* x = raw.data() + static_cast<size_t>(f) * D;
+    std::vector<double> now = local_positions(layout, x);
+    J = now.size() / 3;
+    double lowest = 0;  // the root itself
+    for (size_t j = 1; j < J; ++j) lowest = std::min(lowest, now[3 * j + layout.up_axis]);
+    clearance += x[FeatureLayout::kHeight] * layout.skeleton.unit_metres + lowest;
+    if (f > first)
+      for (size_t j = 1; j < J; ++j)
+        sum += std::hypot(now[3 * j] - before[3 * j], now[3 * j + 1] - before[3 * j + 1],
+                          now[3 * j + 2] - before[3 * j + 2]);
     before.swap(now);
   }
-  return sum * fps / (static_cast<double>(frames - 1) * (J - 1));
-}
-
-// Height above the ground (y = 0) of one raw frame's lowest joint, in metres: the feet's
-// clearance, which a body floating above its legs' reach or a crouch with lifted feet raises.
-double lowest_joint_height(const FeatureLayout& layout, const float* raw) {
-  const std::vector<double> p = local_positions(layout, raw);
-  double lowest = 0;  // the root itself
-  for (size_t j = 1; j < p.size() / 3; ++j) lowest = std::min(lowest, p[3 * j + layout.up_axis]);
-  return raw[FeatureLayout::kHeight] * layout.skeleton.unit_metres + lowest;
+  if (frames >= 2) m.speed = sum * fps / (static_cast<double>(frames - 1) * (J - 1));
+  m.foot_height = clearance / frames;
+  return m;
 }
 
 struct RootPath {
@@ -93,7 +101,7 @@ bool RolloutReport::pass() const {
 
 double mean_joint_speed(const std::string& model_dir, const std::vector<float>& raw, int frames) {
   const ModelSpec spec = read_model_spec(model_dir);
-  return speed(spec.layout, raw, 0, frames, spec.train.data.fps);
+  return body_motion(spec.layout, raw, 0, frames, spec.train.data.fps).speed;
 }
 
 RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions& o, int threads) {
@@ -109,7 +117,9 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   report.real_root_height_min = std::numeric_limits<double>::max();
   report.real_root_height_max = -std::numeric_limits<double>::max();
   for (const SeedClip& s : spec.seeds) {
-    speed_sum += speed(spec.layout, s.clip.values, 0, s.clip.frames, fps) * (s.clip.frames - 1);
+    const BodyMotion body = body_motion(spec.layout, s.clip.values, 0, s.clip.frames, fps);
+    speed_sum += body.speed * (s.clip.frames - 1);
+    report.real_foot_height += body.foot_height * s.clip.frames;
     speed_frames += s.clip.frames - 1;
     std::vector<float> v(s.clip.values);
     spec.normalizer.normalize(v);
@@ -126,7 +136,6 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       const double height = s.clip.frame(f)[FeatureLayout::kHeight] * spec.layout.skeleton.unit_metres;
       report.real_root_height_min = std::min(report.real_root_height_min, height);
       report.real_root_height_max = std::max(report.real_root_height_max, height);
-      report.real_foot_height += lowest_joint_height(spec.layout, s.clip.frame(f));
     }
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
@@ -190,15 +199,15 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     r.worst_channel = spec.layout.names[worst[i]];
     r.worst_excess = excess[i];
     r.exploded = !r.finite || excess[i] > 0;
-    r.tail_speed = r.finite ? speed(spec.layout, tail_raw[i], 0, tail, fps) : 0;
     r.tail_drift = r.finite ? drift[i] : std::numeric_limits<double>::infinity();
     if (r.finite) {
+      const BodyMotion body = body_motion(spec.layout, tail_raw[i], 0, tail, fps);
+      r.tail_speed = body.speed;
+      r.tail_foot_height = body.foot_height;
       const RootPath path = root_path(spec.layout, tail_raw[i].data(), tail, fps);
       r.tail_root_speed = path.speed;
       r.tail_turn_rate = path.turn_rate;
       r.tail_root_height = path.height;
-      for (int f = 0; f < tail; ++f)
-        r.tail_foot_height += lowest_joint_height(spec.layout, tail_raw[i].data() + static_cast<size_t>(f) * D) / tail;
     }
     r.frozen = r.tail_speed < 0.5 * report.real_speed;
   }
