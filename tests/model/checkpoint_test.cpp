@@ -4,7 +4,6 @@
 #include <torch/torch.h>
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -16,6 +15,7 @@
 #include "model/net/motion_vae.h"
 #include "model/train/checkpoint.h"
 #include "model/train/trainer.h"
+#include "tests/run_tool.h"
 #include "tiny_config.h"
 
 namespace motion {
@@ -104,12 +104,8 @@ TEST_F(CheckpointTest, SaveLoadGivesIdenticalOutputs) {
 // The manifest names the commit the trainer was built from, wherever it is run from.
 TEST_F(CheckpointTest, ManifestRecordsTheBuildsCommit) {
   std::string head;
-  if (FILE* pipe = popen("git -C '" MOTION_SOURCE_DIR "' rev-parse HEAD 2>/dev/null", "r")) {
-    char buffer[128];
-    while (fgets(buffer, sizeof buffer, pipe)) head += buffer;
-    pclose(pipe);
-  }
-  if (head.size() < 40) GTEST_SKIP() << "the source tree is not a git checkout";
+  if (test::run_tool("git", "-C '" MOTION_SOURCE_DIR "' rev-parse HEAD", head) != 0 || head.size() < 40)
+    GTEST_SKIP() << "the source tree is not a git checkout";
   const fs::path cwd = fs::current_path(), out = root_ / "mb_elsewhere";
   fs::current_path(fs::temp_directory_path());
   Trainer::resume((root_ / "mb").string())->save(out.string());
