@@ -46,7 +46,7 @@ struct Progress {
 
 int main(int argc, char** argv) {
   CLI::App app{"Train the AdaIN VAE-GAN of PAPER.md on CMU motion capture"};
-  std::string config_path, out_dir, resume_dir, progress_mode = "auto";
+  std::string config_path, out_dir, resume_dir, from_dir, progress_mode = "auto";
   motion::TrainConfig c;
   const char* env_data = std::getenv("MOTION_DATA_DIR");
   c.data.data_root = env_data ? std::string(env_data) + "/cmu" : "../shared/data/cmu";
@@ -56,16 +56,23 @@ int main(int argc, char** argv) {
   std::optional<uint64_t> seed;
   std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, recovery, w_window, clip_grad, fps, style_bound;
+  std::optional<std::vector<std::string>> recovery_ignore;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
   std::optional<std::string> style_stats, discriminator_input, input_noise_mode, rotation, gan, sampling,
       recovery_match, root_path, root_height;
   std::optional<int> latent, condition_size;
-  // The data, the model and the seed belong to a run's weights and normaliser: --resume refuses them.
-  CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume)");
+  // The data, the model and the seed belong to a run's weights and normaliser: --resume and --from refuse them.
+  CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume and --from)");
   fixed->add_option("--config", config_path, "TOML config file ([data], [model], [train] tables)");
   app.add_option("--out", out_dir, "checkpoint directory to write")->required();
-  app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory ([train] flags may change)");
-  fixed->add_option("--data", data_root, "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu)");
+  auto* resume_option = app.add_option("--resume", resume_dir, "continue the run saved in this checkpoint directory ([train] flags may change)");
+  app.add_option("--from", from_dir,
+                 "fine-tune the weights in this checkpoint directory, which needs no trainer state (a shipped model): "
+                 "as --resume, but with new optimisers and recovery pool")
+      ->excludes(resume_option);
+  app.add_option("--data", data_root,
+                 "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu); with --resume or --from: "
+                 "where the run's data are now (they must be the same data)");
   fixed->add_option("--release", release, "data release (mb, daz, ...)");
   fixed->add_option("--fps", fps, "model frame rate");
   app.add_option("--steps", steps, "total optimisation steps");
@@ -100,6 +107,9 @@ int main(int argc, char** argv) {
                  "state (the root's height is read and added to) | output (only predicted, from the body); may change on --resume");
   app.add_option("--recovery-match", recovery_match,
                  "features that find the nearest real clip: all | body (without the root's heading change and displacement)");
+  app.add_option("--recovery-ignore", recovery_ignore,
+                 "joints (skeleton names, comma-separated) left out of that match with everything below them")
+      ->delimiter(',');
   app.add_option("--input-noise", input_noise, "std of noise on the input poses");
   app.add_option("--input-noise-mode", input_noise_mode,
                  "independent | shared (x_t and x_t-1 get the same noise: the velocity stays real)");
@@ -123,9 +133,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "bar", "json"}));
   CLI11_PARSE(app, argc, argv);
 
-  // [train] settings may also change when a run is resumed (a fine-tuning stage); the data and
-  // the model may not, since the weights and the normaliser belong to them.
+  // [train] settings may also change when a run is resumed (a fine-tuning stage), and the data's
+  // place; the data and the model may not, since the weights and the normaliser belong to them.
   auto apply_train_flags = [&](motion::TrainConfig& t) {
+    if (data_root) t.data.data_root = *data_root;
     if (steps) t.steps = *steps;
     if (threads) t.threads = *threads;
     if (style_dropout) t.style_dropout = *style_dropout;
@@ -150,6 +161,7 @@ int main(int argc, char** argv) {
     if (recovery_pool) t.recovery_pool = *recovery_pool;
     if (recovery_chain) t.recovery_chain = *recovery_chain;
     if (recovery_match) t.recovery_match = *recovery_match;
+    if (recovery_ignore) t.recovery_ignore = *recovery_ignore;
     if (root_path) t.model.root_path = *root_path;
     if (root_height) t.model.root_height = *root_height;
     if (input_noise_mode) t.input_noise_mode = *input_noise_mode;
@@ -164,20 +176,21 @@ int main(int argc, char** argv) {
 
   try {
     std::unique_ptr<motion::Trainer> trainer;
-    if (!resume_dir.empty()) {
+    if (!resume_dir.empty() || !from_dir.empty()) {
+      const char* flag = resume_dir.empty() ? "--from" : "--resume";
       if (!fixed_flags.empty())
         throw motion::InvalidArgument(fmt::format(
-            "--resume continues a run with its own data, model and seed, so {} may not be given: "
+            "{} continues a run with its own data, model and seed, so {} may not be given: "
             "only [train] flags (steps, batch, rollout, learning rates, loss weights, noise, ...) may change",
-            fmt::join(fixed_flags, ", ")));
-      trainer = motion::Trainer::resume(resume_dir, apply_train_flags);
+            flag, fmt::join(fixed_flags, ", ")));
+      trainer = resume_dir.empty() ? motion::Trainer::fine_tune(from_dir, apply_train_flags)
+                                   : motion::Trainer::resume(resume_dir, apply_train_flags);
     } else {
       if (!config_path.empty()) {
         const std::string root = c.data.data_root;
         c = motion::read_train_config(config_path);
         if (c.data.data_root.empty()) c.data.data_root = root;
       }
-      if (data_root) c.data.data_root = *data_root;
       if (release) c.data.release = *release;
       if (fps) c.data.fps = *fps;
       if (mirror) c.data.mirror = *mirror;

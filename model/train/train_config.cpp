@@ -105,6 +105,7 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
          {"recovery_pool", c.recovery_pool},
          {"recovery_chain", c.recovery_chain},
          {"recovery_match", c.recovery_match},
+         {"recovery_ignore", c.recovery_ignore},
          {"input_noise", c.input_noise},
          {"input_noise_mode", c.input_noise_mode},
          {"seed", c.seed},
@@ -142,6 +143,7 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
   get(t, "recovery_pool", c.recovery_pool);
   get(t, "recovery_chain", c.recovery_chain);
   get(t, "recovery_match", c.recovery_match);
+  get(t, "recovery_ignore", c.recovery_ignore);
   get(t, "input_noise", c.input_noise);
   get(t, "input_noise_mode", c.input_noise_mode);
   get(t, "seed", c.seed);

@@ -4,6 +4,7 @@
 // stored in manifest.json so a run can be resumed or repeated exactly.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -56,6 +57,11 @@ struct TrainConfig {
   // root's heading change and planar displacement, so the path the clip teaches follows from the
   // body's pose, not from the path the model drifted into; docs/MODEL.md, session 6).
   std::string recovery_match = "all";
+  // Joints left out of that match, with everything below them (names of the data's skeleton):
+  // a clip is then found by the rest of the body, and its own values of these joints are taught
+  // (docs/MODEL.md, session 8: a rollout with raised arms is then taught a real clip found by its
+  // legs and trunk, with that clip's arms, not the real clip whose arms are highest).
+  std::vector<std::string> recovery_ignore;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
   // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.

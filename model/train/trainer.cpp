@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <fmt/format.h>
 #include <torch/torch.h>
 
 #include "model/data/error.h"
@@ -16,6 +18,7 @@
 #include "model/net/window_discriminator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
+#include "model/train/recovery_key.h"
 
 namespace motion {
 
@@ -118,10 +121,12 @@ struct Trainer::Impl {
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
+    // Checked even without recovery: a misspelt joint must not pass silently.
+    const std::vector<bool> key = recovery_key(dataset.layout, shape.modelled, config.recovery_match,
+                                               config.recovery_ignore);
     if (config.recovery > 0) {
-      auto mask = vae->packer.mask().clone();
-      if (config.recovery_match == "body")
-        mask.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
+      std::vector<float> key_values(key.begin(), key.end());
+      const auto mask = torch::tensor(key_values);
       key_mask = torch::cat({mask, mask});
       start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
                                train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
@@ -386,8 +391,8 @@ Trainer::Trainer(const TrainConfig& config, Dataset dataset)
 Trainer::Trainer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Trainer::~Trainer() = default;
 
-std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
-                                         const std::function<void(TrainConfig&)>& adjust) {
+std::unique_ptr<Trainer::Impl> Trainer::load_run(const std::string& dir,
+                                                const std::function<void(TrainConfig&)>& adjust) {
   ModelSpec spec = read_model_spec(dir);
   if (adjust) {
     const TrainConfig saved = spec.train;
@@ -399,11 +404,53 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
       m.root_height.clear();
       return nlohmann::json(m);
     };
-    if (nlohmann::json(spec.train.data) != nlohmann::json(saved.data) ||
+    // data_root is where the data are, not which: a run may move (the normaliser check below).
+    auto data_json = [](DatasetConfig d) {
+      d.data_root.clear();
+      return nlohmann::json(d);
+    };
+    if (data_json(spec.train.data) != data_json(saved.data) ||
         model_json(spec.train.model) != model_json(saved.model) || spec.train.seed != saved.seed)
       throw InvalidArgument(dir + ": a resumed run keeps its data, model and seed");
     spec.train.validate();
   }
+  auto impl = std::make_unique<Impl>(spec.train, Dataset::load(spec.train.data));
+  const Normalizer& now = impl->dataset.normalizer;
+  if (now.mean.size() != spec.normalizer.mean.size())
+    throw InvalidArgument(fmt::format("{}: the training data in {} have {} features, the run {}", dir,
+                                      spec.train.data.data_root, now.mean.size(), spec.normalizer.mean.size()));
+  for (size_t d = 0; d < now.mean.size(); ++d)
+    if (std::abs(now.mean[d] - spec.normalizer.mean[d]) > 1e-5f * (1 + std::abs(now.mean[d])) ||
+        std::abs(now.std[d] - spec.normalizer.std[d]) > 1e-5f * (1 + now.std[d]))
+      throw InvalidArgument(fmt::format(
+          "{}: the training data in {} are not the ones this run was trained on (channel {} has "
+          "mean {} std {} there, {} {} in the manifest)",
+          dir, spec.train.data.data_root, spec.layout.names[d], now.mean[d], now.std[d],
+          spec.normalizer.mean[d], spec.normalizer.std[d]));
+  load_module((fs::path(dir) / "weights.pt").string(), *impl->vae, "vae");
+  load_module((fs::path(dir) / "weights.pt").string(), *impl->disc, "disc");
+  if (spec.manifest.contains("training")) {
+    const auto& training = spec.manifest["training"];
+    impl->step = training.value("step", 0);
+    impl->seconds = training.value("seconds", 0.0);
+    impl->last_losses = training.value("losses", nlohmann::json());
+    impl->last_validation = training.value("validation", nlohmann::json());
+  }
+  return impl;
+}
+
+std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& dir,
+                                            const std::function<void(TrainConfig&)>& adjust) {
+  auto impl = load_run(dir, adjust);
+  // Fresh randomness too, but not the stream the run started with at step 0.
+  const uint64_t seed = impl->config.seed + static_cast<uint64_t>(impl->step);
+  impl->gen = at::detail::createCPUGenerator(seed);
+  impl->sampler.seed(seed);
+  return std::unique_ptr<Trainer>(new Trainer(std::move(impl)));
+}
+
+std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
+                                         const std::function<void(TrainConfig&)>& adjust) {
   const fs::path state_json = fs::path(dir) / "trainer.json";
   std::ifstream in(state_json);
   if (!in) throw NotFound(state_json.string() + ": missing (the checkpoint has no trainer state)");
@@ -413,9 +460,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
   } catch (const nlohmann::json::exception& e) {
     throw ParseError(state_json.string() + ": " + e.what());
   }
-  auto impl = std::make_unique<Impl>(spec.train, Dataset::load(spec.train.data));
-  load_module((fs::path(dir) / "weights.pt").string(), *impl->vae, "vae");
-  load_module((fs::path(dir) / "weights.pt").string(), *impl->disc, "disc");
+  auto impl = load_run(dir, adjust);
   torch::serialize::InputArchive archive, vae_state, disc_state;
   const std::string trainer_pt = (fs::path(dir) / "trainer.pt").string();
   if (!fs::exists(trainer_pt)) throw NotFound(trainer_pt + ": missing");
@@ -455,10 +500,6 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
   impl->seconds = state.at("seconds").get<double>();
   std::istringstream rng(state.at("sampler").get<std::string>());
   rng >> impl->sampler;
-  if (spec.manifest.contains("training")) {
-    impl->last_losses = spec.manifest["training"].value("losses", nlohmann::json());
-    impl->last_validation = spec.manifest["training"].value("validation", nlohmann::json());
-  }
   return std::unique_ptr<Trainer>(new Trainer(std::move(impl)));
 }
 

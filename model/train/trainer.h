@@ -24,6 +24,12 @@ class Trainer {
   // InvalidArgument if it changes the data, the model or the seed.
   static std::unique_ptr<Trainer> resume(const std::string& dir,
                                          const std::function<void(TrainConfig&)>& adjust = {});
+  // Starts a fine-tuning run from the weights in `dir`, which need no trainer state (a shipped
+  // model has none): its data, model and seed as resume(), its step count and training time go
+  // on; the optimisers, the recovery pool and the window discriminator start new, the random
+  // streams from seed + step.
+  static std::unique_ptr<Trainer> fine_tune(const std::string& dir,
+                                            const std::function<void(TrainConfig&)>& adjust = {});
   ~Trainer();
 
   const TrainConfig& config() const;
@@ -42,6 +48,9 @@ class Trainer {
  private:
   struct Impl;
   explicit Trainer(std::unique_ptr<Impl> impl);
+  // The run saved in `dir` with `adjust` applied to its [train] settings, its weights loaded.
+  static std::unique_ptr<Impl> load_run(const std::string& dir,
+                                        const std::function<void(TrainConfig&)>& adjust);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,4 +1,5 @@
-// motion-train's command line: what --resume refuses, named.
+// motion-train's command line: what --resume and --from refuse, named, and a fine-tuning stage
+// of the shipped model, which has no trainer state.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -21,6 +22,33 @@ TEST(TrainCli, ResumeRefusesDataAndModelFlagsByName) {
   EXPECT_NE(run("--resume " + dir + " --out " + dir + " --steps 10 --lr-vae 1e-4", out), 0);
   EXPECT_EQ(out.find("may not be given"), std::string::npos) << out;
   EXPECT_NE(out.find(dir), std::string::npos) << out;
+}
+
+TEST(TrainCli, FromRefusesDataAndModelFlagsAndResume) {
+  std::string out;
+  const std::string dir = ::testing::TempDir() + "/train_cli_never_written";
+  EXPECT_NE(run("--from " + dir + " --out " + dir + " --variant gru --steps 10", out), 0);
+  EXPECT_NE(out.find("--from continues a run"), std::string::npos) << out;
+  EXPECT_NE(out.find("--variant may not be given"), std::string::npos) << out;
+  EXPECT_NE(run("--from " + dir + " --resume " + dir + " --out " + dir, out), 0);
+  EXPECT_NE(out.find("excludes"), std::string::npos) << out;
+}
+
+TEST(TrainCli, FineTunesTheShippedModel) {
+  std::string out;
+  const std::string shipped = MOTION_SOURCE_DIR "/models/default";
+  const std::string dir = ::testing::TempDir() + "/train_cli_from_default";
+  const std::string data = std::string(" --data ") + MOTION_DATA_DIR + "/cmu";
+  // A misspelt joint is named before anything trains.
+  EXPECT_EQ(run("--from " + shipped + " --out " + dir + " --steps 45002 --recovery-ignore LeftSholder" + data, out), 2);
+  EXPECT_NE(out.find("no joint 'LeftSholder'"), std::string::npos) << out;
+  ASSERT_EQ(run("--from " + shipped + " --out " + dir +
+                    " --steps 45002 --threads 1 --progress json --recovery-ignore LeftShoulder,RightShoulder" + data,
+                out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"event\":\"done\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"step\":45002"), std::string::npos) << out;
 }
 
 }  // namespace

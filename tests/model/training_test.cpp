@@ -4,11 +4,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <set>
 #include <tuple>
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/train/checkpoint.h"
+#include "model/train/recovery_key.h"
 #include "model/train/trainer.h"
 #include "tiny_config.h"
 
@@ -247,6 +250,90 @@ TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
   c.recovery_match = "root";
   const std::string error = validation_error(c);
   EXPECT_NE(error.find("recovery_match 'root'"), std::string::npos) << error;
+}
+
+// Joints named in recovery_ignore leave the match with every joint below them, and nothing
+// else does; the run then trains differently; an unknown joint or the root is rejected by name.
+TEST(Training, RecoveryIgnoreLeavesOutTheJointsBelowTheNamedOnes) {
+  TrainConfig c = testing::tiny_config();
+  const Dataset data = Dataset::load(c.data);
+  const FeatureLayout& layout = data.layout;
+  const std::vector<bool> all(layout.dim(), true);
+  std::set<std::string> left_out;
+  const std::vector<bool> key = recovery_key(layout, all, "all", {"LeftShoulder"});
+  for (int f = 0; f < layout.dim(); ++f)
+    if (!key[f]) left_out.insert(layout.skeleton.joints[layout.joint_of[f]].name);
+  EXPECT_EQ(left_out, (std::set<std::string>{"LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand",
+                                              "LeftFingerBase", "LeftHandIndex1", "LThumb"}));
+  // "body" also leaves out the root's path (heading change, displacement), and only that of the root.
+  const std::vector<bool> body = recovery_key(layout, all, "body", {"LeftShoulder"});
+  for (int f = 0; f < layout.dim(); ++f) {
+    const bool path = f >= FeatureLayout::kPathBegin && f < FeatureLayout::kPathBegin + FeatureLayout::kPathSize;
+    EXPECT_EQ(body[f], key[f] && !path) << layout.names[f];
+  }
+  for (const auto& [bad, named] : {std::pair<std::string, std::string>{"LeftWing", "no joint 'LeftWing'"},
+                                   {"Hips", "'Hips' is the root"}}) {
+    try {
+      recovery_key(layout, all, "all", {bad});
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
+    }
+  }
+  c.rollout = 3;
+  c.recovery = 0.5;
+  c.recovery_pool = 2 * c.batch;
+  c.steps = 12;
+  std::vector<std::vector<std::vector<float>>> prints;
+  for (const std::vector<std::string>& ignore :
+       {std::vector<std::string>{}, std::vector<std::string>{"LeftShoulder", "RightShoulder"}}) {
+    c.recovery_ignore = ignore;
+    const fs::path out = temp_dir("ignore_" + std::to_string(ignore.size()));
+    Trainer(c, data).run(out.string(), nullptr);
+    EXPECT_EQ(read_model_spec(out.string()).train.recovery_ignore, ignore);
+    prints.push_back(fingerprint(out));
+  }
+  EXPECT_NE(prints[0], prints[1]);
+  c.recovery_ignore = {"LeftWing"};
+  EXPECT_THROW(Trainer(c, data), InvalidArgument);
+}
+
+// A fine-tuning run starts from weights alone (a shipped model has no trainer state, so
+// resume refuses it): the step count goes on, nothing trained gives back the same weights, the
+// same stage twice gives the same result, and it trains.
+TEST(Training, FineTuneStartsFromWeightsWithoutTrainerState) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 20;
+  c.rollout = 2;
+  c.recovery = 0.5;
+  const fs::path part = temp_dir("tune_part"), same = temp_dir("tune_same"), a = temp_dir("tune_a"),
+                 b = temp_dir("tune_b");
+  Trainer(c, Dataset::load(c.data)).run(part.string(), nullptr);
+  fs::remove(part / "trainer.pt");
+  fs::remove(part / "trainer.json");
+  EXPECT_THROW(Trainer::resume(part.string()), NotFound);
+  auto untrained = Trainer::fine_tune(part.string());
+  EXPECT_EQ(untrained->step(), 20);
+  untrained->run(same.string(), nullptr);
+  EXPECT_EQ(fingerprint(part), fingerprint(same));
+  for (const fs::path& out : {a, b}) {
+    auto stage = Trainer::fine_tune(part.string(), [](TrainConfig& t) { t.steps = 30; });
+    stage->run(out.string(), nullptr);
+    EXPECT_EQ(stage->step(), 30);
+  }
+  EXPECT_EQ(fingerprint(a), fingerprint(b));
+  EXPECT_NE(fingerprint(part), fingerprint(a));
+  EXPECT_THROW(Trainer::fine_tune(part.string(), [](TrainConfig& t) { t.seed = 7; }), InvalidArgument);
+  // Data that are not the run's (here: a manifest whose normaliser was changed) are named.
+  nlohmann::json manifest = read_model_spec(part.string()).manifest;
+  manifest["normalizer"]["mean"][8] = manifest["normalizer"]["mean"][8].get<double>() + 1;
+  std::ofstream(part / "manifest.json") << manifest.dump();
+  try {
+    Trainer::fine_tune(part.string());
+    ADD_FAILURE() << "other data accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("not the ones this run was trained on"), std::string::npos) << e.what();
+  }
 }
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
