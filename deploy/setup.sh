@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libpng-dev zlib1g-dev
+  python3-numpy
   clang-14 libclang-rt-14-dev
 )
 

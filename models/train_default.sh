@@ -3,8 +3,9 @@
 # models/default.toml, two fine-tuning stages with the joint-speed loss (docs/MODEL.md,
 # "Session 3"), three of recovery training ("Session 4"), then three with the root's path
 # predicted without being read back, recovery matched on the body and trial-balanced sampling
-# ("Session 6"), then two with the root's height predicted without being read back
-# ("Session 7"). A resumed stage at one thread continues bit-identically, so each stage is one
+# ("Session 6"), two with the root's height predicted without being read back ("Session 7"),
+# then four that each start new optimisers and a new recovery pool from the weights so far
+# ("Session 8"). A resumed stage at one thread continues bit-identically, so each stage is one
 # command; copy OUT_DIR/manifest.json and OUT_DIR/weights.pt to models/default/.
 set -euo pipefail
 out=${1:?usage: models/train_default.sh OUT_DIR}
@@ -21,3 +22,6 @@ train=${MOTION_TRAIN:-build/release/model/tools/motion-train}
 "$train" --resume "$out" --out "$out" --steps 39000 --lr-vae 1.5e-4
 "$train" --resume "$out" --out "$out" --steps 42000 --root-height output
 "$train" --resume "$out" --out "$out" --steps 45000
+for steps in 48000 51000 54000 57000; do
+  "$train" --from "$out" --out "$out" --steps "$steps"
+done

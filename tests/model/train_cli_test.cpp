@@ -2,7 +2,10 @@
 // of the shipped model, which has no trainer state.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "tests/run_tool.h"
 
@@ -39,16 +42,16 @@ TEST(TrainCli, FineTunesTheShippedModel) {
   const std::string shipped = MOTION_SOURCE_DIR "/models/default";
   const std::string dir = ::testing::TempDir() + "/train_cli_from_default";
   const std::string data = std::string(" --data ") + MOTION_DATA_DIR + "/cmu";
+  std::ifstream manifest(shipped + "/manifest.json");
+  const int steps = nlohmann::json::parse(manifest).at("training").at("step").get<int>() + 2;
+  const std::string stage = "--from " + shipped + " --out " + dir + " --steps " + std::to_string(steps);
   // A misspelt joint is named before anything trains.
-  EXPECT_EQ(run("--from " + shipped + " --out " + dir + " --steps 45002 --recovery-ignore LeftSholder" + data, out), 2);
+  EXPECT_EQ(run(stage + " --recovery-ignore LeftSholder" + data, out), 2);
   EXPECT_NE(out.find("no joint 'LeftSholder'"), std::string::npos) << out;
-  ASSERT_EQ(run("--from " + shipped + " --out " + dir +
-                    " --steps 45002 --threads 1 --progress json --recovery-ignore LeftShoulder,RightShoulder" + data,
-                out),
-            0)
+  ASSERT_EQ(run(stage + " --threads 1 --progress json --recovery-ignore LeftShoulder,RightShoulder" + data, out), 0)
       << out;
   EXPECT_NE(out.find("\"event\":\"done\""), std::string::npos) << out;
-  EXPECT_NE(out.find("\"step\":45002"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"step\":" + std::to_string(steps)), std::string::npos) << out;
 }
 
 }  // namespace
