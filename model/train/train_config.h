@@ -59,8 +59,8 @@ struct TrainConfig {
   std::string recovery_match = "all";
   // Joints left out of that match, with everything below them (names of the data's skeleton):
   // a clip is then found by the rest of the body, and its own values of these joints are taught
-  // (docs/MODEL.md, session 8: a rollout with raised arms is then taught a real clip found by its
-  // legs and trunk, with that clip's arms, not the real clip whose arms are highest).
+  // (a rollout with raised arms meets a clip found by its legs and trunk, with that clip's arms).
+  // Measured worse for the arms than the whole match (docs/MODEL.md, session 8); empty by default.
   std::vector<std::string> recovery_ignore;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
