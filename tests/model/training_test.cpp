@@ -191,15 +191,21 @@ TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
   EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
-// The message of validating `c`, which must throw InvalidArgument.
-std::string validation_error(const TrainConfig& c) {
+// The message of the InvalidArgument that `f` must throw.
+template <class F>
+std::string invalid_argument_message(F&& f) {
   try {
-    c.validate();
+    f();
   } catch (const InvalidArgument& e) {
     return e.what();
   }
-  ADD_FAILURE() << "config accepted";
+  ADD_FAILURE() << "accepted";
   return "";
+}
+
+// The message of validating `c`, which must throw InvalidArgument.
+std::string validation_error(const TrainConfig& c) {
+  return invalid_argument_message([&] { c.validate(); });
 }
 
 // Label-balanced and trial-balanced sampling (runs are 8% of the mb walk + run frames, the two
@@ -273,12 +279,8 @@ TEST(Training, RecoveryIgnoreLeavesOutTheJointsBelowTheNamedOnes) {
   }
   for (const auto& [bad, named] : {std::pair<std::string, std::string>{"LeftWing", "no joint 'LeftWing'"},
                                    {"Hips", "'Hips' is the root"}}) {
-    try {
-      recovery_key(layout, all, "all", {bad});
-      ADD_FAILURE() << bad << " accepted";
-    } catch (const InvalidArgument& e) {
-      EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
-    }
+    const std::string error = invalid_argument_message([&, bad = bad] { recovery_key(layout, all, "all", {bad}); });
+    EXPECT_NE(error.find(named), std::string::npos) << bad << ": " << error;
   }
   c.rollout = 3;
   c.recovery = 0.5;
@@ -328,12 +330,8 @@ TEST(Training, FineTuneStartsFromWeightsWithoutTrainerState) {
   nlohmann::json manifest = read_model_spec(part.string()).manifest;
   manifest["normalizer"]["mean"][8] = manifest["normalizer"]["mean"][8].get<double>() + 1;
   std::ofstream(part / "manifest.json") << manifest.dump();
-  try {
-    Trainer::fine_tune(part.string());
-    ADD_FAILURE() << "other data accepted";
-  } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("not the ones this run was trained on"), std::string::npos) << e.what();
-  }
+  const std::string error = invalid_argument_message([&] { Trainer::fine_tune(part.string()); });
+  EXPECT_NE(error.find("not the ones this run was trained on"), std::string::npos) << error;
 }
 
 // A fine-tuning stage: a resumed run may change its [train] settings (here a longer rollout, the
