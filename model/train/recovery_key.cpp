@@ -1,5 +1,7 @@
 #include "model/train/recovery_key.h"
 
+#include <algorithm>
+
 #include "model/data/error.h"
 
 namespace motion {
@@ -19,9 +21,11 @@ std::vector<bool> recovery_key(const FeatureLayout& layout, const std::vector<bo
   for (size_t j = 0; j < ignored.size(); ++j)  // parents precede children
     if (skeleton.joints[j].parent >= 0 && ignored[skeleton.joints[j].parent]) ignored[j] = true;
   std::vector<bool> key(modelled);
-  for (int f = 0; f < layout.dim(); ++f) {
-    const bool path = f >= FeatureLayout::kPathBegin && f < FeatureLayout::kPathBegin + FeatureLayout::kPathSize;
-    if (ignored[layout.joint_of[f]] || (match == "body" && path)) key[f] = false;
+  for (int f = 0; f < layout.dim(); ++f)
+    if (ignored[layout.joint_of[f]]) key[f] = false;
+  if (match == "body") {
+    const auto path = key.begin() + FeatureLayout::kPathBegin;
+    std::fill(path, path + FeatureLayout::kPathSize, false);
   }
   return key;
 }
