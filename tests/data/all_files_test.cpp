@@ -20,10 +20,12 @@ TEST(AllFiles, EveryIndexedFileParses) {
     EXPECT_EQ(m.skeleton.joints.size(), joints);
     ++per_release[r.release];
   }
-  EXPECT_EQ(per_release["mb"], 98);
-  EXPECT_EQ(per_release["daz"], 60);
-  EXPECT_EQ(per_release["asfamc"], 13);
-  EXPECT_EQ(per_release["other"], 2);
+  // Every row of the file was read, release by release (the data grows; count it, don't pin it).
+  EXPECT_EQ(rows.size(), test::raw_index_rows().size());
+  for (const char* release : {"mb", "daz", "asfamc", "other"}) {
+    EXPECT_GT(per_release[release], 0) << release;
+    EXPECT_EQ(per_release[release], test::raw_index_count(1, release)) << release;
+  }
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #pragma once
 // Helpers shared by the data tests.
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -9,6 +11,30 @@
 namespace motion::test {
 
 inline const std::string kCmu = MOTION_DATA_DIR "/cmu";
+
+// index.tsv's data rows split at tabs, read with nothing but getline, so tests count what the
+// data holds today (it grows) independently of read_index.
+inline std::vector<std::vector<std::string>> raw_index_rows() {
+  std::ifstream in(kCmu + "/index.tsv");
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  for (bool header = true; std::getline(in, line); header = false) {
+    if (header || line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream cells_in(line);
+    for (std::string cell; std::getline(cells_in, cell, '\t');) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+// Rows of index.tsv whose column `column` (0 trial, 1 release, 5 label) equals `value`, and
+// optionally whose release (column 1) is `release` too.
+inline int raw_index_count(int column, const std::string& value, const std::string& release = "") {
+  int n = 0;
+  for (const auto& r : raw_index_rows())
+    n += r.size() > 5 && r[column] == value && (release.empty() || r[1] == release);
+  return n;
+}
 
 // Largest distance between corresponding joints of two frames x joints x 3 position arrays.
 inline double max_joint_distance(const std::vector<double>& a, const std::vector<double>& b) {
