@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 
 #include "model/data/asf_amc.h"
 #include "model/data/bvh.h"
@@ -101,9 +102,13 @@ TEST_F(Cli, BadInputFailsWithTheFileAndLine) {
 TEST_F(Cli, InspectPrintsLabelsSkeletonsAndTheDataset) {
   std::string log;
   ASSERT_EQ(run("inspect " + test::kCmu, log), 0) << log;
-  for (const char* want : {"mb       walk              31", "daz     43 joints", "paper: 206 walk/run clips, 257,633 poses",
-                           "train      35"})
-    EXPECT_NE(log.find(want), std::string::npos) << want << "\n" << log;
+  // Counts from index.tsv (the data grows); the default dataset is mb walk + run, 20% of each in test.
+  const int walks = test::raw_index_count(5, "walk", "mb"), runs = test::raw_index_count(5, "run", "mb");
+  const long train = walks + runs - std::lround(0.2 * walks) - std::lround(0.2 * runs);
+  for (const std::string& want : {"mb\\s+walk\\s+" + std::to_string(walks) + "\\b", std::string("daz\\s+43 joints"),
+                                  std::string("paper: 206 walk/run clips, 257,633 poses"),
+                                  "train\\s+" + std::to_string(train) + "\\b", std::string("valid\\.\\s+0\\b")})
+    EXPECT_TRUE(std::regex_search(log, std::regex(want))) << want << "\n" << log;
 }
 
 }  // namespace
