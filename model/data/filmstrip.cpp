@@ -1,14 +1,11 @@
 #include "model/data/filmstrip.h"
 
-#include <png.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
-#include <stdexcept>
 
 #include "model/data/error.h"
+#include "model/data/png_image.h"
 
 namespace motion {
 
@@ -16,26 +13,6 @@ namespace {
 
 constexpr int kCellW = 64, kCellH = 104, kMargin = 6;
 constexpr double kPixelsPerMetre = 48;
-
-struct Image {
-  int w, h;
-  std::vector<unsigned char> rgb;
-  Image(int w_, int h_) : w(w_), h(h_), rgb(static_cast<size_t>(w_) * h_ * 3, 255) {}
-  void dot(int x, int y, const unsigned char* c) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    std::copy(c, c + 3, rgb.begin() + (static_cast<size_t>(y) * w + x) * 3);
-  }
-  void line(double x0, double y0, double x1, double y1, const unsigned char* c, int thick) {
-    const int n = static_cast<int>(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
-    for (int i = 0; i <= n; ++i) {
-      const double t = static_cast<double>(i) / n;
-      const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
-      const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
-      for (int dx = 0; dx < thick; ++dx)
-        for (int dy = 0; dy < thick; ++dy) dot(x + dx, y + dy, c);
-    }
-  }
-};
 
 // -1 left, 1 right, 0 centre, from the usual BVH naming (Left*, L*, l* with an upper-case next).
 int side_of(const std::string& name) {
@@ -65,8 +42,8 @@ void write_filmstrip(const std::string& path, const std::vector<FilmstripRow>& r
     lines += std::max(1, ((r.frames + every - 1) / every + per_line - 1) / per_line);
   }
   Image img(widest * kCellW + 2 * kMargin, lines * kCellH + 2 * kMargin);
-  const unsigned char colour[3][3] = {{40, 90, 220}, {30, 30, 30}, {220, 50, 40}};
-  const unsigned char ground[3] = {150, 150, 150};
+  const Rgb colour[3] = {{40, 90, 220}, {30, 30, 30}, {220, 50, 40}};
+  const Rgb ground = {150, 150, 150};
   int line = 0;
   for (const auto& r : rows) {
     // Side view: the horizontal axis is the direction of travel (first to last root position).
@@ -101,23 +78,7 @@ void write_filmstrip(const std::string& path, const std::vector<FilmstripRow>& r
     }
     line += std::max(1, (cell + per_line - 1) / per_line);
   }
-  FILE* fp = std::fopen(path.c_str(), "wb");
-  if (!fp) throw std::runtime_error("cannot write " + path);
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png_create_info_struct(png);
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-    throw std::runtime_error("libpng failed writing " + path);
-  }
-  png_init_io(png, fp);
-  png_set_IHDR(png, info, img.w, img.h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_write_info(png, info);
-  for (int y = 0; y < img.h; ++y) png_write_row(png, img.rgb.data() + static_cast<size_t>(y) * img.w * 3);
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  std::fclose(fp);
+  img.write_png(path);
 }
 
 }  // namespace motion
