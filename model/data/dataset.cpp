@@ -17,6 +17,15 @@ void shuffle(std::vector<std::string>& v, std::mt19937_64& rng) {
   for (size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng() % i]);
 }
 
+enum class Split { kTrain, kValidation, kTest };
+
+// round(fraction * n) trials, at least one when the fraction is positive and n >= 2, at most `most`.
+int share(double fraction, int n, int most) {
+  int k = static_cast<int>(std::lround(fraction * n));
+  if (fraction > 0 && n >= 2) k = std::max(k, 1);
+  return std::max(0, std::min(k, most));
+}
+
 std::string join(const std::vector<std::string>& v) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
@@ -28,6 +37,8 @@ std::string join(const std::vector<std::string>& v) {
 Dataset Dataset::load(const DatasetConfig& config) {
   if (!(config.fps > 0)) throw InvalidArgument("dataset: fps must be positive");
   if (!(config.test_fraction >= 0 && config.test_fraction < 1)) throw InvalidArgument("dataset: test_fraction must be in [0, 1)");
+  if (!(config.validation_fraction >= 0 && config.test_fraction + config.validation_fraction < 1))
+    throw InvalidArgument("dataset: validation_fraction must be >= 0 and test_fraction + validation_fraction < 1");
   if (config.window < 1) throw InvalidArgument("dataset: window must be >= 1");
   Dataset ds;
   ds.config = config;
@@ -39,18 +50,24 @@ Dataset Dataset::load(const DatasetConfig& config) {
     throw NotFound(index + ": no trials with release '" + config.release + "' and labels '" + join(config.labels) + "'");
   std::sort(ds.rows.begin(), ds.rows.end(), [](const IndexRow& a, const IndexRow& b) { return a.trial < b.trial; });
 
-  // Split by trial, stratified by label.
+  // Split by trial, stratified by label; held-out subjects first.
+  const std::set<std::string> test_subjects(config.test_subjects.begin(), config.test_subjects.end()),
+      validation_subjects(config.validation_subjects.begin(), config.validation_subjects.end());
+  std::map<std::string, Split> split_of;
   std::map<std::string, std::vector<std::string>> by_label;
-  for (const IndexRow& r : ds.rows) by_label[r.label].push_back(r.trial);
+  for (const IndexRow& r : ds.rows) {
+    const std::string subject = r.trial.substr(0, r.trial.find('_'));
+    if (test_subjects.count(subject)) split_of[r.trial] = Split::kTest;
+    else if (validation_subjects.count(subject)) split_of[r.trial] = Split::kValidation;
+    else by_label[r.label].push_back(r.trial);
+  }
   std::mt19937_64 rng(config.split_seed);
-  std::set<std::string> test;
   for (auto& [label, trials] : by_label) {
     shuffle(trials, rng);
     const int n = static_cast<int>(trials.size());
-    int k = static_cast<int>(std::lround(config.test_fraction * n));
-    if (config.test_fraction > 0 && n >= 2) k = std::max(k, 1);
-    k = std::min(k, n - 1);
-    test.insert(trials.begin(), trials.begin() + k);
+    const int k = share(config.test_fraction, n, n - 1);
+    const int v = share(config.validation_fraction, n, n - 1 - k);
+    for (int i = 0; i < n; ++i) split_of[trials[i]] = i < k ? Split::kTest : i < k + v ? Split::kValidation : Split::kTrain;
   }
 
   for (const IndexRow& r : ds.rows) {
@@ -59,10 +76,11 @@ Dataset Dataset::load(const DatasetConfig& config) {
     if (!same_layout(ds.layout.skeleton, m.skeleton))
       throw ParseError(config.data_root + "/" + r.file + ": its skeleton differs from " + ds.rows[0].file +
                        " (joints or channels); a dataset needs one skeleton");
-    const bool is_test = test.count(r.trial) > 0;
-    (is_test ? ds.test_trials : ds.train_trials).push_back(r.trial);
-    std::vector<FeatureClip>& split = is_test ? ds.test : ds.train;
-    const int variants = (config.mirror && !is_test) ? 2 : 1;
+    const Split which = split_of.at(r.trial);
+    (which == Split::kTest ? ds.test_trials : which == Split::kValidation ? ds.validation_trials : ds.train_trials)
+        .push_back(r.trial);
+    std::vector<FeatureClip>& split = which == Split::kTest ? ds.test : which == Split::kValidation ? ds.validation : ds.train;
+    const int variants = (config.mirror && which == Split::kTrain) ? 2 : 1;
     for (int mv = 0; mv < variants; ++mv) {
       const Motion src = mv ? mirror(m) : m;
       const int phases = resample_phases(src, config.fps);

@@ -35,21 +35,27 @@ struct DatasetConfig {
   std::vector<std::string> labels = {"walk", "run"};  // empty: every label of the release
   double fps = 30;
   double test_fraction = 0.2;
+  double validation_fraction = 0;          // of each label's trials, after test's share
+  std::vector<std::string> test_subjects, validation_subjects;  // whole subjects held out ("35")
   uint64_t split_seed = 1;
   bool mirror = false;                     // add mirrored copies of training clips
   std::string rotation = "euler";          // joint rotation features: euler | 6d (features.h)
   float std_floor = 0.05f;                 // in feature units (radians, file units)
   int window = 60;                         // evaluation window length in frames
 };
-// Per label, round(test_fraction * trials) trials go to test (at least one when the label has
-// two or more trials, never all of them), chosen by a seeded shuffle of the sorted trial names.
+// Trials of test_subjects / validation_subjects (the trial name's part before '_') go to that
+// split whole. Of the rest, per label, round(test_fraction * trials) go to test and then
+// round(validation_fraction * trials) to validation (at least one each when its fraction is
+// positive and the label has trials to spare, never all of them), chosen by one seeded shuffle of
+// the sorted trial names: test is the same with or without a validation split, so adding one
+// never moves a model's test trials into training.
 
 struct Dataset {
   DatasetConfig config;
   FeatureLayout layout;
   Normalizer normalizer;                   // fit on the train split
-  std::vector<FeatureClip> train, test;    // raw features; each resampling phase its own clip
-  std::vector<std::string> train_trials, test_trials;  // sorted
+  std::vector<FeatureClip> train, validation, test;  // raw features; each resampling phase its own clip
+  std::vector<std::string> train_trials, validation_trials, test_trials;  // sorted
   std::vector<IndexRow> rows;              // the selected index rows
 
   static Dataset load(const DatasetConfig& config);  // throws ParseError / NotFound

@@ -104,14 +104,13 @@ int inspect(const std::string& root, const DatasetConfig& base, int stride) {
   fmt::print("  {} channels constant over the train split (kept, not modelled)\n", constant);
   fmt::print("  {:<6} {:>6} {:>6} {:>8} {:>8} {:>14}\n", "split", "trials", "clips", "poses", "pairs",
              fmt::format("windows({},{})", config.window, stride));
-  for (int t = 0; t < 2; ++t) {
-    const auto& clips = t ? ds.test : ds.train;
-    fmt::print("  {:<6} {:>6} {:>6} {:>8} {:>8} {:>14}\n", t ? "test" : "train",
-               (t ? ds.test_trials : ds.train_trials).size(), clips.size(), frames(clips), ds.pairs(clips).count(),
-               ds.windows(clips, stride).size());
-  }
+  const struct { const char* name; const std::vector<FeatureClip>& clips; const std::vector<std::string>& trials; } splits[] = {
+      {"train", ds.train, ds.train_trials}, {"valid.", ds.validation, ds.validation_trials}, {"test", ds.test, ds.test_trials}};
+  for (const auto& sp : splits)
+    fmt::print("  {:<6} {:>6} {:>6} {:>8} {:>8} {:>14}\n", sp.name, sp.trials.size(), sp.clips.size(), frames(sp.clips),
+               ds.pairs(sp.clips).count(), ds.windows(sp.clips, stride).size());
   fmt::print("  paper: 206 walk/run clips, 257,633 poses; here {} trials, {} poses at {} fps\n", ds.rows.size(),
-             frames(ds.train) + frames(ds.test), config.fps);
+             frames(ds.train) + frames(ds.validation) + frames(ds.test), config.fps);
   return 0;
 }
 
@@ -185,6 +184,8 @@ int main(int argc, char** argv) {
   ins->add_option("--window", config.window, "evaluation window, frames")->capture_default_str();
   ins->add_option("--stride", stride, "window stride, frames (default: half the window)");
   ins->add_option("--seed", config.split_seed, "split seed")->capture_default_str();
+  ins->add_option("--validation-fraction", config.validation_fraction, "share of each label's trials in validation")
+      ->check(CLI::Range(0.0, 0.9))->capture_default_str();
 
   auto* conv = app.add_subcommand("convert", "AMC+ASF -> BVH, or BVH -> BVH resampled and/or mirrored");
   std::string in, out, asf;

@@ -55,7 +55,8 @@ void TrainConfig::validate() const {
 void to_json(nlohmann::json& j, const DatasetConfig& c) {
   j = {{"data_root", c.data_root}, {"index_path", c.index_path}, {"release", c.release},
        {"labels", c.labels},       {"fps", c.fps},               {"test_fraction", c.test_fraction},
-       {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"rotation", c.rotation},     {"std_floor", c.std_floor},
+       {"validation_fraction", c.validation_fraction}, {"test_subjects", c.test_subjects},
+       {"validation_subjects", c.validation_subjects}, {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"rotation", c.rotation},     {"std_floor", c.std_floor},
        {"window", c.window}};
 }
 
@@ -71,6 +72,9 @@ void from_json(const nlohmann::json& j, DatasetConfig& c) {
   get(j, "labels", c.labels);
   get(j, "fps", c.fps);
   get(j, "test_fraction", c.test_fraction);
+  get(j, "validation_fraction", c.validation_fraction);
+  get(j, "test_subjects", c.test_subjects);
+  get(j, "validation_subjects", c.validation_subjects);
   get(j, "split_seed", c.split_seed);
   get(j, "mirror", c.mirror);
   get(j, "rotation", c.rotation);

@@ -315,7 +315,9 @@ struct Trainer::Impl {
 
   nlohmann::json validate() {
     torch::NoGradGuard no_grad;
-    const Dataset::Pairs pairs = dataset.pairs(dataset.test);
+    // Choices during training (checkpoints, stopping) are made on validation when the run has one.
+    const bool has_validation = !dataset.validation.empty();
+    const Dataset::Pairs pairs = dataset.pairs(has_validation ? dataset.validation : dataset.test);
     const int64_t N = static_cast<int64_t>(pairs.count()), D = pairs.dim;
     auto as_tensor = [&](const std::vector<float>& v) {
       return torch::from_blob(const_cast<float*>(v.data()), {N, D}).clone();
@@ -337,7 +339,8 @@ struct Trainer::Impl {
     const double copy = temporal_loss(cur, next, mask).item<double>();
     const double velocity = temporal_loss(2 * cur - prev, next, mask).item<double>();
     last_validation = {{"step", step},       {"val_t", sampled / N},       {"val_t_mean", mean / N},
-                       {"copy_t", copy},     {"velocity_t", velocity},     {"test_pairs", N}};
+                       {"copy_t", copy},     {"velocity_t", velocity},     {"test_pairs", N},
+                       {"split", has_validation ? "validation" : "test"}};
     return last_validation;
   }
 

@@ -17,35 +17,48 @@ DatasetConfig config() {
 
 TEST(Dataset, IndexHasEveryRow) {
   const auto rows = read_index(test::kCmu + "/index.tsv");
-  EXPECT_EQ(rows.size(), 173u);
+  const auto raw = test::raw_index_rows();
+  ASSERT_GT(raw.size(), 100u);
+  ASSERT_EQ(rows.size(), raw.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].trial, raw[i][0]);
+    EXPECT_EQ(rows[i].release, raw[i][1]);
+    EXPECT_EQ(rows[i].label, raw[i][5]);
+  }
   EXPECT_EQ(rows[0].trial, "07_01");
   EXPECT_EQ(rows[0].skeleton, "asfamc/07/07.asf");
   EXPECT_EQ(rows[0].frames, 316);
 }
 
 TEST(Dataset, ReadTrialDropsTheRestFrameAndLeadingZeroFrames) {
+  int checked = 0;
   for (const IndexRow& r : read_index(test::kCmu + "/index.tsv")) {
     if (r.release != "mb" || (r.trial != "09_10" && r.trial != "07_12" && r.trial != "07_05")) continue;
+    ++checked;
     const Motion raw = read_trial(test::kCmu, r, false), m = read_trial(test::kCmu, r);
     const int zeros = r.trial == "09_10" ? 4 : r.trial == "07_12" ? 1 : 0;
     EXPECT_EQ(m.frames, raw.frames - 1 - zeros) << r.trial;
     EXPECT_EQ(m.frame(0)[0], raw.frame(1 + zeros)[0]) << r.trial;
     EXPECT_NE(m.frame(0)[1], 0.0) << r.trial;  // the root is off the floor, not at the origin
   }
+  EXPECT_EQ(checked, 3);
 }
 
 TEST(Dataset, DefaultIsMbWalkRunSplitByTrialStratified) {
   const Dataset ds = Dataset::load(config());
-  EXPECT_EQ(ds.rows.size(), 43u);
-  EXPECT_EQ(ds.train_trials.size() + ds.test_trials.size(), 43u);
+  const int walks = test::raw_index_count(5, "walk", "mb"), runs = test::raw_index_count(5, "run", "mb");
+  ASSERT_GT(walks, 1);
+  ASSERT_GT(runs, 1);
+  EXPECT_EQ(ds.rows.size(), static_cast<size_t>(walks + runs));
+  EXPECT_EQ(ds.train_trials.size() + ds.test_trials.size(), ds.rows.size());
   std::set<std::string> train(ds.train_trials.begin(), ds.train_trials.end());
   for (const auto& t : ds.test_trials) EXPECT_FALSE(train.count(t)) << t;
   // Stratified: both labels in both splits, about 20% of each label in test.
   std::map<std::string, int> test_labels;
   for (const IndexRow& r : ds.rows)
     if (std::find(ds.test_trials.begin(), ds.test_trials.end(), r.trial) != ds.test_trials.end()) ++test_labels[r.label];
-  EXPECT_EQ(test_labels["walk"], 6);  // round(0.2 * 31)
-  EXPECT_EQ(test_labels["run"], 2);   // round(0.2 * 12)
+  EXPECT_EQ(test_labels["walk"], std::lround(0.2 * walks));
+  EXPECT_EQ(test_labels["run"], std::lround(0.2 * runs));
   // Four 30 fps phase clips per trial, 97 features, rest frame dropped.
   EXPECT_EQ(ds.train.size(), 4 * ds.train_trials.size());
   EXPECT_EQ(ds.layout.dim(), 97);
@@ -53,7 +66,7 @@ TEST(Dataset, DefaultIsMbWalkRunSplitByTrialStratified) {
   for (const IndexRow& r : ds.rows) frames120 += r.frames - 1;  // (5 zero frames dropped too)
   for (const auto* split : {&ds.train, &ds.test})
     for (const FeatureClip& c : *split) frames30 += c.frames;
-  EXPECT_NEAR(frames30, frames120, 4 * 43);
+  EXPECT_NEAR(frames30, frames120, 4 * static_cast<int>(ds.rows.size()));
   EXPECT_EQ(ds.normalizer.mean.size(), 97u);
 }
 
@@ -68,6 +81,53 @@ TEST(Dataset, SplitIsDeterministicFromTheSeed) {
     splits.insert(Dataset::load(c).test_trials);
   }
   EXPECT_GT(splits.size(), 1u);
+}
+
+// A validation split is carved from what train would hold: test stays the same trials, so adding
+// one never moves a model's test trials into training; all three are disjoint and cover the rows.
+TEST(Dataset, ValidationSplitLeavesTestUnchanged) {
+  DatasetConfig c = config();
+  const Dataset plain = Dataset::load(c);
+  c.validation_fraction = 0.15;
+  const Dataset ds = Dataset::load(c);
+  EXPECT_EQ(ds.test_trials, plain.test_trials);
+  EXPECT_TRUE(plain.validation_trials.empty());
+  EXPECT_TRUE(plain.validation.empty());
+  std::map<std::string, int> seen;
+  for (const auto* split : {&ds.train_trials, &ds.validation_trials, &ds.test_trials})
+    for (const auto& t : *split) ++seen[t];
+  EXPECT_EQ(seen.size(), ds.rows.size());
+  for (const auto& [trial, n] : seen) EXPECT_EQ(n, 1) << trial;
+  std::map<std::string, int> validation_labels;
+  for (const IndexRow& r : ds.rows)
+    if (std::count(ds.validation_trials.begin(), ds.validation_trials.end(), r.trial)) ++validation_labels[r.label];
+  const int walks = test::raw_index_count(5, "walk", "mb"), runs = test::raw_index_count(5, "run", "mb");
+  EXPECT_EQ(validation_labels["walk"], std::max(1L, std::lround(0.15 * walks)));
+  EXPECT_EQ(validation_labels["run"], std::max(1L, std::lround(0.15 * runs)));
+  EXPECT_EQ(ds.validation.size(), 4 * ds.validation_trials.size());  // four phases, never mirrored
+  c.validation_fraction = 0.85;
+  EXPECT_THROW(Dataset::load(c), InvalidArgument);
+}
+
+// Held-out subjects: every trial of subject 07 in test, of 08 in validation, none in train.
+TEST(Dataset, HeldOutSubjectsGoWholeToTheirSplit) {
+  DatasetConfig c = config();
+  c.test_subjects = {"07"};
+  c.validation_subjects = {"08"};
+  c.test_fraction = 0;
+  const Dataset ds = Dataset::load(c);
+  auto subjects = [](const std::vector<std::string>& trials) {
+    std::set<std::string> s;
+    for (const auto& t : trials) s.insert(t.substr(0, 2));
+    return s;
+  };
+  EXPECT_EQ(subjects(ds.test_trials), std::set<std::string>{"07"});
+  EXPECT_EQ(subjects(ds.validation_trials), std::set<std::string>{"08"});
+  EXPECT_FALSE(subjects(ds.train_trials).count("07"));
+  EXPECT_FALSE(subjects(ds.train_trials).count("08"));
+  int sevens = 0;
+  for (const auto& r : test::raw_index_rows()) sevens += r[1] == "mb" && r[0].rfind("07_", 0) == 0 && (r[5] == "walk" || r[5] == "run");
+  EXPECT_EQ(static_cast<int>(ds.test_trials.size()), sevens);
 }
 
 TEST(Dataset, PairsAndWindows) {
@@ -109,7 +169,10 @@ TEST(Dataset, OtherLabelsAndMirroringLoad) {
   c.labels = {"walk", "run", "climb", "dance", "basketball", "swordplay"};
   c.mirror = true;
   const Dataset ds = Dataset::load(c);
-  EXPECT_EQ(ds.rows.size(), 43u + 13 + 19 + 14 + 3);
+  int want = 0;
+  for (const auto& label : c.labels) want += test::raw_index_count(5, label, "mb");
+  EXPECT_EQ(ds.rows.size(), static_cast<size_t>(want));
+  EXPECT_GT(want, 43);
   int mirrored = 0;
   for (const FeatureClip& clip : ds.train) mirrored += clip.mirrored;
   EXPECT_EQ(mirrored * 2, static_cast<int>(ds.train.size()));
