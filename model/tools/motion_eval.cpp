@@ -11,8 +11,10 @@
 #include <ATen/Parallel.h>
 
 #include "model/data/error.h"
+#include "model/eval/bars.h"
 #include "model/eval/evaluation.h"
 #include "model/eval/evaluator_builder.h"
+#include "model/eval/motion_report.h"
 #include "model/eval/progress_reporter.h"
 
 namespace {
@@ -135,6 +137,35 @@ int main(int argc, char** argv) {
   floor->add_option("--split-seed", floor_data.split_seed, "seed of the trial split (default: the evaluator's)")
       ->each([&](const std::string&) { split_seed_set = true; });
 
+  // report and gate: evaluation v2 (long rollouts as a user's engine sees them, bars).
+  struct V2Flags {
+    std::string model, split, out, bars, report_json;
+    std::optional<double> seconds;
+    std::optional<int> rollouts;
+    std::optional<float> noise;
+    std::optional<uint64_t> seed;
+    bool quick = false, no_raw = false;
+  } v2;
+  auto add_v2 = [&](CLI::App* cmd) {
+    cmd->add_option("--model", v2.model, "model directory")->required();
+    cmd->add_option("--split", v2.split, "validation | test: where the seeds come from (default test, or the bars')");
+    cmd->add_option("--seconds", v2.seconds, "length of each rollout (default 300)")->check(CLI::Range(2.0, 3600.0));
+    cmd->add_option("--rollouts", v2.rollouts, "rollouts, spread evenly over the labels (default 16)")->check(CLI::Range(1, 1024));
+    cmd->add_option("--noise", v2.noise, "latent noise scale (default 1)")->check(CLI::Range(0.0, 10.0));
+    cmd->add_option("--seed", v2.seed, "seed of the sessions' noise");
+    cmd->add_option("--data", data_root, "folder holding index.tsv (default: the model's)");
+    cmd->add_option("--evaluator", evaluator_dir, "feature network directory (FID); skipped for another skeleton");
+    cmd->add_option("--out", v2.out, "directory for report.json, report.md, metrics.png and time.png");
+    cmd->add_flag("--quick", v2.quick, "4 rollouts of 20 s (tests, smoke runs)");
+    cmd->add_flag("--no-raw", v2.no_raw, "skip the rollouts without the joint-limit clamp");
+  };
+  auto* report_cmd = app.add_subcommand("report", "evaluation v2: long rollouts beside the real floor (JSON, Markdown, plots)");
+  add_v2(report_cmd);
+  auto* gate_cmd = app.add_subcommand("gate", "check a model against a bars file; exit 1 when a bar fails");
+  add_v2(gate_cmd);
+  gate_cmd->add_option("--bars", v2.bars, "bars TOML (models/bars.toml)")->required();
+  gate_cmd->add_option("--report", v2.report_json, "check this report.json instead of rolling out");
+
   CLI11_PARSE(app, argc, argv);
   try {
     at::set_num_threads(threads);
@@ -143,6 +174,59 @@ int main(int argc, char** argv) {
       ProgressReporter reporter(mode, "train-evaluator");
       const nlohmann::json manifest = build_evaluator(build, std::ref(reporter));
       reporter({{"event", "done"}, {"out", build.out_dir}, {"test", manifest["test"]}});
+    }
+    if (*report_cmd || *gate_cmd) {
+      ProgressReporter reporter(mode, "report");
+      std::optional<Bars> bars;
+      ReportConfig rc = v2.quick ? ReportConfig::quick() : ReportConfig{};
+      if (*gate_cmd) {
+        bars = read_bars(v2.bars);
+        if (!v2.quick) rc = bars->rollouts;
+        else rc.split = bars->rollouts.split;
+      }
+      if (!v2.split.empty()) rc.split = v2.split;
+      if (v2.seconds) rc.seconds = *v2.seconds;
+      if (v2.rollouts) rc.rollouts = *v2.rollouts;
+      if (v2.noise) rc.noise = *v2.noise;
+      if (v2.seed) rc.seed = *v2.seed;
+      rc.raw = !v2.no_raw;
+      nlohmann::json report;
+      if (!v2.report_json.empty()) {
+        std::ifstream in(v2.report_json);
+        if (!in) throw NotFound("cannot open " + v2.report_json);
+        report = nlohmann::json::parse(in, nullptr, false);
+        if (report.is_discarded() || !report.contains("per_label"))
+          throw ParseError(v2.report_json + ": not a motion-eval report");
+      } else {
+        const std::optional<FeatureNetwork> net =
+            std::filesystem::exists(evaluator_dir) ? std::optional<FeatureNetwork>(FeatureNetwork::load(evaluator_dir))
+                                                   : std::nullopt;
+        report = build_report(v2.model, data_root, net ? &*net : nullptr, rc, std::ref(reporter));
+      }
+      const std::string md = report_markdown(report);
+      if (!v2.out.empty()) {
+        std::filesystem::create_directories(v2.out);
+        write_text(v2.out + "/report.json", report.dump(1) + "\n");
+        write_text(v2.out + "/report.md", md);
+        write_report_plots(report, v2.out);
+      }
+      if (!bars) {
+        if (reporter.json()) reporter({{"event", "result"}, {"report", report}});
+        else std::printf("%s", md.c_str());
+        return 0;
+      }
+      const std::vector<BarResult> results = check_bars(report, bars->bars);
+      bool pass = true;
+      nlohmann::json j = nlohmann::json::array();
+      for (const BarResult& r : results) {
+        pass = pass && r.pass;
+        j.push_back({{"bar", r.bar}, {"label", r.label}, {"measured", r.measured}, {"real", r.real},
+                     {"threshold", r.threshold}, {"pass", r.pass}, {"detail", r.detail}});
+      }
+      if (!v2.out.empty()) write_text(v2.out + "/gate.md", bars_markdown(results));
+      if (reporter.json()) reporter({{"event", "gate"}, {"pass", pass}, {"bars", j}});
+      else std::printf("%s", bars_markdown(results).c_str());
+      return pass ? 0 : 1;
     }
     if (*evaluate || *floor) {
       ProgressReporter reporter(mode, "load");

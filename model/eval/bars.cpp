@@ -1,0 +1,206 @@
+#include "model/eval/bars.h"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "model/data/error.h"
+
+namespace motion::eval {
+namespace {
+
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const std::vector<std::pair<const char*, BarTest>> kTests = {
+    {"max_ratio", BarTest::kMaxRatio},       {"min_ratio", BarTest::kMinRatio},
+    {"within_ratio", BarTest::kWithinRatio}, {"max_abs_each", BarTest::kMaxAbsEach},
+    {"min_each", BarTest::kMinEach},         {"max_each", BarTest::kMaxEach},
+    {"min_mean", BarTest::kMinMean},         {"inside_real_range", BarTest::kInsideRealRange},
+    {"max_floor_ratio", BarTest::kMaxFloorRatio}, {"below_copy", BarTest::kBelowCopy}};
+
+double as_number(const json& j) { return j.is_number() ? j.get<double>() : kNaN; }
+
+void check_only(const json& table, std::initializer_list<const char*> keys, const std::string& where) {
+  for (auto it = table.begin(); it != table.end(); ++it) {
+    bool known = false;
+    for (const char* k : keys) known |= it.key() == k;
+    if (!known) throw InvalidArgument(where + ": unknown key '" + it.key() + "'");
+  }
+}
+
+// One label's check of a per-label bar.
+// `per` is a copy: operator[] of a missing key gives null instead of undefined behaviour.
+BarResult check_label(const Bar& bar, const std::string& label, json per) {
+  BarResult r{bar.name, label, kNaN, kNaN, bar.value, false, ""};
+  const char* source = bar.raw ? "raw" : "generated";
+  if (bar.test == BarTest::kInsideRealRange) {
+    json& range = per["real_range"];
+    if (!range.contains(bar.metric)) return r.detail = "no real range of " + bar.metric, r;
+    const double lo = as_number(range[bar.metric][0]), hi = as_number(range[bar.metric][1]);
+    r.pass = std::isfinite(lo) && std::isfinite(hi);
+    r.real = lo, r.threshold = hi;
+    std::string worst;
+    double worst_out = -1;
+    for (json& w : per["posture_windows"]) {
+      const double v = as_number(w[bar.metric]["mean"]);
+      const double out = !std::isfinite(v) ? INFINITY : std::max(lo - v, v - hi);
+      if (out > worst_out) worst_out = out, worst = w["name"].get<std::string>(), r.measured = v;
+      r.pass = r.pass && out <= 0;
+    }
+    r.detail = fmt::format("every window inside [{:.3g}, {:.3g}]; worst window {}", lo, hi, worst);
+    return r;
+  }
+  if (!per.contains(source) || !per[source].contains(bar.metric))
+    return r.detail = std::string("no ") + source + " " + bar.metric + " in the report", r;
+  json& g = per[source][bar.metric];
+  const double mean = as_number(g["mean"]), real = as_number(per["real"][bar.metric]["mean"]);
+  r.real = real;
+  // Every rollout: `score` is what must stay <= bar.value (|x|, x, or -x for a lower bound);
+  // the measured figure is the worst rollout's.
+  auto each = [&](auto&& score, const char* how) {
+    r.pass = !g["values"].empty();
+    double worst = -INFINITY;
+    for (const json& v : g["values"]) {
+      const double s = std::isfinite(as_number(v)) ? score(as_number(v)) : INFINITY;
+      if (s > worst) worst = s, r.measured = as_number(v);
+    }
+    r.pass = r.pass && worst <= score(bar.value);
+    r.detail = fmt::format("every rollout {} {:.4g} ({} rollouts)", how, bar.value, g["values"].size());
+  };
+  switch (bar.test) {
+    case BarTest::kMaxRatio:
+    case BarTest::kMinRatio:
+    case BarTest::kWithinRatio: {
+      r.measured = mean / real;
+      const bool ok = std::isfinite(r.measured) && real != 0;
+      r.pass = ok && (bar.test == BarTest::kMaxRatio   ? r.measured <= bar.value
+                      : bar.test == BarTest::kMinRatio ? r.measured >= bar.value
+                                                       : std::abs(r.measured - 1) <= bar.value);
+      r.detail = fmt::format("{} {:.4g} / real {:.4g}", source, mean, real);
+      break;
+    }
+    case BarTest::kMaxAbsEach: each([](double x) { return std::abs(x); }, "|x| <="); break;
+    case BarTest::kMinEach: each([](double x) { return -x; }, ">="); break;
+    case BarTest::kMaxEach: each([](double x) { return x; }, "<="); break;
+    case BarTest::kMinMean:
+      r.measured = mean;
+      r.pass = std::isfinite(mean) && mean >= bar.value;
+      r.detail = fmt::format("mean over rollouts >= {:.4g} (real {:.4g})", bar.value, real);
+      break;
+    default: break;
+  }
+  return r;
+}
+
+}  // namespace
+
+Bars read_bars(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw NotFound("bars: no file " + path);
+  toml::table table;
+  try {
+    table = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << path << ":" << e.source().begin.line << ": " << e.description();
+    throw ParseError(os.str());
+  }
+  std::ostringstream os;
+  os << toml::json_formatter{table};
+  const json j = json::parse(os.str());
+  check_only(j, {"rollouts", "bar"}, path);
+  Bars b;
+  try {
+    if (j.contains("rollouts")) {
+      const json& r = j["rollouts"];
+      check_only(r, {"count", "seconds", "noise", "split"}, path + ": [rollouts]");
+      b.rollouts.rollouts = r.value("count", b.rollouts.rollouts);
+      b.rollouts.seconds = r.value("seconds", b.rollouts.seconds);
+      b.rollouts.noise = r.value("noise", b.rollouts.noise);
+      b.rollouts.split = r.value("split", b.rollouts.split);
+    }
+    b.rollouts.validate();
+    int i = 0;
+    for (const json& e : j.value("bar", json::array())) {
+      const std::string where = fmt::format("{}: bar {}", path, ++i);
+      check_only(e, {"name", "metric", "test", "value", "raw"}, where);
+      Bar bar;
+      bar.name = e.at("name").get<std::string>();
+      bar.metric = e.value("metric", "");
+      const std::string test = e.at("test").get<std::string>();
+      bool found = false;
+      for (const auto& [name, t] : kTests)
+        if (test == name) bar.test = t, found = true;
+      if (!found) throw InvalidArgument(where + " (" + bar.name + "): unknown test '" + test + "'");
+      bar.value = e.value("value", 0.0);
+      bar.raw = e.value("raw", false);
+      const bool whole = bar.test == BarTest::kMaxFloorRatio || bar.test == BarTest::kBelowCopy;
+      if (!whole && bar.metric.empty()) throw InvalidArgument(where + " (" + bar.name + "): needs a metric");
+      if (!whole && bar.test != BarTest::kInsideRealRange && std::find(metric_names().begin(), metric_names().end(), bar.metric) == metric_names().end())
+        throw InvalidArgument(where + " (" + bar.name + "): unknown metric '" + bar.metric + "'");
+      b.bars.push_back(bar);
+    }
+  } catch (const json::exception& e) {
+    throw InvalidArgument(path + ": " + e.what());
+  }
+  if (b.bars.empty()) throw InvalidArgument(path + ": no [[bar]] entries");
+  return b;
+}
+
+std::vector<BarResult> check_bars(const json& given, const std::vector<Bar>& bars) {
+  json report = given;  // operator[] of a missing key: null, not undefined behaviour
+  std::vector<BarResult> out;
+  for (const Bar& bar : bars) {
+    if (bar.test == BarTest::kMaxFloorRatio) {
+      BarResult r{bar.name, "", kNaN, kNaN, bar.value, false, ""};
+      json& d = report["distribution"];
+      if (!d.contains("points") || d["points"].empty()) {
+        r.detail = d.value("missing", std::string("no distribution points"));
+      } else {
+        json& last = d["points"].back();
+        r.real = as_number(d["floor_fid"]);
+        r.measured = as_number(last["fid"]) / r.real;
+        r.pass = std::isfinite(r.measured) && r.measured <= bar.value;
+        r.detail = fmt::format("FID at {:.0f} s {:.4g} / real train-vs-{} floor {:.4g}", as_number(last["at_s"]),
+                               as_number(last["fid"]), report.value("split", ""), r.real);
+      }
+      out.push_back(r);
+      continue;
+    }
+    if (bar.test == BarTest::kBelowCopy) {
+      BarResult r{bar.name, "", kNaN, kNaN, 1, false, ""};
+      json& o = report["one_step"];
+      if (o.contains("missing")) {
+        r.detail = o["missing"].get<std::string>();
+      } else {
+        r.measured = as_number(o["loss"]);
+        r.real = as_number(o["copy_baseline"]);
+        r.pass = r.measured < r.real;
+        r.detail = fmt::format("one-step loss on the {} split below copying the pose", o.value("split", ""));
+      }
+      out.push_back(r);
+      continue;
+    }
+    for (auto it = report["per_label"].begin(); it != report["per_label"].end(); ++it)
+      out.push_back(check_label(bar, it.key(), *it));
+  }
+  return out;
+}
+
+std::string bars_markdown(const std::vector<BarResult>& results) {
+  std::string md = "| bar | label | measured | real | bar value | result | how |\n|---|---|---|---|---|---|---|\n";
+  int failed = 0;
+  for (const BarResult& r : results) {
+    failed += !r.pass;
+    md += fmt::format("| {} | {} | {:.4g} | {:.4g} | {:.4g} | {} | {} |\n", r.bar, r.label.empty() ? "all" : r.label,
+                      r.measured, r.real, r.threshold, r.pass ? "pass" : "**FAIL**", r.detail);
+  }
+  md += fmt::format("\n{} of {} bars pass.\n", results.size() - failed, results.size());
+  return md;
+}
+
+}  // namespace motion::eval

@@ -1,0 +1,553 @@
+#include "model/eval/motion_report.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "model/data/bvh.h"
+#include "model/data/dataset.h"
+#include "model/data/error.h"
+#include "model/data/plot.h"
+#include "model/eval/evaluation.h"
+#include "model/eval/feature_network.h"
+#include "model/eval/frechet.h"
+#include "model/eval/kinematic_checks.h"
+#include "model/eval/real_data.h"
+#include "model/generate/generator.h"
+
+namespace motion::eval {
+namespace {
+
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// NaN is not JSON: it is written as null and read back as NaN.
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+double percentile(std::vector<double> v, double p) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(p / 100 * (v.size() - 1) + 0.5))];
+}
+
+// mean, min, max and every value of one metric over rollouts or clips (NaNs left out of the summary).
+json summary(const std::vector<double>& v) {
+  double s = 0, lo = kNaN, hi = kNaN;
+  int n = 0;
+  json values = json::array();
+  for (double x : v) {
+    values.push_back(num(x));
+    if (!std::isfinite(x)) continue;
+    s += x, ++n;
+    lo = std::isfinite(lo) ? std::min(lo, x) : x;
+    hi = std::isfinite(hi) ? std::max(hi, x) : x;
+  }
+  return {{"mean", num(n ? s / n : kNaN)}, {"min", num(lo)}, {"max", num(hi)}, {"n", n}, {"values", values}};
+}
+
+json metric_summaries(const std::vector<MotionMetrics>& ms) {
+  json out = json::object();
+  for (const std::string& k : metric_names()) {
+    std::vector<double> v;
+    for (const MotionMetrics& m : ms) v.push_back(m.scalars.at(k));
+    out[k] = summary(v);
+  }
+  return out;
+}
+
+// The real side: held-out trials (validation and test) as their files hold them for the floor,
+// train trials the same way for the ground, seed clips of the evaluated split (features, one
+// resampling phase per trial) and every phase of them for the feature network's reference.
+struct Real {
+  Dataset ds;
+  Skeleton skeleton;
+  BodyPoints points;
+  Ground ground;
+  std::map<std::string, std::vector<BodyTrack>> floor;         // by label
+  std::map<std::string, std::vector<const FeatureClip*>> seeds;  // by label, the evaluated split
+  std::vector<PositionClip> split_clips;                         // every phase, for FID windows
+};
+
+std::vector<Motion> motions_of(const Dataset& ds, const std::vector<const FeatureClip*>& clips) {
+  std::vector<FeatureClip> copy;
+  for (const FeatureClip* c : clips) copy.push_back(*c);
+  std::vector<Motion> m;
+  position_clips(ds.layout, copy, ds.config.fps, &m);
+  return m;
+}
+
+std::vector<const FeatureClip*> phase0(const std::vector<FeatureClip>& clips) {
+  std::vector<const FeatureClip*> out;
+  for (const FeatureClip& c : clips)
+    if (c.phase == 0) out.push_back(&c);
+  return out;
+}
+
+// A trial as its file holds it (its subject's own skeleton, the capture's ground), at `fps`: the
+// real motion a user compares generated motion with.
+BodyTrack original_track(const Dataset& ds, const std::string& trial) {
+  for (const IndexRow& row : ds.rows)
+    if (row.trial == trial) return body_track(resample(read_trial(ds.config.data_root, row), ds.config.fps, 0));
+  throw NotFound("evaluation: trial " + trial + " is not in the dataset");
+}
+
+Real load_real(DatasetConfig data, const std::string& split, const std::string& model_dir) {
+  data.mirror = false;
+  Real r{Dataset::load(data), {}, {}, {}, {}, {}, {}};
+  const Dataset& ds = r.ds;
+  if (split == "validation" && ds.validation.empty())
+    throw InvalidArgument("model " + model_dir + " was trained without a validation split (its data has "
+                          "validation_fraction 0 and no validation_subjects): evaluate it on --split test, once");
+  r.skeleton = ds.layout.skeleton;
+  r.points = body_points_for(r.skeleton);
+  r.points.up_axis = ds.layout.up_axis;
+  std::vector<BodyTrack> train;
+  for (const std::string& trial : ds.train_trials) train.push_back(original_track(ds, trial));
+  r.ground = estimate_ground(train, r.points);
+  for (const auto* trials : {&ds.validation_trials, &ds.test_trials})
+    for (const std::string& trial : *trials)
+      for (const IndexRow& row : ds.rows)
+        if (row.trial == trial) r.floor[row.label].push_back(original_track(ds, trial));
+  const std::vector<FeatureClip>& seeds = split == "validation" ? ds.validation : ds.test;
+  for (const FeatureClip* c : phase0(seeds)) r.seeds[c->label].push_back(c);
+  r.split_clips = position_clips(ds.layout, seeds, data.fps);
+  return r;
+}
+
+double mean_joint_speed(const std::vector<BodyTrack>& tracks, int joints) {
+  double s = 0;
+  long n = 0;
+  for (const BodyTrack& tr : tracks)
+    for (int t = 1; t < tr.frames; ++t)
+      for (int j = 0; j < joints; ++j) {
+        const float *a = tr.point(t - 1, j), *b = tr.point(t, j);
+        s += std::sqrt(double(b[0] - a[0]) * (b[0] - a[0]) + double(b[1] - a[1]) * (b[1] - a[1]) +
+                       double(b[2] - a[2]) * (b[2] - a[2])) * tr.fps;
+        ++n;
+      }
+  return n ? s / n : 0;
+}
+
+double max_extent(const std::vector<BodyTrack>& tracks, int joints) {
+  double e = 0;
+  for (const BodyTrack& tr : tracks)
+    for (int t = 0; t < tr.frames; ++t)
+      for (int j = 1; j < joints; ++j) {
+        const float *p = tr.point(t, j), *r = tr.point(t, 0);
+        e = std::max(e, std::sqrt(double(p[0] - r[0]) * (p[0] - r[0]) + double(p[1] - r[1]) * (p[1] - r[1]) +
+                                  double(p[2] - r[2]) * (p[2] - r[2])));
+      }
+  return e;
+}
+
+struct Rollout {
+  std::string label, trial;
+  int frame = 0;
+  BodyTrack served, raw;
+};
+
+// Every rollout of one generator in one batched step per frame; channel output -> FK with End Sites.
+void roll(const Generator& gen, const std::vector<Seed>& seeds, const ReportConfig& c, int frames, bool raw,
+          std::vector<Rollout>& rollouts, const std::function<void(int)>& tick) {
+  BodyKinematics fk(parse_bvh(gen.info().bvh_hierarchy + "MOTION\nFrames: 0\nFrame Time: 0.0333333\n",
+                              "model " + gen.info().version, gen.info().unit_metres).skeleton);
+  std::vector<SessionState> states;
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    states.push_back(gen.start(seeds[i], c.seed * 1000003 + i + 1, c.noise, gen.info().default_style,
+                               OutputFormat::kChannels));
+    BodyTrack& tr = raw ? rollouts[i].raw : rollouts[i].served;
+    tr = BodyTrack{gen.info().fps, frames, fk.points(), {}};
+    tr.values.reserve(static_cast<size_t>(frames) * fk.points() * 3);
+    fk.append(gen.output(states.back()).data(), tr.values);
+  }
+  std::vector<SessionState*> ptrs;
+  for (auto& s : states) ptrs.push_back(&s);
+  std::vector<std::vector<float>> out;
+  for (int t = 1; t < frames; ++t) {
+    gen.step(ptrs, out);
+    for (size_t i = 0; i < seeds.size(); ++i) fk.append(out[i].data(), (raw ? rollouts[i].raw : rollouts[i].served).values);
+    tick(t);
+  }
+}
+
+// The joints (the first `joints` points) of frames [start, start + length) as the feature network's clip.
+PositionClip joint_clip(const float* frames, int points, int joints, int start, int length, const std::string& label) {
+  PositionClip c{"", label, length, joints, {}};
+  c.values.reserve(static_cast<size_t>(length) * joints * 3);
+  for (int t = start; t < start + length; ++t) {
+    const float* f = frames + static_cast<size_t>(t) * points * 3;
+    c.values.insert(c.values.end(), f, f + joints * 3);
+  }
+  return c;
+}
+
+json distribution(const FeatureNetwork* net, const Real& real, const std::vector<Rollout>& rollouts,
+                  const ReportConfig& c, int frames) {
+  const int J = real.points.joints;
+  std::vector<std::string> names;
+  for (const Joint& j : real.skeleton.joints) names.push_back(j.name);
+  if (!net) return {{"missing", "no feature network given"}};
+  if (net->config().joint_names != names || std::abs(net->config().fps - real.ds.config.fps) > 1e-9)
+    return {{"missing", "the feature network was trained on another skeleton or fps than this model's data"}};
+  const FeatureNetworkConfig& nc = net->config();
+  const int W = nc.window, span = static_cast<int>(std::lround(c.distribution_span_s * real.ds.config.fps));
+  // The reference: the evaluated split's real windows; the floor: as many train windows against it.
+  WindowSet reference;
+  reference.length = W;
+  std::vector<PositionClip> ref_clips;
+  for (const PositionClip& pc : real.split_clips)
+    for (int s : window_starts(pc.frames, W, c.distribution_stride)) {
+      append_window(pc, s, nc.frame, -1, reference);
+      ref_clips.push_back(joint_clip(pc.values.data(), pc.joints, J, s, std::min(W, pc.frames - s), ""));
+    }
+  const FeatureSet ref_features = net->features(reference);
+  const FootJoints feet = foot_joints_for(real.skeleton);
+  const MotionSamples ref_samples = motion_samples(ref_clips, nc.fps, feet);
+  std::vector<double> points;
+  for (double at : {0.0, 10.0, 60.0, 300.0})
+    if (at * nc.fps <= frames) points.push_back(at);
+  if (points.back() * nc.fps + 1 < frames) points.push_back((frames - 1) / nc.fps);
+  json out = json::array();
+  int last_count = 0;
+  for (double at : points) {
+    // Windows that start within the span before `at` (after it, for 0 s) and end inside the rollout.
+    int a = static_cast<int>(std::lround(at * nc.fps)) - span, b = a + span;
+    if (a < 0) a = 0, b = span;
+    b = std::min(b, frames - W);
+    WindowSet windows;
+    windows.length = W;
+    std::vector<PositionClip> clips;
+    std::vector<std::string> labels;
+    for (const Rollout& r : rollouts)
+      for (int s = a; s <= b; s += c.distribution_stride) {
+        clips.push_back(joint_clip(r.served.values.data(), r.served.points, J, s, W, r.label));
+        append_window(clips.back(), 0, nc.frame, -1, windows);
+        labels.push_back(r.label);
+      }
+    if (windows.count() < 2) continue;
+    const FeatureSet f = net->features(windows);
+    const std::vector<int> predicted = net->predict(windows);
+    int match = 0;
+    for (size_t i = 0; i < predicted.size(); ++i) match += nc.labels.at(predicted[i]) == labels[i];
+    const DistributionDistance d = distribution_distance(motion_samples(clips, nc.fps, feet), ref_samples);
+    out.push_back({{"at_s", at}, {"from_s", a / nc.fps}, {"to_s", (b + W) / nc.fps}, {"windows", windows.count()},
+                   {"fid", frechet_distance(f, ref_features)}, {"speed_w1_mps", d.speed},
+                   {"label_match", static_cast<double>(match) / predicted.size()}});
+    last_count = windows.count();
+  }
+  // Floor: real train motion sampled the way the rollouts are: for each rollout, spans of the same
+  // length in random train clips of its label, windows at the same stride, until there are as many
+  // windows as the rollout gave at the last time point (as few and as correlated as those).
+  const std::vector<PositionClip> train = position_clips(real.ds.layout, real.ds.train, real.ds.config.fps);
+  std::mt19937_64 rng(c.seed);
+  WindowSet floor_windows;
+  floor_windows.length = W;
+  const int per_rollout = last_count / std::max<int>(1, rollouts.size());
+  for (const Rollout& r : rollouts) {
+    std::vector<int> same;
+    for (size_t i = 0; i < train.size(); ++i)
+      if (train[i].label == r.label && train[i].frames >= W) same.push_back(static_cast<int>(i));
+    for (int got = 0; !same.empty() && got < per_rollout;) {
+      const PositionClip& clip = train[same[rng() % same.size()]];
+      const int room = clip.frames - W - span;
+      const int a = room > 0 ? static_cast<int>(rng() % (room + 1)) : 0;
+      for (int s = a; s <= std::min(a + span, clip.frames - W) && got < per_rollout; s += c.distribution_stride, ++got)
+        append_window(clip, s, nc.frame, -1, floor_windows);
+    }
+  }
+  return {{"points", out},
+          {"floor_fid", floor_windows.count() >= 2 ? num(frechet_distance(net->features(floor_windows), ref_features))
+                                                   : json(nullptr)},
+          {"floor_windows", floor_windows.count()},
+          {"reference_windows", reference.count()},
+          {"evaluator", net->manifest().value("version", "")}};
+}
+
+// Per-second means of each per-frame series, per rollout.
+json time_series(const std::vector<Rollout>& rollouts, const Real& real) {
+  json out = json::object();
+  for (const Rollout& r : rollouts) {
+    const auto series = frame_series(r.served, real.points, real.ground);
+    const int per = std::max(1, static_cast<int>(std::lround(r.served.fps)));
+    json one = {{"label", r.label}, {"trial", r.trial}};
+    for (const auto& [name, v] : series) {
+      json bins = json::array();
+      for (size_t s = 0; s < v.size(); s += per) {
+        double sum = 0;
+        const size_t e = std::min(v.size(), s + per);
+        for (size_t t = s; t < e; ++t) sum += v[t];
+        bins.push_back(num(sum / (e - s)));
+      }
+      one[name] = bins;
+    }
+    out["rollouts"].push_back(one);
+  }
+  return out;
+}
+
+json one_step(const json& m) {
+  if (!m.contains("training") || !m["training"].contains("validation"))
+    return {{"missing", "the manifest records no one-step validation"}};
+  const json& v = m["training"]["validation"];
+  if (!v.contains("val_t") || !v.contains("copy_t")) return {{"missing", "the manifest's validation has no val_t/copy_t"}};
+  return {{"loss", v["val_t"]}, {"copy_baseline", v["copy_t"]}, {"split", v.value("split", "test")},
+          {"step", v.value("step", 0)}};
+}
+
+}  // namespace
+
+void ReportConfig::validate() const {
+  auto fail = [](const std::string& m) { throw InvalidArgument("report: " + m); };
+  if (split != "validation" && split != "test") fail("split must be validation or test, got '" + split + "'");
+  if (!(seconds >= 2 && seconds <= 3600)) fail("seconds must be in [2, 3600]");
+  if (rollouts < 1 || rollouts > 1024) fail("rollouts must be in [1, 1024]");
+  if (!(noise >= 0 && noise <= 10)) fail("noise must be in [0, 10]");
+  if (!(distribution_span_s > 0) || distribution_stride < 1) fail("distribution span > 0 and stride >= 1 are required");
+}
+
+ReportConfig ReportConfig::quick() {
+  ReportConfig c;
+  c.seconds = 20;
+  c.rollouts = 4;
+  c.distribution_stride = 8;
+  return c;
+}
+
+json build_report(const std::string& model_dir, const std::string& data_root, const FeatureNetwork* net,
+                  const ReportConfig& c, const ProgressFn& progress) {
+  c.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const ModelRecord record = read_model_record(model_dir, data_root);
+  std::ifstream manifest_in((std::filesystem::path(model_dir) / "manifest.json").string());
+  const json manifest = json::parse(manifest_in);  // read_model_record has checked it parses
+  const Real real = load_real(record.data, c.split, model_dir);
+  const auto served = load_generator(model_dir, 1, true);
+  const ModelInfo& info = served->info();
+  if (info.joint_names != std::vector<std::string>(real.points.names.begin(), real.points.names.begin() + real.points.joints))
+    throw InvalidArgument("model " + model_dir + ": its skeleton differs from its data's");
+  const int frames = static_cast<int>(std::lround(c.seconds * info.fps));
+
+  // Seeds: rollouts spread evenly over the labels, cycling over each label's clips of the split
+  // and, on later rounds, over later frames of them.
+  std::vector<std::string> labels;
+  for (const auto& [label, clips] : real.seeds) labels.push_back(label);
+  std::vector<Rollout> rollouts;
+  std::vector<Seed> seeds;
+  for (int i = 0; i < c.rollouts; ++i) {
+    const std::string& label = labels[i % labels.size()];
+    const auto& clips = real.seeds.at(label);
+    const int k = i / static_cast<int>(labels.size());
+    const FeatureClip* clip = clips[k % clips.size()];
+    const Motion m = motions_of(real.ds, {clip}).front();
+    const int frame = std::min(m.frames - 1, 1 + 10 * (k / static_cast<int>(clips.size())));
+    Seed s;
+    s.kind = Seed::Kind::kPose;
+    const int ch = m.skeleton.channel_count();
+    s.pose.assign(m.frame(frame), m.frame(frame) + ch);
+    if (frame > 0) s.previous_pose.assign(m.frame(frame - 1), m.frame(frame - 1) + ch);
+    seeds.push_back(std::move(s));
+    rollouts.push_back({label, clip->trial, frame, {}, {}});
+  }
+  const int passes = c.raw ? 2 : 1, every = std::max(1, frames / 50);
+  auto tick = [&](int pass) {
+    return [&, pass](int t) {
+      if (progress && t % every == 0)
+        progress({{"event", "progress"}, {"step", pass * frames + t}, {"steps", passes * frames}, {"frame", t}});
+    };
+  };
+  roll(*served, seeds, c, frames, false, rollouts, tick(0));
+  if (c.raw) roll(*load_generator(model_dir, 1, false), seeds, c, frames, true, rollouts, tick(1));
+
+  json per_label = json::object();
+  const std::vector<std::string> posture_keys = {"hand_shoulder_m", "lean_deg", "hip_height_m"};
+  for (const std::string& label : labels) {
+    MetricOptions o = c.metrics;
+    const std::vector<BodyTrack>& floor = real.floor.at(label);
+    o.real_joint_speed = mean_joint_speed(floor, real.points.joints);
+    o.real_max_extent = max_extent(floor, real.points.joints);
+    std::vector<MotionMetrics> gen, raw, ref;
+    for (const Rollout& r : rollouts)
+      if (r.label == label) {
+        gen.push_back(measure(r.served, real.points, real.ground, o));
+        if (c.raw) raw.push_back(measure(r.raw, real.points, real.ground, o));
+      }
+    for (const BodyTrack& tr : floor) ref.push_back(measure(tr, real.points, real.ground, o));
+    json range = json::object();
+    std::map<std::string, std::vector<double>> frames_of;
+    for (const BodyTrack& tr : floor)
+      for (const auto& [k, v] : frame_series(tr, real.points, real.ground)) frames_of[k].insert(frames_of[k].end(), v.begin(), v.end());
+    for (const auto& [k, v] : frames_of) range[k] = {num(percentile(v, 5)), num(percentile(v, 95))};
+    json windows = json::array();
+    for (size_t w = 0; !gen.empty() && w < gen.front().posture.size(); ++w) {
+      const PostureWindow& pw = gen.front().posture[w];
+      json entry = {{"name", pw.name}, {"start_s", pw.start_s}, {"end_s", pw.end_s}};
+      for (const std::string& k : posture_keys) {
+        std::vector<double> v;
+        for (const MotionMetrics& m : gen) v.push_back(w < m.posture.size() ? m.posture[w].values.at(k) : kNaN);
+        entry[k] = summary(v);
+      }
+      windows.push_back(entry);
+    }
+    json seeds_json = json::array();
+    for (const Rollout& r : rollouts)
+      if (r.label == label) seeds_json.push_back({{"trial", r.trial}, {"frame", r.frame}});
+    per_label[label] = {{"generated", metric_summaries(gen)},
+                        {"real", metric_summaries(ref)},
+                        {"real_clips", ref.size()},
+                        {"real_range", range},
+                        {"real_joint_speed_mps", o.real_joint_speed},
+                        {"real_max_extent_m", o.real_max_extent},
+                        {"posture_windows", windows},
+                        {"seeds", seeds_json}};
+    if (c.raw) per_label[label]["raw"] = metric_summaries(raw);
+  }
+  json report = {
+      {"model", model_dir},
+      {"version", info.version},
+      {"variant", info.variant},
+      {"split", c.split},
+      {"seconds", c.seconds},
+      {"fps", info.fps},
+      {"frames", frames},
+      {"rollouts", c.rollouts},
+      {"noise", c.noise},
+      {"seed", c.seed},
+      {"labels", labels},
+      {"data", {{"release", record.data.release}, {"validation_trials", real.ds.validation_trials},
+                {"test_trials", real.ds.test_trials}, {"ground_floor_m", real.ground.floor}}},
+      {"options", {{"contact_height_m", c.metrics.contact_height}, {"contact_speed_mps", c.metrics.contact_speed},
+                   {"path_window_s", c.metrics.path_window_s}, {"gait_window_s", c.metrics.gait_window_s},
+                   {"anti_phase_deg", c.metrics.anti_phase_deg}, {"freeze_ratio", c.metrics.freeze_ratio}}},
+      {"per_label", per_label},
+      {"distribution", distribution(net, real, rollouts, c, frames)},
+      {"time_series", time_series(rollouts, real)},
+      {"one_step", one_step(manifest)},
+      {"chosen_on", manifest.value("chosen_on", "unrecorded")},
+  };
+  report["seconds_taken"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace motion::eval
+
+namespace motion::eval {
+namespace {
+
+std::string cell(nlohmann::json& s, int digits) {
+  if (!s.is_object() || !s["mean"].is_number()) return "-";
+  const double m = s["mean"], lo = s["min"].is_number() ? s["min"].get<double>() : m,
+               hi = s["max"].is_number() ? s["max"].get<double>() : m;
+  return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", m, digits, lo, digits, hi, digits);
+}
+
+}  // namespace
+
+std::string report_markdown(const nlohmann::json& report) {
+  nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
+  std::string md = fmt::format(
+      "# Evaluation v2: {} ({})\n\n{} rollouts of {:.0f} s from {} seeds, noise {}, {} fps; real floor: held-out "
+      "clips (validation and test). Cells: mean [min, max] over rollouts or clips. Raw: the same rollouts "
+      "without the joint-limit clamp. Chosen on: {}.\n",
+      r.value("version", ""), r.value("variant", ""), r.value("rollouts", 0), r.value("seconds", 0.0),
+      r.value("split", ""), r.value("noise", 0.0), r.value("fps", 0.0), r.value("chosen_on", "unrecorded"));
+  for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it) {
+    nlohmann::json& p = *it;
+    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | real | generated / real |\n"
+                      "|---|---|---|---|---|\n", it.key(), p.value("real_clips", 0));
+    for (const std::string& k : metric_names()) {
+      nlohmann::json& g = p["generated"][k];
+      nlohmann::json& re = p["real"][k];
+      const double ratio = g["mean"].is_number() && re["mean"].is_number() && re["mean"].get<double>() != 0
+                               ? g["mean"].get<double>() / re["mean"].get<double>() : NAN;
+      md += fmt::format("| {} | {} | {} | {} | {} |\n", k, cell(g, 3), p.contains("raw") ? cell(p["raw"][k], 3) : "-",
+                        cell(re, 3), std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
+    }
+    md += "\n| posture window | hand - shoulder (m) | forward lean (deg) | hip height (m) |\n|---|---|---|---|\n";
+    for (nlohmann::json& w : p["posture_windows"])
+      md += fmt::format("| {} | {} | {} | {} |\n", w.value("name", ""), cell(w["hand_shoulder_m"], 3),
+                        cell(w["lean_deg"], 1), cell(w["hip_height_m"], 3));
+    auto range = [&](const char* k, int d) {
+      nlohmann::json& x = p["real_range"][k];
+      return x.is_array() && x[0].is_number() ? fmt::format("{:.{}f} to {:.{}f}", x[0].get<double>(), d, x[1].get<double>(), d) : "-";
+    };
+    md += fmt::format("| real 5-95% | {} | {} | {} |\n", range("hand_shoulder_m", 3), range("lean_deg", 1),
+                      range("hip_height_m", 3));
+  }
+  nlohmann::json& d = r["distribution"];
+  md += "\n## Distribution (feature network, windows late into the rollouts)\n\n";
+  if (d.contains("missing")) {
+    md += "Not measured: " + d["missing"].get<std::string>() + ".\n";
+  } else {
+    md += fmt::format("Real floor (train windows vs {} windows): FID {:.3f} ({} windows).\n\n"
+                      "| at | windows from | windows | FID | FID / floor | speed W1 (m/s) | classifier = seed label |\n"
+                      "|---|---|---|---|---|---|---|\n", r.value("split", ""), d.value("floor_fid", 0.0),
+                      d.value("floor_windows", 0));
+    for (const nlohmann::json& pt : d["points"])
+      md += fmt::format("| {:.0f} s | {:.1f}-{:.1f} s | {} | {:.3f} | {:.2f} | {:.3f} | {:.0f}% |\n", pt.value("at_s", 0.0),
+                        pt.value("from_s", 0.0), pt.value("to_s", 0.0), pt.value("windows", 0), pt.value("fid", 0.0),
+                        pt.value("fid", 0.0) / d.value("floor_fid", 1.0), pt.value("speed_w1_mps", 0.0),
+                        100 * pt.value("label_match", 0.0));
+  }
+  nlohmann::json& o = r["one_step"];
+  md += o.contains("missing") ? "\nOne-step loss: " + o["missing"].get<std::string>() + ".\n"
+                              : fmt::format("\nOne-step loss ({} split, from the manifest): {:.4f}, copy baseline {:.4f}.\n",
+                                            o.value("split", ""), o.value("loss", 0.0), o.value("copy_baseline", 0.0));
+  return md;
+}
+
+}  // namespace motion::eval
+
+namespace motion::eval {
+
+void write_report_plots(const nlohmann::json& report, const std::string& dir) {
+  nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
+  auto number = [](const nlohmann::json& j) { return j.is_number() ? j.get<double>() : NAN; };
+  const std::vector<std::string> shown = {"hover_m",        "contact_fraction", "skating_mps",   "jerk_mps3",
+                                          "acceleration_mps2", "root_speed_mps", "straightness", "net_turn_dps",
+                                          "step_hz",        "anti_phase_share", "hand_shoulder_m", "lean_deg",
+                                          "hip_height_m"};
+  std::vector<IntervalRow> rows;
+  for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it)
+    for (const std::string& k : shown) {
+      nlohmann::json& g = (*it)["generated"][k];
+      nlohmann::json& re = (*it)["real"][k];
+      rows.push_back({it.key() + " " + k, number(g["mean"]), number(g["min"]), number(g["max"]), number(re["mean"]),
+                      number(re["min"]), number(re["max"])});
+    }
+  write_interval_chart(dir + "/metrics.png",
+                       "generated (mean, min-max over rollouts) vs real (mean, min-max over clips)", rows);
+
+  const std::vector<std::pair<std::string, std::string>> series = {{"foot_m", "lowest foot point above ground (m)"},
+                                                                   {"hand_shoulder_m", "hand - shoulder height (m)"},
+                                                                   {"lean_deg", "forward lean (deg)"},
+                                                                   {"hip_height_m", "hip height (m)"},
+                                                                   {"heading_deg", "heading change (deg)"}};
+  const std::array<unsigned char, 3> palette[] = {{31, 119, 180}, {214, 39, 40},  {44, 160, 44},  {148, 103, 189},
+                                                  {255, 127, 14}, {140, 86, 75},  {227, 119, 194}, {23, 190, 207}};
+  std::vector<LinePlot> plots;
+  for (const auto& [key, title] : series)
+    for (const nlohmann::json& label : r["labels"]) {
+      LinePlot p{label.get<std::string>() + ": " + title, "rollout time (s)", "", {}, {}};
+      int n = 0;
+      for (nlohmann::json& roll : r["time_series"]["rollouts"]) {
+        if (roll["label"] != label) continue;
+        PlotSeries s{roll.value("trial", ""), {}, {}, palette[n++ % 8]};
+        for (size_t i = 0; i < roll[key].size(); ++i) s.x.push_back(i + 0.5), s.y.push_back(number(roll[key][i]));
+        p.series.push_back(std::move(s));
+      }
+      nlohmann::json& range = r["per_label"][label.get<std::string>()]["real_range"][key];
+      if (key != "heading_deg" && range.is_array())
+        p.bands.push_back({"real 5-95%", number(range[0]), number(range[1]), {200, 200, 200}});
+      plots.push_back(std::move(p));
+    }
+  write_line_plots(dir + "/time.png", plots, static_cast<int>(r["labels"].size()));
+}
+
+}  // namespace motion::eval

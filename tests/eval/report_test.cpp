@@ -1,0 +1,190 @@
+// Evaluation v2's report and gate: bars files, bar checks on known reports, and motion-eval
+// report / gate end to end on the shipped model (quick: 4 rollouts of 20 s).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "model/data/error.h"
+#include "model/eval/bars.h"
+#include "tests/run_tool.h"
+
+namespace motion::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kTool = MOTION_BINARY_DIR "/model/tools/motion-eval";
+const std::string kSource = MOTION_SOURCE_DIR;
+
+class TempDir {
+ public:
+  TempDir() : path_(fs::temp_directory_path() / ("motion-report-" + std::to_string(::getpid()) + "-" +
+                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name, const std::string& text = "") const {
+    const std::string p = (path_ / name).string();
+    if (!text.empty()) std::ofstream(p) << text;
+    return p;
+  }
+
+ private:
+  fs::path path_;
+};
+
+std::string invalid_argument_message(const std::string& path) {
+  try {
+    read_bars(path);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Bars, TheShippedBarsFileHoldsTheModelIssuesBars) {
+  const Bars b = read_bars(kSource + "/models/bars.toml");
+  EXPECT_EQ(b.rollouts.rollouts, 16);
+  EXPECT_EQ(b.rollouts.seconds, 300);
+  EXPECT_EQ(b.rollouts.split, "validation");
+  EXPECT_EQ(b.bars.size(), 16u);
+  int raw = 0;
+  for (const Bar& bar : b.bars) raw += bar.raw;
+  EXPECT_EQ(raw, 2);  // the health bars run without the joint-limit clamp
+}
+
+TEST(Bars, BadFilesAreRefusedByName) {
+  TempDir dir;
+  EXPECT_THROW(read_bars(dir.file("missing.toml")), NotFound);
+  EXPECT_THROW(read_bars(dir.file("syntax.toml", "[[bar]\n")), ParseError);
+  const std::string bar = "[[bar]]\nname = \"b\"\nmetric = \"hover_m\"\ntest = \"max_ratio\"\nvalue = 1\n";
+  EXPECT_NE(invalid_argument_message(dir.file("key.toml", bar + "colour = 1\n")).find("unknown key 'colour'"),
+            std::string::npos);
+  EXPECT_NE(invalid_argument_message(dir.file("test.toml", "[[bar]]\nname = \"b\"\nmetric = \"hover_m\"\ntest = \"most\"\n"))
+                .find("bar 1 (b): unknown test 'most'"), std::string::npos);
+  EXPECT_NE(invalid_argument_message(dir.file("metric.toml", "[[bar]]\nname = \"b\"\nmetric = \"hoover\"\ntest = \"max_ratio\"\n"))
+                .find("unknown metric 'hoover'"), std::string::npos);
+  EXPECT_NE(invalid_argument_message(dir.file("split.toml", "[rollouts]\nsplit = \"train\"\n" + bar)).find("split"),
+            std::string::npos);
+  EXPECT_NE(invalid_argument_message(dir.file("empty.toml", "[rollouts]\ncount = 4\n")).find("no [[bar]]"),
+            std::string::npos);
+}
+
+// A report of one label with two rollouts, in the shape build_report writes.
+json known_report() {
+  auto s = [](std::vector<double> v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return json{{"mean", sum / v.size()}, {"values", v}};
+  };
+  json walk = {{"generated", {{"hover_m", s({0.03, 0.05})}, {"net_turn_dps", s({-1.0, 4.0})}, {"straightness", s({0.9, 0.95})}}},
+               {"raw", {{"non_finite", s({0, 1})}}},
+               {"real", {{"hover_m", s({0.025, 0.015})}, {"net_turn_dps", s({0.5})}, {"straightness", s({0.97})}}},
+               {"real_range", {{"lean_deg", {0.0, 10.0}}}},
+               {"posture_windows", json::array({{{"name", "0-4 s"}, {"lean_deg", s({2, 4})}},
+                                                {{"name", "4-10 s"}, {"lean_deg", s({12, 14})}}})}};
+  return {{"split", "validation"},
+          {"per_label", {{"walk", walk}}},
+          {"distribution", {{"floor_fid", 4.0}, {"points", json::array({{{"at_s", 300}, {"fid", 5.0}}})}}},
+          {"one_step", {{"loss", 0.05}, {"copy_baseline", 0.058}, {"split", "validation"}}}};
+}
+
+BarResult check_one(const Bar& bar) {
+  const auto r = check_bars(known_report(), {bar});
+  EXPECT_EQ(r.size(), 1u);
+  return r.empty() ? BarResult{} : r[0];
+}
+
+TEST(Bars, ChecksAgainstTheRealFloorOfEachLabel) {
+  // hover: generated mean 0.04 against real 0.02 -> ratio 2.
+  EXPECT_NEAR(check_one({"h", "hover_m", BarTest::kMaxRatio, 2.5}).measured, 2.0, 1e-12);
+  EXPECT_TRUE(check_one({"h", "hover_m", BarTest::kMaxRatio, 2.5}).pass);
+  EXPECT_FALSE(check_one({"h", "hover_m", BarTest::kMaxRatio, 1.5}).pass);
+  EXPECT_TRUE(check_one({"h", "hover_m", BarTest::kWithinRatio, 1.01}).pass);
+  EXPECT_FALSE(check_one({"h", "hover_m", BarTest::kWithinRatio, 0.99}).pass);
+  // Per rollout: the worst rollout decides and is reported.
+  const BarResult turn = check_one({"t", "net_turn_dps", BarTest::kMaxAbsEach, 3});
+  EXPECT_FALSE(turn.pass);
+  EXPECT_EQ(turn.measured, 4.0);
+  EXPECT_TRUE(check_one({"t", "net_turn_dps", BarTest::kMaxAbsEach, 4}).pass);
+  const BarResult straight = check_one({"s", "straightness", BarTest::kMinEach, 0.8});
+  EXPECT_TRUE(straight.pass);
+  EXPECT_EQ(straight.measured, 0.9);
+  EXPECT_FALSE(check_one({"s", "straightness", BarTest::kMinEach, 0.92}).pass);
+  EXPECT_TRUE(check_one({"s", "straightness", BarTest::kMinMean, 0.92}).pass);
+  // Raw rollouts: one of them went non-finite.
+  EXPECT_FALSE(check_one({"n", "non_finite", BarTest::kMaxEach, 0, true}).pass);
+  // A metric the report does not hold fails, saying so.
+  const BarResult missing = check_one({"m", "jerk_mps3", BarTest::kMaxRatio, 1.5});
+  EXPECT_FALSE(missing.pass);
+  EXPECT_NE(missing.detail.find("no generated jerk_mps3"), std::string::npos);
+  // Posture: the 4-10 s window's mean lean (13) is outside the real 0-10.
+  const BarResult lean = check_one({"l", "lean_deg", BarTest::kInsideRealRange, 0});
+  EXPECT_FALSE(lean.pass);
+  EXPECT_EQ(lean.measured, 13);
+  EXPECT_NE(lean.detail.find("4-10 s"), std::string::npos);
+  // Whole-model bars.
+  const BarResult fid = check_one({"f", "", BarTest::kMaxFloorRatio, 1.5});
+  EXPECT_TRUE(fid.pass);
+  EXPECT_NEAR(fid.measured, 1.25, 1e-12);
+  EXPECT_FALSE(check_one({"f", "", BarTest::kMaxFloorRatio, 1.2}).pass);
+  EXPECT_TRUE(check_one({"c", "", BarTest::kBelowCopy, 0}).pass);
+}
+
+// End to end on the shipped model: report writes its files and numbers; gate passes loose bars,
+// fails a bar the model cannot meet with exit 1, and refuses a validation split the model lacks.
+TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
+  TempDir dir;
+  const std::string out = dir.file("report");
+  std::string log;
+  ASSERT_EQ(test::run_tool(kTool, "--progress json report --quick --model " + kSource + "/models/default --data " +
+                                      MOTION_DATA_DIR "/cmu --evaluator " + kSource + "/models/evaluator --out " + out,
+                           log), 0) << log;
+  std::ifstream in(out + "/report.json");
+  const json r = json::parse(in);
+  EXPECT_EQ(r["split"], "test");
+  EXPECT_EQ(r["rollouts"], 4);
+  EXPECT_EQ(r["frames"], 600);
+  for (const char* label : {"walk", "run"}) {
+    const json& p = r["per_label"][label];
+    EXPECT_EQ(p["generated"]["hover_m"]["values"].size(), 2u) << label;
+    EXPECT_EQ(p["raw"]["non_finite"]["values"].size(), 2u) << label;
+    EXPECT_GE(p["real_clips"].get<int>(), 1) << label;
+    EXPECT_TRUE(p["real"]["jerk_mps3"]["mean"].is_number()) << label;
+    EXPECT_EQ(p["posture_windows"].size(), 4u) << label;  // 0-4, 4-10, 10-20 s, last 10%
+    // Real motion stands on the ground it defines.
+    EXPECT_LT(p["real"]["hover_m"]["mean"].get<double>(), 0.05) << label;
+  }
+  ASSERT_TRUE(r["distribution"].contains("points")) << r["distribution"].dump();
+  EXPECT_EQ(r["distribution"]["points"].back()["at_s"].get<double>(), 600 / 30.0 - 1 / 30.0);
+  EXPECT_GT(r["distribution"]["floor_fid"].get<double>(), 0);
+  for (const char* f : {"report.md", "metrics.png", "time.png"}) EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+
+  const std::string loose = dir.file("loose.toml",
+      "[[bar]]\nname = \"loose hover\"\nmetric = \"hover_m\"\ntest = \"max_ratio\"\nvalue = 1000\n"
+      "[[bar]]\nname = \"finite\"\nmetric = \"non_finite\"\ntest = \"max_each\"\nvalue = 0\nraw = true\n");
+  EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --model models/default --report " + out + "/report.json --bars " + loose, log), 0)
+      << log;
+  EXPECT_NE(log.find("4 of 4 bars pass"), std::string::npos) << log;  // two bars x two labels
+  const std::string tight = dir.file("tight.toml",
+      "[[bar]]\nname = \"impossible hover\"\nmetric = \"hover_m\"\ntest = \"max_ratio\"\nvalue = 0.0001\n");
+  EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --model models/default --report " + out + "/report.json --bars " + tight, log), 1)
+      << log;
+  EXPECT_NE(log.find("impossible hover | walk"), std::string::npos) << log;
+  EXPECT_NE(log.find("**FAIL**"), std::string::npos) << log;
+
+  EXPECT_EQ(test::run_tool(kTool, "report --quick --split validation --model " + kSource + "/models/default --data " +
+                                      MOTION_DATA_DIR "/cmu",
+                           log), 2) << log;
+  EXPECT_NE(log.find("trained without a validation split"), std::string::npos) << log;
+  EXPECT_EQ(test::run_tool(kTool, "report --quick --split train --model " + kSource + "/models/default", log), 2) << log;
+  EXPECT_NE(log.find("split must be validation or test"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace motion::eval
