@@ -53,6 +53,30 @@ TEST_P(VariantTraining, CutsTemporalLoss) {
 
 INSTANTIATE_TEST_SUITE_P(Variants, VariantTraining, ::testing::Values("adain", "none", "gru", "lstm"));
 
+// With a validation split, training's choices are made on it: validation measures its pairs, and
+// the manifest says so; without one, the test split, as before.
+TEST(Training, ValidatesOnTheValidationSplitWhenThereIsOne) {
+  for (double fraction : {0.0, 0.2}) {
+    TrainConfig c = testing::tiny_config();
+    c.data.labels = {"walk", "run"};
+    c.data.validation_fraction = fraction;
+    c.steps = 1;
+    const Dataset ds = Dataset::load(c.data);
+    Trainer trainer(c, ds);
+    const nlohmann::json v = trainer.validate();
+    const char* split = fraction > 0 ? "validation" : "test";
+    EXPECT_EQ(v.at("split"), split);
+    EXPECT_EQ(v.at("test_pairs").get<size_t>(), ds.pairs(fraction > 0 ? ds.validation : ds.test).count());
+    const fs::path out = temp_dir(std::string("validation_") + split);
+    trainer.run(out.string(), nullptr);
+    std::ifstream in(out / "manifest.json");
+    const nlohmann::json m = nlohmann::json::parse(in);
+    EXPECT_EQ(m.at("chosen_on"), split);
+    EXPECT_EQ(m.at("split").at("validation_trials"), ds.validation_trials);
+    EXPECT_EQ(m.at("config").at("data").at("validation_fraction"), fraction);
+  }
+}
+
 TEST(Training, CutsTemporalLossOnDazSkeleton) {
   for (const char* rotation : {"euler", "6d"}) {
     TrainConfig c = testing::tiny_config("daz");
