@@ -58,7 +58,9 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
   if (!per.contains(source) || !per[source].contains(bar.metric))
     return r.detail = std::string("no ") + source + " " + bar.metric + " in the report", r;
   json& g = per[source][bar.metric];
-  const double mean = as_number(g["mean"]), real = as_number(per["real"][bar.metric]["mean"]);
+  // The real floor's median clip: real clips differ in subject and terrain (an uneven-terrain walk
+  // hovers 30 cm above the floor), and one odd clip should not move the bar.
+  const double mean = as_number(g["mean"]), real = as_number(per["real"][bar.metric]["median"]);
   r.real = real;
   // Every rollout: `score` is what must stay <= bar.value (|x|, x, or -x for a lower bound);
   // the measured figure is the worst rollout's.

@@ -12,9 +12,9 @@
 namespace motion::eval {
 
 enum class BarTest {
-  kMaxRatio,         // generated mean / real mean <= value
-  kMinRatio,         // generated mean / real mean >= value
-  kWithinRatio,      // |generated mean / real mean - 1| <= value
+  kMaxRatio,         // generated mean / real median <= value
+  kMinRatio,         // generated mean / real median >= value
+  kWithinRatio,      // |generated mean / real median - 1| <= value
   kMaxAbsEach,       // every rollout's |metric| <= value
   kMinEach,          // every rollout's metric >= value
   kMaxEach,          // every rollout's metric <= value

@@ -114,11 +114,11 @@ int finite_prefix(const BodyTrack& tr) {
 }
 
 // Windows [start, start + length) of a motion of `frames`: back to back, or the whole motion as one
-// when it is shorter than a window but holds a few strides (the real mb runs last 1.5-3 s).
+// when it is shorter than a window but at least a quarter as long (the real mb runs last 1.1-1.5 s).
 std::vector<int> window_starts_of(int frames, int length) {
   std::vector<int> s;
   for (int t = 0; t + length <= frames; t += length) s.push_back(t);
-  if (s.empty() && frames >= 0.3 * length && frames >= 4) s.push_back(0);
+  if (s.empty() && frames >= 0.25 * length && frames >= 4) s.push_back(0);
   return s;
 }
 
@@ -368,7 +368,8 @@ Gait window_gait(const std::vector<double>& left, const std::vector<double>& rig
   };
   // Stride period: the first autocorrelation peak (both feet) near the highest, 0.3 to 2 s.
   const int lo = std::max(2, static_cast<int>(std::lround(0.3 * fps)));
-  const int hi = std::min(static_cast<int>(std::lround(2.0 * fps)), n - n / 3);
+  // Lags up to three quarters of the window: a 1.1 s run clip still shows its 0.77 s stride.
+  const int hi = std::min(static_cast<int>(std::lround(2.0 * fps)), n - n / 4);
   if (hi <= lo + 1) return none;
   std::vector<double> ac(hi + 2, 0.0);
   double best = -1;

@@ -37,7 +37,8 @@ double percentile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, static_cast<size_t>(p / 100 * (v.size() - 1) + 0.5))];
 }
 
-// mean, min, max and every value of one metric over rollouts or clips (NaNs left out of the summary).
+// mean, median, min, max and every value of one metric over rollouts or clips (NaNs left out of
+// the summary).
 json summary(const std::vector<double>& v) {
   double s = 0, lo = kNaN, hi = kNaN;
   int n = 0;
@@ -49,7 +50,14 @@ json summary(const std::vector<double>& v) {
     lo = std::isfinite(lo) ? std::min(lo, x) : x;
     hi = std::isfinite(hi) ? std::max(hi, x) : x;
   }
-  return {{"mean", num(n ? s / n : kNaN)}, {"min", num(lo)}, {"max", num(hi)}, {"n", n}, {"values", values}};
+  std::vector<double> finite;
+  for (double x : v)
+    if (std::isfinite(x)) finite.push_back(x);
+  std::sort(finite.begin(), finite.end());
+  const size_t m = finite.size() / 2;
+  const double median = finite.empty() ? kNaN : finite.size() % 2 ? finite[m] : 0.5 * (finite[m - 1] + finite[m]);
+  return {{"mean", num(n ? s / n : kNaN)}, {"median", num(median)}, {"min", num(lo)}, {"max", num(hi)},
+          {"n", n}, {"values", values}};
 }
 
 json metric_summaries(const std::vector<MotionMetrics>& ms) {
@@ -440,9 +448,11 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
 namespace motion::eval {
 namespace {
 
-std::string cell(nlohmann::json& s, int digits) {
-  if (!s.is_object() || !s["mean"].is_number()) return "-";
-  const double m = s["mean"], lo = s["min"].is_number() ? s["min"].get<double>() : m,
+// "centre [min, max]"; the real floor's centre is the median clip (real clips differ in subject
+// and terrain, one odd clip should not move the floor), the rollouts' the mean.
+std::string cell(nlohmann::json& s, int digits, const char* centre = "mean") {
+  if (!s.is_object() || !s[centre].is_number()) return "-";
+  const double m = s[centre], lo = s["min"].is_number() ? s["min"].get<double>() : m,
                hi = s["max"].is_number() ? s["max"].get<double>() : m;
   return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", m, digits, lo, digits, hi, digits);
 }
@@ -453,21 +463,21 @@ std::string report_markdown(const nlohmann::json& report) {
   nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
   std::string md = fmt::format(
       "# Evaluation v2: {} ({})\n\n{} rollouts of {:.0f} s from {} seeds, noise {}, {} fps; real floor: held-out "
-      "clips (validation and test). Cells: mean [min, max] over rollouts or clips. Raw: the same rollouts "
+      "clips (validation and test). Cells: mean [min, max] over rollouts; real: median [min, max] over clips. Raw: the same rollouts "
       "without the joint-limit clamp. Chosen on: {}.\n",
       r.value("version", ""), r.value("variant", ""), r.value("rollouts", 0), r.value("seconds", 0.0),
       r.value("split", ""), r.value("noise", 0.0), r.value("fps", 0.0), r.value("chosen_on", "unrecorded"));
   for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it) {
     nlohmann::json& p = *it;
-    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | real | generated / real |\n"
+    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | real | generated / real median |\n"
                       "|---|---|---|---|---|\n", it.key(), p.value("real_clips", 0));
     for (const std::string& k : metric_names()) {
       nlohmann::json& g = p["generated"][k];
       nlohmann::json& re = p["real"][k];
-      const double ratio = g["mean"].is_number() && re["mean"].is_number() && re["mean"].get<double>() != 0
-                               ? g["mean"].get<double>() / re["mean"].get<double>() : NAN;
+      const double ratio = g["mean"].is_number() && re["median"].is_number() && re["median"].get<double>() != 0
+                               ? g["mean"].get<double>() / re["median"].get<double>() : NAN;
       md += fmt::format("| {} | {} | {} | {} | {} |\n", k, cell(g, 3), p.contains("raw") ? cell(p["raw"][k], 3) : "-",
-                        cell(re, 3), std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
+                        cell(re, 3, "median"), std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
     }
     md += "\n| posture window | hand - shoulder (m) | forward lean (deg) | hip height (m) |\n|---|---|---|---|\n";
     for (nlohmann::json& w : p["posture_windows"])
@@ -518,11 +528,11 @@ void write_report_plots(const nlohmann::json& report, const std::string& dir) {
     for (const std::string& k : shown) {
       nlohmann::json& g = (*it)["generated"][k];
       nlohmann::json& re = (*it)["real"][k];
-      rows.push_back({it.key() + " " + k, number(g["mean"]), number(g["min"]), number(g["max"]), number(re["mean"]),
+      rows.push_back({it.key() + " " + k, number(g["mean"]), number(g["min"]), number(g["max"]), number(re["median"]),
                       number(re["min"]), number(re["max"])});
     }
   write_interval_chart(dir + "/metrics.png",
-                       "generated (mean, min-max over rollouts) vs real (mean, min-max over clips)", rows);
+                       "generated (mean, min-max over rollouts) vs real (median, min-max over clips)", rows);
 
   const std::vector<std::pair<std::string, std::string>> series = {{"foot_m", "lowest foot point above ground (m)"},
                                                                    {"hand_shoulder_m", "hand - shoulder height (m)"},

@@ -1,6 +1,7 @@
 // Evaluation v2's metrics on constructed motion with known answers, and on real clips.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -8,6 +9,7 @@
 #include "model/data/bvh.h"
 #include "model/data/dataset.h"
 #include "model/data/error.h"
+#include "model/data/features.h"
 #include "model/eval/motion_metrics.h"
 
 namespace motion::eval {
@@ -261,6 +263,57 @@ TEST(MotionMetrics, MissingJointsAreNamed) {
     FAIL() << "no hips, no error";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("LeftUpLeg"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace motion::eval
+
+namespace motion::eval {
+namespace {
+
+// Real motion passes the model bars' tests against real motion: held-out validation trials against
+// held-out test trials, per label, as their files hold them, each side's median clip (the report's
+// real floor). If real motion failed a bar, the bar would ask for something real motion does not do.
+TEST(MotionMetrics, RealValidationTrialsPassTheRatioBarsAgainstRealTestTrials) {
+  DatasetConfig c;
+  c.data_root = MOTION_DATA_DIR "/cmu";
+  c.validation_fraction = 0.2;
+  const Dataset ds = Dataset::load(c);
+  const BodyPoints bp = body_points_for(ds.layout.skeleton);
+  auto tracks = [&](const std::vector<std::string>& trials, const std::string& label) {
+    std::vector<BodyTrack> out;
+    for (const IndexRow& r : ds.rows)
+      if (std::count(trials.begin(), trials.end(), r.trial) && (label.empty() || r.label == label))
+        out.push_back(body_track(resample(read_trial(c.data_root, r), c.fps, 0)));
+    return out;
+  };
+  const Ground g = estimate_ground(tracks(ds.train_trials, ""), bp);
+  // Per label and metric, the median over the clips of each split (the report's real floor).
+  auto medians = [&](const std::vector<std::string>& trials, const std::string& label) {
+    std::map<std::string, std::vector<double>> v;
+    for (const BodyTrack& tr : tracks(trials, label))
+      for (const auto& [k, x] : measure(tr, bp, g, {}).scalars)
+        if (std::isfinite(x)) v[k].push_back(x);
+    std::map<std::string, double> m;
+    for (auto& [k, xs] : v) {
+      std::sort(xs.begin(), xs.end());
+      m[k] = xs.size() % 2 ? xs[xs.size() / 2] : 0.5 * (xs[xs.size() / 2 - 1] + xs[xs.size() / 2]);
+    }
+    return m;
+  };
+  for (const char* label : {"walk", "run"}) {
+    SCOPED_TRACE(label);
+    std::map<std::string, double> val = medians(ds.validation_trials, label), test = medians(ds.test_trials, label);
+    auto ratio = [&](const char* k) { return val.at(k) / test.at(k); };
+    EXPECT_LE(ratio("hover_m"), 1.5);
+    EXPECT_GE(ratio("contact_fraction"), 0.6);
+    EXPECT_LE(ratio("skating_mps"), 1.5);
+    EXPECT_LE(ratio("jerk_mps3"), 1.5);
+    EXPECT_LE(ratio("acceleration_mps2"), 1.5);
+    EXPECT_NEAR(ratio("step_hz"), 1, 0.15);
+    EXPECT_GE(val.at("anti_phase_share"), 0.9);
+    EXPECT_GE(val.at("straightness"), 0.8);
   }
 }
 

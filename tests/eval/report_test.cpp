@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -80,11 +81,14 @@ json known_report() {
   auto s = [](std::vector<double> v) {
     double sum = 0;
     for (double x : v) sum += x;
-    return json{{"mean", sum / v.size()}, {"values", v}};
+    std::vector<double> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    return json{{"mean", sum / v.size()}, {"median", sorted[sorted.size() / 2]}, {"values", v}};
   };
   json walk = {{"generated", {{"hover_m", s({0.03, 0.05})}, {"net_turn_dps", s({-1.0, 4.0})}, {"straightness", s({0.9, 0.95})}}},
                {"raw", {{"non_finite", s({0, 1})}}},
-               {"real", {{"hover_m", s({0.025, 0.015})}, {"net_turn_dps", s({0.5})}, {"straightness", s({0.97})}}},
+               // real hover: median 0.02 of three clips, one of them far off (mean 0.1)
+               {"real", {{"hover_m", s({0.02, 0.015, 0.265})}, {"net_turn_dps", s({0.5})}, {"straightness", s({0.97})}}},
                {"real_range", {{"lean_deg", {0.0, 10.0}}}},
                {"posture_windows", json::array({{{"name", "0-4 s"}, {"lean_deg", s({2, 4})}},
                                                 {{"name", "4-10 s"}, {"lean_deg", s({12, 14})}}})}};
@@ -101,7 +105,7 @@ BarResult check_one(const Bar& bar) {
 }
 
 TEST(Bars, ChecksAgainstTheRealFloorOfEachLabel) {
-  // hover: generated mean 0.04 against real 0.02 -> ratio 2.
+  // hover: generated mean 0.04 against the real median 0.02 -> ratio 2.
   EXPECT_NEAR(check_one({"h", "hover_m", BarTest::kMaxRatio, 2.5}).measured, 2.0, 1e-12);
   EXPECT_TRUE(check_one({"h", "hover_m", BarTest::kMaxRatio, 2.5}).pass);
   EXPECT_FALSE(check_one({"h", "hover_m", BarTest::kMaxRatio, 1.5}).pass);
