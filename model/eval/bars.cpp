@@ -1,14 +1,12 @@
 #include "model/eval/bars.h"
 
 #include <cmath>
-#include <filesystem>
 #include <limits>
-#include <sstream>
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include "model/data/error.h"
+#include "model/data/toml_file.h"
 
 namespace motion::eval {
 namespace {
@@ -102,18 +100,7 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
 }  // namespace
 
 Bars read_bars(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw NotFound("bars: no file " + path);
-  toml::table table;
-  try {
-    table = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ": " << e.description();
-    throw ParseError(os.str());
-  }
-  std::ostringstream os;
-  os << toml::json_formatter{table};
-  const json j = json::parse(os.str());
+  const json j = read_toml_file(path);
   check_only(j, {"rollouts", "bar"}, path);
   Bars b;
   try {

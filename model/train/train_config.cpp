@@ -1,12 +1,11 @@
 #include "model/train/train_config.h"
 
 #include <set>
-#include <sstream>
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include "model/data/error.h"
+#include "model/data/toml_file.h"
 
 namespace motion {
 
@@ -168,19 +167,7 @@ static void check_keys(const nlohmann::json& given, const nlohmann::json& known,
 }
 
 TrainConfig read_train_config(const std::string& path) {
-  toml::table table;
-  try {
-    table = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ": " << e.description();
-    throw ParseError(os.str());
-  } catch (const std::exception& e) {
-    throw NotFound(path + ": " + e.what());
-  }
-  std::ostringstream os;
-  os << toml::json_formatter{table};
-  const auto j = nlohmann::json::parse(os.str());
+  const nlohmann::json j = read_toml_file(path);
   check_keys(j, nlohmann::json(TrainConfig{}), "", path);
   TrainConfig c;
   try {
