@@ -7,11 +7,13 @@ packages=(
   cmake g++ make ninja-build ccache pkg-config git
   libtorch-dev libopenblas0-openmp
   libgrpc++-dev libgrpc-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
-  libspdlog-dev libfmt-dev prometheus-cpp-dev
+  libspdlog-dev libfmt-dev prometheus-cpp-dev libmicrohttpd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libpng-dev zlib1g-dev
   python3-numpy
+  python3-grpcio python3-protobuf
+  prometheus curl
   clang-14 libclang-rt-14-dev
 )
 

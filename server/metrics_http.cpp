@@ -1,8 +1,8 @@
 #include "server/metrics_http.h"
 
 #include <arpa/inet.h>
+#include <microhttpd.h>
 #include <netinet/in.h>
-#include <poll.h>
 #include <prometheus/registry.h>
 #include <prometheus/text_serializer.h>
 #include <sys/socket.h>
@@ -14,10 +14,11 @@
 #include "model/data/error.h"
 
 namespace motion::server {
+namespace {
 
-MetricsEndpoint::MetricsEndpoint(const std::string& address,
-                                 std::shared_ptr<prometheus::Registry> registry)
-    : registry_(std::move(registry)) {
+// Binds and listens ourselves (rather than through MHD_OPTION_SOCK_ADDR) so that a bad address
+// fails with the reason spelled out.
+int listen_on(const std::string& address) {
   const auto colon = address.rfind(':');
   std::string host = colon == std::string::npos ? "" : address.substr(0, colon);
   const std::string port_text = colon == std::string::npos ? address : address.substr(colon + 1);
@@ -33,67 +34,65 @@ MetricsEndpoint::MetricsEndpoint(const std::string& address,
     addr.sin_addr.s_addr = htonl(INADDR_ANY);
   else if (inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1)
     throw InvalidArgument("metrics: host '" + host + "' is not an IPv4 address");
-  fd_ = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
   const int one = 1;
-  setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (fd_ < 0 || bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
-      ::listen(fd_, 16) != 0) {
+  if (fd >= 0) setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(fd, 128) != 0) {
     const std::string why = std::strerror(errno);
-    if (fd_ >= 0) close(fd_);
+    if (fd >= 0) close(fd);
     throw InvalidArgument("metrics: cannot listen on '" + address + "': " + why);
   }
+  return fd;
+}
+
+MHD_Result reply(MHD_Connection* connection, unsigned code, const std::string& type,
+                 const std::string& body) {
+  MHD_Response* response = MHD_create_response_from_buffer(
+      body.size(), const_cast<char*>(body.data()), MHD_RESPMEM_MUST_COPY);
+  MHD_add_response_header(response, MHD_HTTP_HEADER_CONTENT_TYPE, type.c_str());
+  const MHD_Result result = MHD_queue_response(connection, code, response);
+  MHD_destroy_response(response);
+  return result;
+}
+
+MHD_Result answer(void* cls, MHD_Connection* connection, const char* url, const char* method,
+                  const char* /*version*/, const char* /*upload_data*/,
+                  size_t* upload_data_size, void** /*state*/) {
+  const auto& registry = *static_cast<const prometheus::Registry*>(cls);
+  if (*upload_data_size != 0) return MHD_NO;  // a body on GET: drop the connection
+  if (std::strcmp(url, "/metrics") != 0)
+    return reply(connection, MHD_HTTP_NOT_FOUND, "text/plain", "only GET /metrics is served here\n");
+  if (std::strcmp(method, MHD_HTTP_METHOD_GET) != 0 && std::strcmp(method, MHD_HTTP_METHOD_HEAD) != 0)
+    return reply(connection, MHD_HTTP_METHOD_NOT_ALLOWED, "text/plain", "only GET /metrics is served here\n");
+  return reply(connection, MHD_HTTP_OK, "text/plain; version=0.0.4; charset=utf-8",
+               prometheus::TextSerializer().Serialize(registry.Collect()));
+}
+
+}  // namespace
+
+MetricsEndpoint::MetricsEndpoint(const std::string& address,
+                                 std::shared_ptr<prometheus::Registry> registry, MetricsLimits limits)
+    : registry_(std::move(registry)) {
+  const int fd = listen_on(address);
+  sockaddr_in addr{};
   socklen_t len = sizeof addr;
-  getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
-  thread_ = std::thread([this] { serve(); });
-}
-
-MetricsEndpoint::~MetricsEndpoint() {
-  stop_ = true;
-  thread_.join();
-  close(fd_);
-}
-
-void MetricsEndpoint::serve() {
-  while (!stop_) {
-    pollfd p{fd_, POLLIN, 0};
-    if (poll(&p, 1, 100) <= 0) continue;  // wake up regularly to notice stop_
-    const int client = accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    if (client < 0) continue;
-    timeval timeout{2, 0};
-    setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-    setsockopt(client, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
-    answer(client);
-    close(client);
+  daemon_ = MHD_start_daemon(
+      MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr, &answer, registry_.get(),
+      MHD_OPTION_LISTEN_SOCKET, fd, MHD_OPTION_CONNECTION_LIMIT, limits.max_connections,
+      MHD_OPTION_CONNECTION_TIMEOUT, limits.idle_timeout_seconds, MHD_OPTION_END);
+  if (daemon_ == nullptr) {
+    close(fd);
+    throw InvalidArgument("metrics: cannot start the HTTP server on '" + address + "'");
   }
 }
 
-void MetricsEndpoint::answer(int client) {
-  std::string request;
-  char buf[1024];
-  while (request.find("\r\n\r\n") == std::string::npos && request.size() < 8192) {
-    const ssize_t n = read(client, buf, sizeof buf);
-    if (n <= 0) break;
-    request.append(buf, static_cast<size_t>(n));
-  }
-  const bool metrics = request.rfind("GET /metrics ", 0) == 0 || request.rfind("GET /metrics?", 0) == 0;
-  std::string body, status = "200 OK", type = "text/plain; version=0.0.4; charset=utf-8";
-  if (metrics) {
-    body = prometheus::TextSerializer().Serialize(registry_->Collect());
-  } else {
-    status = "404 Not Found";
-    type = "text/plain";
-    body = "only GET /metrics is served here\n";
-  }
-  const std::string head = "HTTP/1.0 " + status + "\r\nContent-Type: " + type +
-                           "\r\nContent-Length: " + std::to_string(body.size()) +
-                           "\r\nConnection: close\r\n\r\n";
-  const std::string out = head + body;
-  for (size_t sent = 0; sent < out.size();) {
-    const ssize_t n = send(client, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) return;
-    sent += static_cast<size_t>(n);
-  }
+unsigned MetricsEndpoint::open_connections() const {
+  return MHD_get_daemon_info(daemon_, MHD_DAEMON_INFO_CURRENT_CONNECTIONS)->num_connections;
 }
+
+MetricsEndpoint::~MetricsEndpoint() { MHD_stop_daemon(daemon_); }  // also closes the socket
 
 }  // namespace motion::server

@@ -1,12 +1,15 @@
 #pragma once
-// A minimal HTTP/1.0 endpoint serving GET /metrics in the Prometheus text format (prometheus-cpp's
-// TextSerializer). We do not use prometheus-cpp's Exposer: its civetweb fails to start threads
+// GET /metrics in the Prometheus text format (prometheus-cpp's TextSerializer), served by GNU
+// libmicrohttpd. We do not use prometheus-cpp's Exposer: its civetweb fails to start threads
 // ("Cannot create threads: error 0") in any process that links libtorch, which motion-server
-// must. One thread, one connection at a time, short socket timeouts: scrapes are tiny.
-#include <atomic>
+// does. libmicrohttpd waits on every connection in one epoll thread, so idle or slow clients
+// cost a file descriptor each, not the endpoint: each is closed after `idle_timeout_seconds`
+// without traffic. At `max_connections` the endpoint stops accepting; later connections wait in
+// the listen backlog until a slot frees (at the latest when an idle one times out).
 #include <memory>
 #include <string>
-#include <thread>
+
+struct MHD_Daemon;
 
 namespace prometheus {
 class Registry;
@@ -14,25 +17,27 @@ class Registry;
 
 namespace motion::server {
 
+struct MetricsLimits {
+  unsigned max_connections = 256;
+  unsigned idle_timeout_seconds = 10;  // a scrape takes milliseconds; Prometheus reconnects
+};
+
 class MetricsEndpoint {
  public:
   // `address` is HOST:PORT (IPv4 host, "localhost" or empty for all interfaces; port 0 = any).
   // Throws InvalidArgument when it cannot listen.
-  MetricsEndpoint(const std::string& address, std::shared_ptr<prometheus::Registry> registry);
+  MetricsEndpoint(const std::string& address, std::shared_ptr<prometheus::Registry> registry,
+                  MetricsLimits limits = {});
   ~MetricsEndpoint();
   MetricsEndpoint(const MetricsEndpoint&) = delete;
   MetricsEndpoint& operator=(const MetricsEndpoint&) = delete;
   int port() const { return port_; }
+  unsigned open_connections() const;
 
  private:
-  void serve();
-  void answer(int client);
-
   std::shared_ptr<prometheus::Registry> registry_;
-  int fd_ = -1;
+  MHD_Daemon* daemon_ = nullptr;
   int port_ = 0;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
 };
 
 }  // namespace motion::server

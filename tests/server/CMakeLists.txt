@@ -2,3 +2,4 @@ motion_test(server_test
   SOURCES test_server.cpp stream_test.cpp steering_test.cpp errors_test.cpp generate_test.cpp
           models_test.cpp health_test.cpp metrics_test.cpp shutdown_test.cpp config_test.cpp
   LIBS server client CLI11::CLI11)
+motion_test(metrics_http_test SOURCES metrics_http_test.cpp LIBS metrics_http)
