@@ -1,5 +1,7 @@
-# Prometheus scrape config for motion-server (metrics on :9464/metrics).
-# Local: prometheus --config.file=deploy/prometheus.yml
+# Prometheus scrape config for a motion-server on this machine (metrics on :9464/metrics).
+#   prometheus --config.file=deploy/prometheus.yml
+# Checked in CI with Debian's prometheus/promtool (tests/ops/prometheus_test.py). The Kubernetes
+# config is deploy/k8s/prometheus.yml.
 global:
   scrape_interval: 5s
   evaluation_interval: 15s
@@ -8,21 +10,3 @@ scrape_configs:
   - job_name: motion-server-local
     static_configs:
       - targets: ["localhost:9464"]
-
-  # In Kubernetes: every motion-server pod (annotated prometheus.io/scrape=true, see k8s/deployment.yaml).
-  - job_name: motion-server
-    kubernetes_sd_configs:
-      - role: pod
-    relabel_configs:
-      - source_labels: [__meta_kubernetes_pod_label_app]
-        regex: motion-server
-        action: keep
-      - source_labels: [__meta_kubernetes_pod_annotation_prometheus_io_scrape]
-        regex: "true"
-        action: keep
-      - source_labels: [__address__, __meta_kubernetes_pod_annotation_prometheus_io_port]
-        regex: ([^:]+)(?::\d+)?;(\d+)
-        replacement: $1:$2
-        target_label: __address__
-      - source_labels: [__meta_kubernetes_pod_name]
-        target_label: pod
