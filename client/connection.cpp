@@ -32,6 +32,7 @@ std::shared_ptr<grpc::Channel> make_channel(const ConnectionOptions& options) {
   std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(std::numeric_limits<int>::max());
+  if (!options.lb_policy.empty()) args.SetLoadBalancingPolicyName(options.lb_policy);
   if (options.tls) {
     grpc::SslCredentialsOptions ssl;
     if (!options.ca_cert.empty()) {

@@ -12,6 +12,7 @@ struct ConnectionOptions {
   bool tls = false;
   std::string ca_cert;      // PEM file of the root certificates; empty = system roots
   std::string tls_override;  // expected server name in the certificate (tests, IP addresses)
+  std::string lb_policy;     // "round_robin" etc.; empty = gRPC's default (pick_first)
 };
 
 // A channel to `options.server` that accepts large Generate messages. Throws std::runtime_error

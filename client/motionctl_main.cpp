@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <thread>
 
 #include "client/bvh_text.h"
 #include "client/connection.h"
@@ -30,6 +32,7 @@ struct StreamArgs {
   std::string format = "channels";
   std::string style;
   std::string out;
+  int reconnect = 0;
 };
 
 struct GenerateArgs {
@@ -55,6 +58,40 @@ bool write_file(const std::string& path, const std::string& text) {
   return static_cast<bool>(out);
 }
 
+// Opens `open` on `channel` and hands every frame to `on_frame`; `skip_seed_frame` drops frame
+// 0 (after a reconnection it repeats the pose we sent as the seed). The first header received is
+// kept in `header`; a later leg must have the same channel count.
+grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1::StreamRequest& open,
+                        bool skip_seed_frame, v1::SessionHeader& header, bool& have_header,
+                        const std::function<void(const v1::Frame&)>& on_frame) {
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  auto stream = stub->Stream(&ctx);
+  stream->Write(open);
+  v1::StreamResponse msg;
+  while (stream->Read(&msg)) {
+    if (msg.has_header()) {
+      const auto& h = msg.header();
+      std::cerr << fmt::format("session {} model {} ({} values per frame, model fps {})\n",
+                               h.session_id(), h.model_version(), h.value_names_size(), h.model_fps());
+      if (have_header && h.value_names_size() != header.value_names_size()) {
+        ctx.TryCancel();
+        stream->Finish();
+        return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                            fmt::format("the new session has {} values per frame, the old one {}",
+                                        h.value_names_size(), header.value_names_size()));
+      }
+      if (!have_header) header = h;
+      have_header = true;
+    } else if (msg.has_frame()) {
+      if (!(skip_seed_frame && msg.frame().index() == 0)) on_frame(msg.frame());
+    } else if (msg.has_end()) {
+      stream->WritesDone();
+    }
+  }
+  return stream->Finish();
+}
+
 int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
   v1::StreamRequest open;
   auto* o = open.mutable_open();
@@ -66,7 +103,8 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   o->set_format(motion::client::parse_format(a.format));
   o->set_style(motion::client::parse_style(a.style));
   o->set_max_frames(a.frames);
-  if (!a.out.empty() && o->format() != v1::OUTPUT_FORMAT_CHANNELS) {
+  const bool channels = o->format() == v1::OUTPUT_FORMAT_CHANNELS;
+  if (!a.out.empty() && !channels) {
     std::cerr << "motionctl: --out writes BVH, which needs --format channels\n";
     return 2;
   }
@@ -74,53 +112,76 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     std::cerr << "motionctl: --out needs --frames > 0\n";
     return 2;
   }
+  if (a.reconnect > 0 && !channels) {
+    std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs --format channels\n";
+    return 2;
+  }
 
-  auto stub = v1::MotionSynthesis::NewStub(channel);
-  grpc::ClientContext ctx;
-  auto stream = stub->Stream(&ctx);
-  stream->Write(open);
-  v1::StreamResponse msg;
   v1::SessionHeader header;
-  std::vector<float> values;
-  int64_t frames = 0;
-  v1::SessionEnd end;
-  while (stream->Read(&msg)) {
-    if (msg.has_header()) {
-      header = msg.header();
-      std::cerr << fmt::format("session {} model {} ({} values per frame, model fps {})\n",
-                               header.session_id(), header.model_version(),
-                               header.value_names_size(), header.model_fps());
-      if (a.out.empty()) {
+  bool have_header = false;
+  std::vector<float> values;           // --out: every frame received
+  std::vector<float> last, previous;   // the last two poses: the seed of a reconnection
+  int64_t frames = 0, dropped = 0;
+  int64_t base = 0, last_index = -1;   // a reconnection's frame i is the motion's frame base + i
+  auto on_frame = [&](const v1::Frame& f) {
+    // Gaps in the indices are frames the server dropped; counted here so that a leg that died
+    // without its SessionEnd counts too.
+    if (last_index >= 0) dropped += base + f.index() - last_index - 1;
+    last_index = base + f.index();
+    if (a.out.empty()) {
+      if (frames == 0) {
         std::cout << "# index time";
         for (const auto& n : header.value_names()) std::cout << ' ' << n;
         std::cout << '\n';
       }
-    } else if (msg.has_frame()) {
-      const auto& f = msg.frame();
-      ++frames;
-      if (a.out.empty()) {
-        std::cout << fmt::format("{} {:.4f}", f.index(), f.time_seconds());
-        for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
-        std::cout << '\n';
-      } else {
-        values.insert(values.end(), f.values().begin(), f.values().end());
-      }
-    } else if (msg.has_end()) {
-      end = msg.end();
-      stream->WritesDone();
+      std::cout << fmt::format("{} {:.4f}", last_index, last_index / header.model_fps());
+      for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
+      std::cout << '\n';
+    } else {
+      values.insert(values.end(), f.values().begin(), f.values().end());
     }
+    previous.swap(last);
+    last.assign(f.values().begin(), f.values().end());
+    ++frames;
+  };
+  auto write_bvh = [&] {
+    return write_file(a.out, motion::client::bvh_text(header.skeleton().bvh_hierarchy(),
+                                                      header.skeleton().channel_names_size(), values,
+                                                      header.model_fps()));
+  };
+
+  grpc::Status status;
+  for (int attempt = 0;; ++attempt) {
+    status = stream_leg(channel, open, frames > 0, header, have_header, on_frame);
+    if (status.ok() || status.error_code() != grpc::StatusCode::UNAVAILABLE || attempt >= a.reconnect)
+      break;
+    // Continue on whichever replica the channel picks, from the last pose received.
+    std::cerr << fmt::format("motionctl: stream: {} after {} frames; reconnecting ({} of {})\n",
+                             describe(status), frames, attempt + 1, a.reconnect);
+    if (frames > 0) {
+      auto* pose = o->mutable_seed()->mutable_pose();
+      pose->mutable_values()->Assign(last.begin(), last.end());
+      pose->mutable_previous_values()->Assign(previous.begin(), previous.end());
+      if (frames == 1) pose->clear_previous_values();
+      o->set_rng_seed(header.rng_seed());
+      // The new session's frame 0 is the seed pose itself (our frame last_index), which we skip.
+      base = last_index;
+      if (a.frames > 0) o->set_max_frames(a.frames - last_index);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(2000, 200 * (attempt + 1))));
   }
-  const grpc::Status status = stream->Finish();
-  if (!status.ok()) return fail("stream", status);
+  if (!status.ok()) {
+    // What we received is kept: a valid BVH of the frames so far.
+    if (!a.out.empty() && frames > 0 && write_bvh())
+      std::cerr << fmt::format("motionctl: stream ended early; wrote the {} frames received (of {}) to {}\n",
+                               frames, a.frames, a.out);
+    return fail("stream", status);
+  }
   if (!a.out.empty()) {
-    const std::string text = motion::client::bvh_text(
-        header.skeleton().bvh_hierarchy(), header.skeleton().channel_names_size(), values,
-        header.model_fps());
-    if (!write_file(a.out, text)) return 1;
+    if (!write_bvh()) return 1;
     std::cerr << fmt::format("wrote {} frames to {}\n", frames, a.out);
   }
-  if (end.dropped_frames() > 0)
-    std::cerr << fmt::format("{} frames dropped (reader too slow)\n", end.dropped_frames());
+  if (dropped > 0) std::cerr << fmt::format("{} frames dropped (reader too slow)\n", dropped);
   return 0;
 }
 
@@ -191,6 +252,9 @@ int main(int argc, char** argv) {
   app.add_flag("--tls", conn.tls, "use TLS");
   app.add_option("--ca-cert", conn.ca_cert, "PEM root certificates for TLS")->check(CLI::ExistingFile);
   app.add_option("--tls-server-name", conn.tls_override, "expected certificate name");
+  app.add_option("--lb-policy", conn.lb_policy,
+                 "gRPC load balancing over the addresses --server resolves to (default pick_first)")
+      ->check(CLI::IsMember({"pick_first", "round_robin"}));
   double timeout = 0;
   app.add_option("--timeout", timeout, "seconds before models/health calls give up (0: 10)");
 
@@ -206,6 +270,9 @@ int main(int argc, char** argv) {
   stream->add_option("--format", s.format, "channels | positions | features")->capture_default_str();
   stream->add_option("--style", s.style, "ones | current (default: the model's)");
   stream->add_option("--out", s.out, "write the frames as a BVH file");
+  stream->add_option("--reconnect", s.reconnect,
+                     "on UNAVAILABLE, reopen up to N times seeded with the last pose (channels only)")
+      ->check(CLI::NonNegativeNumber);
 
   GenerateArgs g;
   auto* generate = app.add_subcommand("generate", "N sequences as BVH files into a folder");

@@ -11,3 +11,4 @@ endfunction()
 
 ops_test(ops.prometheus prometheus_test.py 300)
 ops_test(ops.dashboard dashboard_test.py 300)
+ops_test(ops.failover failover_test.py 300)

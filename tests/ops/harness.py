@@ -120,6 +120,37 @@ class Harness:
         self.close()
 
 
+def frames_of(h, replicas):
+    """motion_frames_generated_total of each replica, by pid."""
+    return {r.pid: sample(h.metrics(r), "motion_frames_generated_total") for r in replicas}
+
+
+def session_on(h, replicas, before, frames):
+    """The replica whose live session has sent at least `frames` frames since `before`
+    (frames_of the replicas when the client started), or None."""
+    for r in replicas:
+        text = h.metrics(r)
+        if sample(text, "motion_sessions_active") == 1 and \
+                sample(text, "motion_frames_generated_total") - before[r.pid] >= frames:
+            return r
+    return None
+
+
+def reconnected_after(client_log):
+    """How many frames a client (motionctl stream or the Python example) had received when its
+    stream failed and it reconnected."""
+    m = re.search(r"UNAVAILABLE.* after (\d+) frames; reconnecting", client_log)
+    assert m, client_log
+    return int(m.group(1))
+
+
+def dropped_frames(client_log):
+    """Paced frames the server dropped, as the client reports them (a reader that fell behind,
+    possible on a loaded machine)."""
+    m = re.search(r"(\d+) frames dropped", client_log)
+    return int(m.group(1)) if m else 0
+
+
 def sample(text, series):
     """The value of the sample line `series` (name plus labels, exactly) in Prometheus text."""
     for line in text.splitlines():
