@@ -12,7 +12,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libpng-dev zlib1g-dev
   python3-numpy
-  python3-grpcio python3-protobuf
+  python3-grpcio python3-protobuf python3-yaml
   prometheus curl
   clang-14 libclang-rt-14-dev
 )

@@ -7,7 +7,7 @@ import re
 
 from harness import Harness, SOURCE_DIR
 
-# Labels Prometheus adds at scrape time (deploy/k8s/prometheus.yml adds pod) and histograms' le.
+# Labels Prometheus adds at scrape time (deploy/prometheus-k8s.yml adds pod).
 SCRAPE_LABELS = {"job", "instance", "pod"}
 KEYWORDS = {"by", "without", "on", "ignoring", "group_left", "group_right", "offset", "bool",
             "and", "or", "unless", "inf", "nan"}

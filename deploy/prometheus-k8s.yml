@@ -1,5 +1,5 @@
 # Prometheus scrape config inside Kubernetes: every motion-server pod (label app=motion-server,
-# annotated prometheus.io/scrape=true, see deployment.yaml), one series set per pod.
+# annotated prometheus.io/scrape=true, see k8s/deployment.yaml), one series set per pod.
 # Needs a Prometheus built with Kubernetes service discovery: upstream release binaries or the
 # prom/prometheus image (any 2.x). Debian's `prometheus` package is built without it and rejects
 # this file ("field kubernetes_sd_configs not found"), so CI checks deploy/prometheus.yml instead.
