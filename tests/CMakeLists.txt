@@ -3,8 +3,14 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 include(GoogleTest)
 
-# Tests read the real data from ../shared/data beside the checkout (override: -DMOTION_DATA_DIR).
-set(MOTION_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/data CACHE PATH "CMU motion capture root")
+# Tests read the real data from ../shared/data beside the checkout, or from $MOTION_DATA_DIR at
+# configure time (deploy/fetch-data.sh fills one), or -DMOTION_DATA_DIR.
+if(DEFINED ENV{MOTION_DATA_DIR})
+  set(default_data_dir $ENV{MOTION_DATA_DIR})
+else()
+  set(default_data_dir ${PROJECT_SOURCE_DIR}/../shared/data)
+endif()
+set(MOTION_DATA_DIR ${default_data_dir} CACHE PATH "CMU motion capture root")
 
 # motion_test(NAME SOURCES... LIBS libs...)
 function(motion_test name)
