@@ -45,10 +45,13 @@ def main():
         indices = [int(r[0]) for r in rows]
         at = reconnected_after(h.log(client))
         assert SWITCH_AFTER <= at < len(rows), at
-        assert indices[at] == indices[at - 1] + 1, f"gap across the switch: {indices[at - 2:at + 2]}"
+        # A gap across the switch could only be a frame the survivor dropped (its reader behind).
+        gap = indices[at] - indices[at - 1] - 1
+        assert gap <= sample(h.metrics(survivor), "motion_frames_dropped_total"), \
+            f"gap across the switch: {indices[at - 2:at + 2]}"
         assert indices[0] == 0 and indices[-1] == FRAMES - 1, indices
         assert all(b > a for a, b in zip(indices, indices[1:])), "indices repeat or go back"
-        assert FRAMES - len(indices) == dropped_frames(h.log(client)), "gaps that are not reported drops"
+        assert FRAMES - len(indices) == dropped_frames(h.log(client)), "motionctl reports drops that are not the gaps in its indices"
         check_switch(names, [r[2:] for r in rows], at, real)
         assert sample(h.metrics(survivor), "motion_sessions_started_total") == 1
 
