@@ -113,7 +113,8 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     return 2;
   }
   if (a.reconnect > 0 && !channels) {
-    std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs --format channels\n";
+    std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs "
+                 "--format channels\n";
     return 2;
   }
 

@@ -34,7 +34,9 @@ verified() { [ -f "$part" ] && [ "$(sha_of "$part")" = "$sha" ]; }
 
 kept=0 fetched=0 failed=0
 while IFS=$'\t' read -r file repo commit path bytes sha; do
-  case "$file" in /* | *..*) echo "fetch-data: manifest row '$file' is not a relative path" >&2; exit 1 ;; esac
+  case "$file" in
+    /* | *..*) echo "fetch-data: manifest row '$file' is not a relative path" >&2; exit 1 ;;
+  esac
   target="$dest/$file" part="$dest/$file.part" url="$base/$repo/$commit/$path"
   if [ -f "$target" ] && [ "$(sha_of "$target")" = "$sha" ]; then
     kept=$((kept + 1))
@@ -55,14 +57,16 @@ while IFS=$'\t' read -r file repo commit path bytes sha; do
     fetched=$((fetched + 1))
   else
     [ -f "$part" ] &&
-      echo "fetch-data: $file: sha256 $(sha_of "$part") does not match the manifest's $sha ($url); refused" >&2
+      echo "fetch-data: $file: sha256 $(sha_of "$part") does not match the manifest's $sha" \
+        "($url); refused" >&2
     rm -f "$part"
     failed=$((failed + 1))
   fi
 done < <(tail -n +2 "$manifest/sources.tsv")
 
 if [ "$failed" -gt 0 ]; then
-  echo "fetch-data: $failed files failed ($fetched fetched, $kept already present); $dest has no index.tsv" >&2
+  echo "fetch-data: $failed files failed ($fetched fetched, $kept already present);" \
+    "$dest has no index.tsv" >&2
   exit 1
 fi
 cp "$manifest/sources.tsv" "$manifest/LICENSE-CMU.txt" "$dest/"

@@ -8,7 +8,7 @@ sys.path.insert(0, os.environ.get("MOTION_PYTHON_STUBS",
                                   os.path.join(os.path.dirname(os.path.abspath(__file__)), "gen")))
 try:
     import grpc
-    from motion.v1 import models_pb2, models_pb2_grpc, motion_pb2, motion_pb2_grpc  # noqa: F401
+    from motion.v1 import motion_pb2, motion_pb2_grpc  # noqa: F401 (the examples use them from here)
 except ImportError as e:
     sys.exit(f"{e}: run client/python/generate_stubs.sh first (needs python3-grpcio, python3-protobuf)")
 

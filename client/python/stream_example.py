@@ -79,10 +79,12 @@ def main():
         try:
             for msg in leg.responses:
                 if msg.HasField("header"):
-                    print(f"session {msg.header.session_id} model {msg.header.model_version}", file=sys.stderr)
-                    if header and len(msg.header.value_names) != len(header.value_names):
+                    h = msg.header
+                    print(f"session {h.session_id} model {h.model_version}", file=sys.stderr)
+                    if header and len(h.value_names) != len(header.value_names):
+                        leg.close()
                         sys.exit("the new session's skeleton differs from the old one's")
-                    header = header or msg.header
+                    header = header or h
                 elif msg.HasField("frame"):
                     if frames and attempt > 0 and msg.frame.index == 0:
                         continue  # the seed pose we sent, already written

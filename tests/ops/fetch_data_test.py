@@ -101,7 +101,8 @@ def main():
         r = fetch()
         assert r.returncode == 0, r
         assert f"{prefix}: resuming after {len(content_prefix(DATA_DIR, prefix))} bytes" in r.stderr, r.stderr
-        assert f"{wrong}: resuming after" in r.stderr and f"{wrong}: the part file was not a prefix" in r.stderr
+        assert f"{wrong}: resuming after" in r.stderr, r.stderr
+        assert f"{wrong}: the part file was not a prefix" in r.stderr, r.stderr
         assert f"{prefix}: the part file" not in r.stderr, r.stderr
         assert final_files(dest) == data_files | meta
         for file in rows:

@@ -132,11 +132,13 @@ def main():
             for v in volumes.values():
                 claim = v.get("persistentVolumeClaim", {}).get("claimName")
                 if claim and claim not in claims:
-                    errors.append(f"{o['_where']}: volume {v['name']} claims {claim}, which no manifest defines")
+                    errors.append(f"{o['_where']}: volume {v['name']} claims {claim}, "
+                                  "which no manifest defines")
             for c in pod["spec"]["containers"]:
                 program = (c.get("command") or entrypoint)[0]
                 if program not in helps:
-                    errors.append(f"{o['_where']}: container {c['name']} runs {program}, not a program we build")
+                    errors.append(f"{o['_where']}: container {c['name']} runs {program}, "
+                                  "not a program we build")
                     continue
                 for a in c.get("args", []):
                     if a.startswith("--") and not re.search(rf"(^|[\s,]){re.escape(a)}(?=[\s=]|$)",
