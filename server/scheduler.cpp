@@ -243,7 +243,11 @@ void Scheduler::execute(std::vector<Entry>& batch) {
       metrics_->batch_size.Observe(static_cast<double>(indices.size()));
     }
   }
+  // Counted before the frames are handed on: a client that has seen its session end must find
+  // every frame of it in /metrics.
   size_t produced = 0;
+  for (const auto& error : errors) produced += error.empty() ? 1 : 0;
+  if (metrics_) metrics_->frames_generated.Increment(static_cast<double>(produced));
   for (size_t i = 0; i < batch.size(); ++i) {
     Entry& e = batch[i];
     auto sink = e.session->sink_.lock();
@@ -255,13 +259,11 @@ void Scheduler::execute(std::vector<Entry>& batch) {
       if (sink) sink->on_end(true, errors[i]);
       continue;
     }
-    ++produced;
     if (!sink) continue;
     sink->on_frame(GeneratedFrame{e.index, std::move(values[i]), e.due,
                                   e.session->options_.fps > 0});
     if (e.last) sink->on_end(false, "");
   }
-  if (metrics_) metrics_->frames_generated.Increment(static_cast<double>(produced));
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& e : batch)
     if (e.session->ended_) sessions_.erase(e.session.get());
