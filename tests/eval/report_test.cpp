@@ -182,6 +182,11 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   EXPECT_NE(log.find("impossible hover | walk"), std::string::npos) << log;
   EXPECT_NE(log.find("**FAIL**"), std::string::npos) << log;
 
+  // The shipped model's regression gate (CI notices a model that got clearly worse).
+  EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --model models/default --report " + out + "/report.json --bars " +
+                                      kSource + "/tests/eval/quick_gate.toml", log), 0) << log;
+  EXPECT_NE(log.find("13 of 13 bars pass"), std::string::npos) << log;
+
   EXPECT_EQ(test::run_tool(kTool, "report --quick --split validation --model " + kSource + "/models/default --data " +
                                       MOTION_DATA_DIR "/cmu",
                            log), 2) << log;
