@@ -8,12 +8,9 @@
 #include <limits>
 #include <random>
 
-#include <fmt/format.h>
-
 #include "model/data/bvh.h"
 #include "model/data/dataset.h"
 #include "model/data/error.h"
-#include "model/data/plot.h"
 #include "model/eval/evaluation.h"
 #include "model/eval/feature_network.h"
 #include "model/eval/frechet.h"
@@ -441,123 +438,6 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   };
   report["seconds_taken"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
-}
-
-}  // namespace motion::eval
-
-namespace motion::eval {
-namespace {
-
-// "centre [min, max]"; the real floor's centre is the median clip (real clips differ in subject
-// and terrain, one odd clip should not move the floor), the rollouts' the mean.
-std::string cell(nlohmann::json& s, int digits, const char* centre = "mean") {
-  if (!s.is_object() || !s[centre].is_number()) return "-";
-  const double m = s[centre], lo = s["min"].is_number() ? s["min"].get<double>() : m,
-               hi = s["max"].is_number() ? s["max"].get<double>() : m;
-  return fmt::format("{:.{}f} [{:.{}f}, {:.{}f}]", m, digits, lo, digits, hi, digits);
-}
-
-}  // namespace
-
-std::string report_markdown(const nlohmann::json& report) {
-  nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
-  std::string md = fmt::format(
-      "# Evaluation v2: {} ({})\n\n{} rollouts of {:.0f} s from {} seeds, noise {}, {} fps; real floor: held-out "
-      "clips (validation and test). Cells: mean [min, max] over rollouts; real: median [min, max] over clips. Raw: the same rollouts "
-      "without the joint-limit clamp. Chosen on: {}.\n",
-      r.value("version", ""), r.value("variant", ""), r.value("rollouts", 0), r.value("seconds", 0.0),
-      r.value("split", ""), r.value("noise", 0.0), r.value("fps", 0.0), r.value("chosen_on", "unrecorded"));
-  for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it) {
-    nlohmann::json& p = *it;
-    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | real | generated / real median |\n"
-                      "|---|---|---|---|---|\n", it.key(), p.value("real_clips", 0));
-    for (const std::string& k : metric_names()) {
-      nlohmann::json& g = p["generated"][k];
-      nlohmann::json& re = p["real"][k];
-      const double ratio = g["mean"].is_number() && re["median"].is_number() && re["median"].get<double>() != 0
-                               ? g["mean"].get<double>() / re["median"].get<double>() : NAN;
-      md += fmt::format("| {} | {} | {} | {} | {} |\n", k, cell(g, 3), p.contains("raw") ? cell(p["raw"][k], 3) : "-",
-                        cell(re, 3, "median"), std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
-    }
-    md += "\n| posture window | hand - shoulder (m) | forward lean (deg) | hip height (m) |\n|---|---|---|---|\n";
-    for (nlohmann::json& w : p["posture_windows"])
-      md += fmt::format("| {} | {} | {} | {} |\n", w.value("name", ""), cell(w["hand_shoulder_m"], 3),
-                        cell(w["lean_deg"], 1), cell(w["hip_height_m"], 3));
-    auto range = [&](const char* k, int d) {
-      nlohmann::json& x = p["real_range"][k];
-      return x.is_array() && x[0].is_number() ? fmt::format("{:.{}f} to {:.{}f}", x[0].get<double>(), d, x[1].get<double>(), d) : "-";
-    };
-    md += fmt::format("| real 5-95% | {} | {} | {} |\n", range("hand_shoulder_m", 3), range("lean_deg", 1),
-                      range("hip_height_m", 3));
-  }
-  nlohmann::json& d = r["distribution"];
-  md += "\n## Distribution (feature network, windows late into the rollouts)\n\n";
-  if (d.contains("missing")) {
-    md += "Not measured: " + d["missing"].get<std::string>() + ".\n";
-  } else {
-    md += fmt::format("Real floor (train windows vs {} windows): FID {:.3f} ({} windows).\n\n"
-                      "| at | windows from | windows | FID | FID / floor | speed W1 (m/s) | classifier = seed label |\n"
-                      "|---|---|---|---|---|---|---|\n", r.value("split", ""), d.value("floor_fid", 0.0),
-                      d.value("floor_windows", 0));
-    for (const nlohmann::json& pt : d["points"])
-      md += fmt::format("| {:.0f} s | {:.1f}-{:.1f} s | {} | {:.3f} | {:.2f} | {:.3f} | {:.0f}% |\n", pt.value("at_s", 0.0),
-                        pt.value("from_s", 0.0), pt.value("to_s", 0.0), pt.value("windows", 0), pt.value("fid", 0.0),
-                        pt.value("fid", 0.0) / d.value("floor_fid", 1.0), pt.value("speed_w1_mps", 0.0),
-                        100 * pt.value("label_match", 0.0));
-  }
-  nlohmann::json& o = r["one_step"];
-  md += o.contains("missing") ? "\nOne-step loss: " + o["missing"].get<std::string>() + ".\n"
-                              : fmt::format("\nOne-step loss ({} split, from the manifest): {:.4f}, copy baseline {:.4f}.\n",
-                                            o.value("split", ""), o.value("loss", 0.0), o.value("copy_baseline", 0.0));
-  return md;
-}
-
-}  // namespace motion::eval
-
-namespace motion::eval {
-
-void write_report_plots(const nlohmann::json& report, const std::string& dir) {
-  nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
-  auto number = [](const nlohmann::json& j) { return j.is_number() ? j.get<double>() : NAN; };
-  const std::vector<std::string> shown = {"hover_m",        "contact_fraction", "skating_mps",   "jerk_mps3",
-                                          "acceleration_mps2", "root_speed_mps", "straightness", "net_turn_dps",
-                                          "step_hz",        "anti_phase_share", "hand_shoulder_m", "lean_deg",
-                                          "hip_height_m"};
-  std::vector<IntervalRow> rows;
-  for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it)
-    for (const std::string& k : shown) {
-      nlohmann::json& g = (*it)["generated"][k];
-      nlohmann::json& re = (*it)["real"][k];
-      rows.push_back({it.key() + " " + k, number(g["mean"]), number(g["min"]), number(g["max"]), number(re["median"]),
-                      number(re["min"]), number(re["max"])});
-    }
-  write_interval_chart(dir + "/metrics.png",
-                       "generated (mean, min-max over rollouts) vs real (median, min-max over clips)", rows);
-
-  const std::vector<std::pair<std::string, std::string>> series = {{"foot_m", "lowest foot point above ground (m)"},
-                                                                   {"hand_shoulder_m", "hand - shoulder height (m)"},
-                                                                   {"lean_deg", "forward lean (deg)"},
-                                                                   {"hip_height_m", "hip height (m)"},
-                                                                   {"heading_deg", "heading change (deg)"}};
-  const std::array<unsigned char, 3> palette[] = {{31, 119, 180}, {214, 39, 40},  {44, 160, 44},  {148, 103, 189},
-                                                  {255, 127, 14}, {140, 86, 75},  {227, 119, 194}, {23, 190, 207}};
-  std::vector<LinePlot> plots;
-  for (const auto& [key, title] : series)
-    for (const nlohmann::json& label : r["labels"]) {
-      LinePlot p{label.get<std::string>() + ": " + title, "rollout time (s)", "", {}, {}};
-      int n = 0;
-      for (nlohmann::json& roll : r["time_series"]["rollouts"]) {
-        if (roll["label"] != label) continue;
-        PlotSeries s{roll.value("trial", ""), {}, {}, palette[n++ % 8]};
-        for (size_t i = 0; i < roll[key].size(); ++i) s.x.push_back(i + 0.5), s.y.push_back(number(roll[key][i]));
-        p.series.push_back(std::move(s));
-      }
-      nlohmann::json& range = r["per_label"][label.get<std::string>()]["real_range"][key];
-      if (key != "heading_deg" && range.is_array())
-        p.bands.push_back({"real 5-95%", number(range[0]), number(range[1]), {200, 200, 200}});
-      plots.push_back(std::move(p));
-    }
-  write_line_plots(dir + "/time.png", plots, static_cast<int>(r["labels"].size()));
 }
 
 }  // namespace motion::eval
