@@ -154,7 +154,9 @@ int main(int argc, char** argv) {
     cmd->add_option("--noise", v2.noise, "latent noise scale (default 1)")->check(CLI::Range(0.0, 10.0));
     cmd->add_option("--seed", v2.seed, "seed of the sessions' noise");
     cmd->add_option("--data", data_root, "folder holding index.tsv (default: the model's)");
-    cmd->add_option("--evaluator", evaluator_dir, "feature network directory (FID); skipped for another skeleton");
+    cmd->add_option("--evaluator", evaluator_dir,
+                    "feature network directory (FID; default models/evaluator-RELEASE when it exists, else "
+                    "models/evaluator); skipped for another skeleton");
     cmd->add_option("--out", v2.out, "directory for report.json, report.md, metrics.png and time.png");
     cmd->add_flag("--quick", v2.quick, "4 rollouts of 20 s (tests, smoke runs)");
     cmd->add_flag("--no-raw", v2.no_raw, "skip the rollouts without the joint-limit clamp");
@@ -198,6 +200,10 @@ int main(int argc, char** argv) {
         if (report.is_discarded() || !report.contains("per_label"))
           throw ParseError(v2.report_json + ": not a motion-eval report");
       } else {
+        // The evaluator of the model's release (models/evaluator is mb's) unless one was named.
+        const auto* cmd = *report_cmd ? report_cmd : gate_cmd;
+        const std::string release_evaluator = "models/evaluator-" + read_model_record(v2.model, data_root).data.release;
+        if (cmd->count("--evaluator") == 0 && std::filesystem::exists(release_evaluator)) evaluator_dir = release_evaluator;
         const std::optional<FeatureNetwork> net =
             std::filesystem::exists(evaluator_dir) ? std::optional<FeatureNetwork>(FeatureNetwork::load(evaluator_dir))
                                                    : std::nullopt;

@@ -195,5 +195,35 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   EXPECT_NE(log.find("split must be validation or test"), std::string::npos) << log;
 }
 
+// A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation
+// split, reported on that split with the daz feature network: the whole path a new model takes.
+TEST(ReportCli, QuickValidationReportOfATinyDazModel) {
+  TempDir dir;
+  const std::string model = dir.file("daz-model");
+  const std::string config = dir.file("tiny.toml",
+      "[data]\nrelease = \"daz\"\nlabels = [\"walk\", \"run\"]\nvalidation_fraction = 0.2\n"
+      "[model]\nlatent = 8\nencoder_channels = [8, 8, 8, 8, 8]\ndecoder_channels = [8, 8, 8, 8, 8, 8, 8]\n"
+      "discriminator_hidden = [8]\n[train]\nbatch = 8\nsteps = 20\nthreads = 1\nval_every = 20\nlog_every = 10\n");
+  std::string log;
+  ASSERT_EQ(test::run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", "--progress json --config " + config +
+                                      " --data " MOTION_DATA_DIR "/cmu --out " + model, log), 0) << log;
+  const std::string out = dir.file("report");
+  ASSERT_EQ(test::run_tool(kTool, "--progress json report --quick --split validation --model " + model + " --data " +
+                                      MOTION_DATA_DIR "/cmu --evaluator " + kSource + "/models/evaluator-daz --out " + out,
+                           log), 0) << log;
+  std::ifstream in(out + "/report.json");
+  const json r = json::parse(in);
+  EXPECT_EQ(r["split"], "validation");
+  EXPECT_EQ(r["chosen_on"], "validation");
+  EXPECT_EQ(r["one_step"]["split"], "validation");
+  EXPECT_FALSE(r["data"]["validation_trials"].empty());
+  for (const auto& s : r["per_label"]["walk"]["seeds"])
+    EXPECT_TRUE(std::count(r["data"]["validation_trials"].begin(), r["data"]["validation_trials"].end(), s["trial"]))
+        << s["trial"] << " is not a validation trial";
+  EXPECT_TRUE(r["per_label"]["walk"]["real"]["hover_m"]["median"].is_number());
+  ASSERT_TRUE(r["distribution"].contains("points")) << r["distribution"].dump();
+  EXPECT_EQ(r["distribution"]["evaluator"], "evaluator-daz-v1");
+}
+
 }  // namespace
 }  // namespace motion::eval
