@@ -98,6 +98,15 @@ json known_report() {
           {"one_step", {{"loss", 0.05}, {"copy_baseline", 0.058}, {"split", "validation"}}}};
 }
 
+// Runs `motion-eval --progress json report --quick ARGS --out OUT` and returns its report.json.
+json quick_report(const std::string& args, const std::string& out) {
+  std::string log;
+  EXPECT_EQ(test::run_tool(kTool, "--progress json report --quick --data " MOTION_DATA_DIR "/cmu " + args + " --out " + out,
+                           log), 0) << log;
+  std::ifstream in(out + "/report.json");
+  return json::parse(in, nullptr, false);
+}
+
 BarResult check_one(const Bar& bar) {
   const auto r = check_bars(known_report(), {bar});
   EXPECT_EQ(r.size(), 1u);
@@ -145,12 +154,9 @@ TEST(Bars, ChecksAgainstTheRealFloorOfEachLabel) {
 TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   TempDir dir;
   const std::string out = dir.file("report");
+  const json r = quick_report("--model " + kSource + "/models/default --evaluator " + kSource + "/models/evaluator", out);
+  ASSERT_TRUE(r.is_object());
   std::string log;
-  ASSERT_EQ(test::run_tool(kTool, "--progress json report --quick --model " + kSource + "/models/default --data " +
-                                      MOTION_DATA_DIR "/cmu --evaluator " + kSource + "/models/evaluator --out " + out,
-                           log), 0) << log;
-  std::ifstream in(out + "/report.json");
-  const json r = json::parse(in);
   EXPECT_EQ(r["split"], "test");
   EXPECT_EQ(r["rollouts"], 4);
   EXPECT_EQ(r["frames"], 600);
@@ -207,12 +213,9 @@ TEST(ReportCli, QuickValidationReportOfATinyDazModel) {
   std::string log;
   ASSERT_EQ(test::run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", "--progress json --config " + config +
                                       " --data " MOTION_DATA_DIR "/cmu --out " + model, log), 0) << log;
-  const std::string out = dir.file("report");
-  ASSERT_EQ(test::run_tool(kTool, "--progress json report --quick --split validation --model " + model + " --data " +
-                                      MOTION_DATA_DIR "/cmu --evaluator " + kSource + "/models/evaluator-daz --out " + out,
-                           log), 0) << log;
-  std::ifstream in(out + "/report.json");
-  const json r = json::parse(in);
+  const json r = quick_report("--split validation --model " + model + " --evaluator " + kSource + "/models/evaluator-daz",
+                              dir.file("report"));
+  ASSERT_TRUE(r.is_object());
   EXPECT_EQ(r["split"], "validation");
   EXPECT_EQ(r["chosen_on"], "validation");
   EXPECT_EQ(r["one_step"]["split"], "validation");
