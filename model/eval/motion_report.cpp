@@ -17,6 +17,7 @@
 #include "model/eval/kinematic_checks.h"
 #include "model/eval/real_data.h"
 #include "model/generate/generator.h"
+#include "model/train/trainer.h"
 
 namespace motion::eval {
 namespace {
@@ -297,13 +298,14 @@ json time_series(const std::vector<Rollout>& rollouts, const Real& real) {
   return out;
 }
 
-json one_step(const json& m) {
-  if (!m.contains("training") || !m["training"].contains("validation"))
-    return {{"missing", "the manifest records no one-step validation"}};
-  const json& v = m["training"]["validation"];
-  if (!v.contains("val_t") || !v.contains("copy_t")) return {{"missing", "the manifest's validation has no val_t/copy_t"}};
-  return {{"loss", v["val_t"]}, {"copy_baseline", v["copy_t"]}, {"split", v.value("split", "test")},
-          {"step", v.value("step", 0)}};
+// The one-step loss on the evaluated split, measured with the trainer's own validation (the
+// model's weights through a fine-tuning run that takes no step).
+json one_step(const std::string& model_dir, const std::string& data_root, const std::string& split) {
+  const auto trainer = Trainer::fine_tune(model_dir, [&](TrainConfig& c) {
+    if (!data_root.empty()) c.data.data_root = data_root;
+  });
+  const json v = trainer->validate(split);
+  return {{"loss", v.at("val_t")}, {"copy_baseline", v.at("copy_t")}, {"split", split}, {"pairs", v.at("test_pairs")}};
 }
 
 }  // namespace
@@ -433,7 +435,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
       {"per_label", per_label},
       {"distribution", distribution(net, real, rollouts, c, frames)},
       {"time_series", time_series(rollouts, real)},
-      {"one_step", one_step(manifest)},
+      {"one_step", one_step(model_dir, data_root, c.split)},
       {"chosen_on", manifest.value("chosen_on", "unrecorded")},
   };
   report["seconds_taken"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

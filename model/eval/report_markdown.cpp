@@ -67,7 +67,7 @@ std::string report_markdown(const nlohmann::json& report) {
   }
   nlohmann::json& o = r["one_step"];
   md += o.contains("missing") ? "\nOne-step loss: " + o["missing"].get<std::string>() + ".\n"
-                              : fmt::format("\nOne-step loss ({} split, from the manifest): {:.4f}, copy baseline {:.4f}.\n",
+                              : fmt::format("\nOne-step loss ({} split): {:.4f}, copy baseline {:.4f}.\n",
                                             o.value("split", ""), o.value("loss", 0.0), o.value("copy_baseline", 0.0));
   return md;
 }

@@ -313,11 +313,15 @@ struct Trainer::Impl {
     return losses;
   }
 
-  nlohmann::json validate() {
+  nlohmann::json validate(std::string split) {
     torch::NoGradGuard no_grad;
     // Choices during training (checkpoints, stopping) are made on validation when the run has one.
-    const bool has_validation = !dataset.validation.empty();
-    const Dataset::Pairs pairs = dataset.pairs(has_validation ? dataset.validation : dataset.test);
+    if (split.empty()) split = dataset.validation.empty() ? "test" : "validation";
+    if (split != "validation" && split != "test")
+      throw InvalidArgument("validate: split must be validation or test, got '" + split + "'");
+    if (split == "validation" && dataset.validation.empty())
+      throw InvalidArgument("validate: this run has no validation split");
+    const Dataset::Pairs pairs = dataset.pairs(split == "validation" ? dataset.validation : dataset.test);
     const int64_t N = static_cast<int64_t>(pairs.count()), D = pairs.dim;
     auto as_tensor = [&](const std::vector<float>& v) {
       return torch::from_blob(const_cast<float*>(v.data()), {N, D}).clone();
@@ -340,7 +344,7 @@ struct Trainer::Impl {
     const double velocity = temporal_loss(2 * cur - prev, next, mask).item<double>();
     last_validation = {{"step", step},       {"val_t", sampled / N},       {"val_t_mean", mean / N},
                        {"copy_t", copy},     {"velocity_t", velocity},     {"test_pairs", N},
-                       {"split", has_validation ? "validation" : "test"}};
+                       {"split", split}};
     return last_validation;
   }
 
@@ -509,7 +513,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
 const TrainConfig& Trainer::config() const { return impl_->config; }
 int Trainer::step() const { return impl_->step; }
 nlohmann::json Trainer::train_step() { return impl_->train_step(); }
-nlohmann::json Trainer::validate() { return impl_->validate(); }
+nlohmann::json Trainer::validate(const std::string& split) { return impl_->validate(split); }
 void Trainer::save(const std::string& dir) { impl_->save(dir); }
 
 void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
@@ -546,7 +550,7 @@ void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
       window_start = now;
     }
     if ((m.config.val_every > 0 && m.step % m.config.val_every == 0) || last) {
-      nlohmann::json event = m.validate();
+      nlohmann::json event = m.validate("");
       event["event"] = "validation";
       if (progress) progress(event);
     }
@@ -556,7 +560,7 @@ void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
     }
   }
   if (first == total) {  // nothing to train (e.g. resumed at the end): still write the checkpoint
-    m.validate();
+    m.validate("");
     m.save(out_dir);
   }
 }

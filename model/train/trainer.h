@@ -39,10 +39,11 @@ class Trainer {
   void run(const std::string& out_dir, const ProgressFn& progress);
   // One optimisation step of both networks (no validation, no checkpoint); returns its losses.
   nlohmann::json train_step();
-  // Test-split temporal loss with the inference style input: sampled z ("val_t"), z = mu
-  // ("val_t_mean"), the copy-the-current-pose baseline ("copy_t") and the constant-velocity
-  // baseline 2 x_t - x_t-1 ("velocity_t").
-  nlohmann::json validate();
+  // Temporal loss on a held-out split with the inference style input: sampled z ("val_t"),
+  // z = mu ("val_t_mean"), the copy-the-current-pose baseline ("copy_t") and the
+  // constant-velocity baseline 2 x_t - x_t-1 ("velocity_t"). `split`: validation | test; empty:
+  // validation when the run has one, else test. InvalidArgument for a split the run lacks.
+  nlohmann::json validate(const std::string& split = "");
   void save(const std::string& dir);
 
  private:
