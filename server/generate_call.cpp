@@ -103,7 +103,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   }
   spdlog::info("generate start peer={} model={} count={} frames={} bvh={}", ctx_->peer(),
                model_->version, req.count(), req.frames(), req.bvh());
-  for (auto& s : sessions_) rt_.scheduler.add(s);
+  rt_.scheduler.add(sessions_);
   pump();
 }
 

@@ -48,12 +48,16 @@ void Scheduler::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void Scheduler::add(const std::shared_ptr<Session>& s) {
+void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }
+
+void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
-    s->due_ = s->options_.fps > 0 ? next_on_grid(now, s->options_.fps) : now;
-    sessions_[s.get()] = s;
+    for (const auto& s : sessions) {
+      s->due_ = s->options_.fps > 0 ? next_on_grid(now, s->options_.fps) : now;
+      sessions_[s.get()] = s;
+    }
   }
   cv_.notify_all();
 }

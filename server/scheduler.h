@@ -78,6 +78,8 @@ class Scheduler {
   Scheduler& operator=(const Scheduler&) = delete;
 
   void add(const std::shared_ptr<Session>& session);
+  // Adds all under one lock, so they fall due together (a Generate's sequences).
+  void add(const std::vector<std::shared_ptr<Session>>& sessions);
   // No frames are produced for the session after the batch in progress (if any).
   void remove(const Session* session);
   // Flow control: the session's previous frame has been written; it is due again.

@@ -1,48 +1,12 @@
 // /metrics over real HTTP after streaming: the series exist and their values add up.
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <regex>
-#include <sstream>
 
 #include "tests/server/test_server.h"
 
 namespace motion::test {
 namespace {
-
-std::string http_get(int port, const std::string& path) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    close(fd);
-    return "";
-  }
-  const std::string req = "GET " + path + " HTTP/1.0\r\nHost: localhost\r\n\r\n";
-  (void)!write(fd, req.data(), req.size());
-  std::string out;
-  char buf[4096];
-  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<size_t>(n));
-  close(fd);
-  return out;
-}
-
-// The value of the first sample line that starts with `series` (name plus labels).
-double sample(const std::string& text, const std::string& series) {
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind(series, 0) == 0 && line.size() > series.size() &&
-        (line[series.size()] == ' ' || line[series.size()] == '{'))
-      return std::stod(line.substr(line.rfind(' ') + 1));
-  ADD_FAILURE() << "no series " << series;
-  return -1;
-}
 
 TEST(Metrics, SeriesAreSaneAfterStreaming) {
   TestServer t;

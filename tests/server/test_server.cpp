@@ -1,10 +1,19 @@
 #include "tests/server/test_server.h"
 
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <thread>
+
+#include "tests/run_tool.h"
 
 namespace fs = std::filesystem;
 
@@ -116,6 +125,44 @@ bool eventually(const std::function<bool()>& condition, double seconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return condition();
+}
+
+void use_tiny_model(const fs::path& dir) {
+  fs::remove(dir);
+  std::string out;
+  const std::string args = "--out " + dir.string() + " --data " MOTION_DATA_DIR "/cmu" +
+                           " --latent 8 --steps 2 --batch 4 --threads 1 --val-every 0" +
+                           " --checkpoint-every 0 --progress json";
+  ASSERT_EQ(run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", args, out), 0) << out;
+}
+
+std::string http_get(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    close(fd);
+    return "";
+  }
+  const std::string req = "GET " + path + " HTTP/1.0\r\nHost: localhost\r\n\r\n";
+  (void)!write(fd, req.data(), req.size());
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<size_t>(n));
+  close(fd);
+  return out;
+}
+
+double sample(const std::string& text, const std::string& series) {
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(series, 0) == 0 && line.size() > series.size() &&
+        (line[series.size()] == ' ' || line[series.size()] == '{'))
+      return std::stod(line.substr(line.rfind(' ') + 1));
+  ADD_FAILURE() << "no series " << series;
+  return -1;
 }
 
 }  // namespace motion::test

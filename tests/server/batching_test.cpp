@@ -1,0 +1,219 @@
+// Batching: sessions due together share one generator step, max_batch splits a step, and no
+// step holds two frames of one session. The scheduler runs the real shipped network through a
+// generator that records which states each step held; the Generate test reads the same from
+// the server's batch-size histogram over HTTP.
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <mutex>
+#include <set>
+
+#include "server/scheduler.h"
+#include "tests/server/test_server.h"
+
+namespace motion::test {
+namespace {
+
+using server::GeneratedFrame;
+using server::Scheduler;
+using server::Session;
+using server::SessionOptions;
+
+// The real generator, recording the states of every step.
+class CountingGenerator : public Generator {
+ public:
+  explicit CountingGenerator(std::unique_ptr<Generator> inner) : inner_(std::move(inner)) {}
+  const ModelInfo& info() const override { return inner_->info(); }
+  SessionState start(const Seed& seed, uint64_t rng_seed, float noise_scale, StyleMode style,
+                     OutputFormat format) const override {
+    return inner_->start(seed, rng_seed, noise_scale, style, format);
+  }
+  void step(const std::vector<SessionState*>& states,
+            std::vector<std::vector<float>>& out) const override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      steps_.emplace_back(states.begin(), states.end());
+    }
+    inner_->step(states, out);
+  }
+  std::vector<float> output(const SessionState& state) const override { return inner_->output(state); }
+  std::vector<std::vector<const SessionState*>> steps() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return steps_;
+  }
+
+ private:
+  std::unique_ptr<Generator> inner_;
+  mutable std::mutex mu_;
+  mutable std::vector<std::vector<const SessionState*>> steps_;
+};
+
+// Collects one session's frames; the test waits on them.
+class Sink : public server::FrameSink {
+ public:
+  void on_frame(GeneratedFrame&& frame) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    frames_.push_back(std::move(frame));
+    cv_.notify_all();
+  }
+  void on_end(bool error, const std::string& message) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    ended_ = true;
+    error_ = error ? message : "";
+    cv_.notify_all();
+  }
+  bool wait_frames(size_t n) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return frames_.size() >= n; });
+  }
+  bool wait_end() {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return ended_; });
+  }
+  std::vector<GeneratedFrame> frames() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return frames_;
+  }
+  std::string error() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return error_;
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<GeneratedFrame> frames_;
+  bool ended_ = false;
+  std::string error_;
+};
+
+struct Fixture {
+  CountingGenerator* generator = nullptr;
+  std::shared_ptr<server::LoadedModel> model;
+  std::vector<std::shared_ptr<Sink>> sinks;
+  std::vector<std::shared_ptr<Session>> sessions;
+
+  Fixture() {
+    model = std::make_shared<server::LoadedModel>();
+    model->version = "counting";
+    auto g = std::make_unique<CountingGenerator>(load_generator(default_model_dir(), 1));
+    generator = g.get();
+    model->generator = std::move(g);
+  }
+  void add(Scheduler& scheduler, int n, SessionOptions options) {
+    for (int i = 0; i < n; ++i) {
+      sinks.push_back(std::make_shared<Sink>());
+      sessions.push_back(std::make_shared<Session>(
+          model,
+          model->generator->start(Seed{}, 100 + sessions.size(), 1.0f, StyleMode::kCurrent,
+                                  OutputFormat::kChannels),
+          options, sinks.back()));
+      scheduler.add(sessions.back());
+    }
+  }
+};
+
+// No step holds a state twice; returns the largest step.
+size_t check_steps(const std::vector<std::vector<const SessionState*>>& steps) {
+  size_t largest = 0;
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const std::set<const SessionState*> distinct(steps[k].begin(), steps[k].end());
+    EXPECT_EQ(distinct.size(), steps[k].size()) << "step " << k << " holds a session twice";
+    largest = std::max(largest, steps[k].size());
+  }
+  return largest;
+}
+
+// Unpaced, flow-controlled sessions written in the same round are due together: each round is
+// one step of all of them. The queue delay never elapses here: a batch that is not full waits
+// for it only while more writes are pending, and none are once every session is writable.
+TEST(Batching, SessionsDueTogetherShareOneStep) {
+  Fixture f;
+  Scheduler scheduler(/*max_batch=*/256, /*max_queue_delay_ms=*/1000, nullptr);
+  constexpr int kSessions = 6, kFrames = 5;
+  SessionOptions options;
+  options.max_frames = kFrames;
+  f.add(scheduler, kSessions, options);
+  for (size_t round = 1; round <= kFrames; ++round) {
+    for (auto& sink : f.sinks) ASSERT_TRUE(sink->wait_frames(round)) << "round " << round;
+    // Frame 0 of each session is its seed pose (no step); each later round is one shared step.
+    const auto steps = f.generator->steps();
+    ASSERT_EQ(steps.size(), round - 1);
+    if (round > 1) EXPECT_EQ(steps.back().size(), static_cast<size_t>(kSessions)) << "round " << round;
+    if (round < kFrames)
+      for (auto& s : f.sessions) scheduler.writable(s.get());  // every frame written at once
+  }
+  for (auto& sink : f.sinks) ASSERT_TRUE(sink->wait_end());
+  check_steps(f.generator->steps());
+  for (auto& sink : f.sinks) {
+    const auto frames = sink->frames();
+    ASSERT_EQ(frames.size(), static_cast<size_t>(kFrames));
+    for (int i = 0; i < kFrames; ++i) EXPECT_EQ(frames[i].index, i);
+  }
+}
+
+// Sessions that are always due (Generate's) and more of them than max_batch: every step is at
+// most max_batch, holds each session once, and every session still gets all its frames.
+TEST(Batching, MaxBatchSplitsTheStep) {
+  Fixture f;
+  constexpr size_t kMaxBatch = 4;
+  constexpr int kSessions = 10, kFrames = 6;
+  Scheduler scheduler(kMaxBatch, 60000, nullptr);
+  SessionOptions options;
+  options.max_frames = kFrames;
+  options.flow_controlled = false;
+  f.add(scheduler, kSessions, options);
+  for (auto& sink : f.sinks) {
+    ASSERT_TRUE(sink->wait_end());
+    EXPECT_EQ(sink->error(), "");
+    EXPECT_EQ(sink->frames().size(), static_cast<size_t>(kFrames));
+  }
+  const auto steps = f.generator->steps();
+  EXPECT_EQ(check_steps(steps), kMaxBatch);
+  size_t states = 0;
+  for (const auto& step : steps) states += step.size();
+  EXPECT_EQ(states, static_cast<size_t>(kSessions * (kFrames - 1)));
+}
+
+// Through the server: the sequences of one Generate are stepped together, as the batch-size
+// histogram shows; with max_batch below the count, no step is larger than max_batch.
+double generate_and_scrape(TestServer& t, int count, int frames, std::string& metrics) {
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  v1::GenerateRequest req;
+  req.set_count(count);
+  req.set_frames(frames);
+  auto reader = stub->Generate(&ctx, req);
+  v1::GenerateResponse msg;
+  int sequences = 0;
+  while (reader->Read(&msg)) sequences += msg.has_sequence();
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(sequences, count);
+  metrics = http_get(t.metrics_port(), "/metrics");
+  return sample(metrics, "motion_batch_size_count");
+}
+
+TEST(Batching, GenerateSequencesShareSteps) {
+  TestServer t;
+  constexpr int kCount = 8, kFrames = 30;
+  std::string metrics;
+  const double steps = generate_and_scrape(t, kCount, kFrames, metrics);
+  // Frame 0 is each sequence's seed pose; every later frame of all of them is one shared step
+  // (stepped alone they would take kCount * (kFrames - 1) steps).
+  EXPECT_EQ(steps, kFrames - 1);
+  EXPECT_EQ(sample(metrics, "motion_batch_size_sum"), kCount * (kFrames - 1));
+  EXPECT_EQ(sample(metrics, "motion_batch_size_bucket{le=\"4\"}"), 0);
+}
+
+TEST(Batching, GenerateStepsAreSplitAtMaxBatch) {
+  TestServer t([](server::ServerConfig& c) { c.max_batch = 4; });
+  constexpr int kCount = 10, kFrames = 12;
+  std::string metrics;
+  const double steps = generate_and_scrape(t, kCount, kFrames, metrics);
+  EXPECT_EQ(sample(metrics, "motion_batch_size_sum"), kCount * (kFrames - 1));
+  EXPECT_EQ(sample(metrics, "motion_batch_size_bucket{le=\"4\"}"), steps);  // none above 4
+  EXPECT_GE(steps, (kCount * (kFrames - 1) + 3) / 4);
+}
+
+}  // namespace
+}  // namespace motion::test
