@@ -3,6 +3,8 @@
 
 #include <atomic>
 #include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "server/stream_call.h"
@@ -33,11 +35,26 @@ TEST(Models, ListGetActivate) {
     v1::GetModelRequest req;  // empty = active
     v1::ModelDetail resp;
     ASSERT_TRUE(stub->Get(&ctx, req, &resp).ok());
-    const auto& info = t.server().registry().get("v1")->info();
     EXPECT_EQ(resp.summary().version(), "v1");
-    EXPECT_EQ(static_cast<size_t>(resp.skeleton().channel_names_size()), info.channel_names.size());
-    EXPECT_EQ(static_cast<size_t>(resp.feature_names_size()), info.feature_names.size());
-    EXPECT_EQ(static_cast<size_t>(resp.seed_trials_size()), info.seed_trials.size());
+    // What the server says against what the checkpoint on disk holds.
+    std::ifstream in(default_model_dir() + "/manifest.json");
+    const auto manifest = nlohmann::json::parse(in);
+    EXPECT_EQ(resp.summary().variant(), manifest.at("variant").get<std::string>());
+    EXPECT_EQ(resp.summary().fps(), manifest.at("fps").get<double>());
+    EXPECT_EQ(resp.default_style(), manifest.at("default_style") == "ones" ? v1::STYLE_MODE_ONES
+                                                                             : v1::STYLE_MODE_CURRENT);
+    EXPECT_EQ(std::vector<std::string>(resp.skeleton().channel_names().begin(),
+                                       resp.skeleton().channel_names().end()),
+              manifest.at("channels").get<std::vector<std::string>>());
+    EXPECT_EQ(std::vector<std::string>(resp.feature_names().begin(), resp.feature_names().end()),
+              manifest.at("features").at("names").get<std::vector<std::string>>());
+    EXPECT_EQ(resp.skeleton().bvh_hierarchy(), manifest.at("bvh_hierarchy").get<std::string>());
+    const auto& seeds = manifest.at("seeds");
+    ASSERT_EQ(static_cast<size_t>(resp.seed_trials_size()), seeds.size());
+    for (size_t i = 0; i < seeds.size(); ++i) {
+      EXPECT_EQ(resp.seed_trials(static_cast<int>(i)).trial(), seeds[i].at("trial").get<std::string>());
+      EXPECT_EQ(resp.seed_trials(static_cast<int>(i)).frames(), seeds[i].at("frames").get<int>());
+    }
   }
   for (const char* bad : {"nope", ""}) {
     grpc::ClientContext ctx;
@@ -81,26 +98,36 @@ TEST(Models, BrokenVersionIsFailedPrecondition) {
   EXPECT_EQ(t.server().registry().active()->version, "v1");
 }
 
-// Streams opened before an Activate keep their version; new ones get the new one.
+// Streams opened before an Activate keep their version and its network; new ones get the new
+// one. v2 is a different network, so each stream's frames are compared with a direct run of
+// the checkpoint it should be using.
 TEST(Models, HotSwapWhileStreamsRun) {
   TestServer t;
+  ASSERT_NO_FATAL_FAILURE(use_tiny_model(t.root() / "v2"));
+  auto v1_direct = load_generator(default_model_dir(), 1);
+  auto v2_direct = load_generator((t.root() / "v2").string(), 1);
+
   auto stub = v1::MotionSynthesis::NewStub(t.channel());
   grpc::ClientContext old_ctx;
   auto old_stream = stub->Stream(&old_ctx);
   v1::OpenSession open;  // unpaced: flow control never drops, so any gap would be a bug
+  open.set_rng_seed(11);
   old_stream->Write(open_request(open));
   v1::StreamResponse msg;
   ASSERT_TRUE(old_stream->Read(&msg));
   ASSERT_EQ(msg.header().model_version(), "v1");
   const std::string old_id = msg.header().session_id();
+  const StyleMode old_style = from_proto(msg.header().style());
 
+  std::mutex mu;
+  std::vector<v1::Frame> old_frames;
   std::atomic<int64_t> last_index{-1};
-  std::atomic<bool> gap{false};
   std::thread reader([&] {
     v1::StreamResponse m;
     while (old_stream->Read(&m))
       if (m.has_frame()) {
-        if (m.frame().index() != last_index + 1) gap = true;
+        std::lock_guard<std::mutex> lock(mu);
+        old_frames.push_back(m.frame());
         last_index = m.frame().index();
       }
   });
@@ -113,11 +140,21 @@ TEST(Models, HotSwapWhileStreamsRun) {
   v1::ActivateModelResponse resp;
   ASSERT_TRUE(models->Activate(&actx, req, &resp).ok());
 
-  open.set_max_frames(5);
-  const StreamResult fresh = run_stream(t.channel(), open);
+  v1::OpenSession fresh_open;
+  fresh_open.set_rng_seed(12);
+  fresh_open.set_max_frames(5);
+  const StreamResult fresh = run_stream(t.channel(), fresh_open);
   ASSERT_TRUE(fresh.status.ok());
   EXPECT_EQ(fresh.header.model_version(), "v2");
-  EXPECT_EQ(fresh.frames.size(), 5u);
+  ASSERT_EQ(fresh.frames.size(), 5u);
+  const StyleMode fresh_style = from_proto(fresh.header.style());
+  const auto want = direct_frames(*v2_direct, Seed{}, 12, 1, fresh_style, OutputFormat::kChannels, 5);
+  const auto old_net = direct_frames(*v1_direct, Seed{}, 12, 1, fresh_style, OutputFormat::kChannels, 5);
+  for (int f = 1; f < 5; ++f) {  // frame 0 is the seed pose, the same for both networks
+    EXPECT_LT(max_abs_diff(fresh.frames[f], want[f]), kChannelTolerance) << "frame " << f;
+    EXPECT_GT(max_abs_diff(fresh.frames[f], old_net[f]), 100 * kChannelTolerance)
+        << "frame " << f << " is what v1 gives: the two checkpoints do not differ";
+  }
 
   const int64_t seen = last_index;
   ASSERT_TRUE(eventually([&] { return last_index >= seen + 5; }));  // the old stream goes on
@@ -139,7 +176,13 @@ TEST(Models, HotSwapWhileStreamsRun) {
   old_stream->WritesDone();
   reader.join();
   EXPECT_TRUE(old_stream->Finish().ok());
-  EXPECT_FALSE(gap);
+  // Every frame of the old stream, before and after the swap, is v1's, with no gap.
+  const auto old_want = direct_frames(*v1_direct, Seed{}, 11, 1, old_style, OutputFormat::kChannels,
+                                      static_cast<int>(old_frames.size()));
+  for (size_t i = 0; i < old_frames.size(); ++i) {
+    ASSERT_EQ(old_frames[i].index(), static_cast<int64_t>(i));
+    EXPECT_LT(max_abs_diff(old_frames[i], old_want[i]), kChannelTolerance) << "frame " << i;
+  }
 }
 
 }  // namespace

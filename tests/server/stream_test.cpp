@@ -13,10 +13,6 @@
 namespace motion::test {
 namespace {
 
-StyleMode style_of(v1::StyleMode s) {
-  return s == v1::STYLE_MODE_ONES ? StyleMode::kOnes : StyleMode::kCurrent;
-}
-
 TEST(Stream, HeaderThenFramesInOrderThenEnd) {
   TestServer t;
   v1::OpenSession open;
@@ -93,14 +89,12 @@ TEST(Stream, FiftyConcurrentStreamsMatchDirectGenerator) {
     ASSERT_EQ(r.frames.size(), static_cast<size_t>(kFrames)) << "session " << i;
     const auto expected =
         direct_frames(*direct, Seed{}, 1000 + i, 0.5f + 0.25f * static_cast<float>(i % 3),
-                      style_of(r.header.style()), OutputFormat::kChannels, kFrames);
+                      from_proto(r.header.style()), OutputFormat::kChannels, kFrames);
     for (int f = 0; f < kFrames; ++f) {
       ASSERT_EQ(r.frames[f].index(), f) << "session " << i;
       const double d = max_abs_diff(r.frames[f], expected[f]);
       worst = std::max(worst, d);
-      // Channel values are degrees and file units; batched float products differ from a
-      // batch of one only in rounding.
-      ASSERT_LT(d, 1e-2) << "session " << i << " frame " << f;
+      ASSERT_LT(d, kChannelTolerance) << "session " << i << " frame " << f;
     }
   }
   EXPECT_EQ(ids.size(), static_cast<size_t>(kSessions));
