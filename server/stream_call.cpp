@@ -79,6 +79,7 @@ StreamCall::Stats StreamCall::stats() const {
   s.model_version = model_version_;
   s.frames_sent = frames_sent_;
   s.frames_dropped = frames_dropped_;
+  s.paused = paused_;
   for (const auto& o : queue_) s.buffered_frames += o.frame ? 1 : 0;
   if (writing_ && current_.frame) ++s.buffered_frames;
   return s;
@@ -226,8 +227,14 @@ void StreamCall::command(const v1::StreamRequest& req) {
   Scheduler& s = rt_.scheduler;
   const Session* key = session_.get();
   switch (kind) {
-    case v1::StreamRequest::kPause: s.pause(key); break;
-    case v1::StreamRequest::kResume: s.resume(key); break;
+    case v1::StreamRequest::kPause:
+    case v1::StreamRequest::kResume: {
+      const bool pause = kind == v1::StreamRequest::kPause;
+      pause ? s.pause(key) : s.resume(key);
+      std::lock_guard<std::mutex> lock(mu_);
+      paused_ = pause;
+      break;
+    }
     case v1::StreamRequest::kSetNoiseScale: {
       const float noise =
           to_noise_scale(true, req.set_noise_scale().noise_scale(), "set_noise_scale.noise_scale");

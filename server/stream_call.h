@@ -29,6 +29,7 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
     int64_t frames_sent = 0;
     int64_t frames_dropped = 0;
     int buffered_frames = 0;  // frames produced but not yet handed to the transport
+    bool paused = false;      // a pause has reached the scheduler (no resume since)
   };
   Stats stats() const;
 
@@ -95,6 +96,7 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
   OutputFormat format_ = OutputFormat::kChannels;
   int64_t frames_sent_ = 0;
   int64_t frames_dropped_ = 0;
+  bool paused_ = false;
   v1::StreamRequest request_;
 };
 

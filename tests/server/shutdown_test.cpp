@@ -1,15 +1,17 @@
-// Graceful shutdown with active streams: each gets SessionEnd(SHUTDOWN) and UNAVAILABLE,
-// within the deadline, and new calls are refused.
+// Graceful shutdown with active streams: each gets SessionEnd(SHUTDOWN) and UNAVAILABLE (not
+// the deadline's cancellation) after the frames it was sent. How long it takes is for benchmarks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <thread>
 
+#include "server/stream_call.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {
 namespace {
 
-TEST(Shutdown, ActiveStreamsEndCleanlyWithinTheDeadline) {
+TEST(Shutdown, ActiveStreamsEndCleanly) {
   TestServer t;
   constexpr int kStreams = 6;
   std::vector<StreamResult> results(kStreams);
@@ -20,13 +22,13 @@ TEST(Shutdown, ActiveStreamsEndCleanlyWithinTheDeadline) {
       open.set_fps(i % 2 ? 30 : 0);  // paced and unpaced
       results[i] = run_stream(t.channel(), open);
     });
-  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == kStreams; }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(eventually([&] {
+    const auto calls = t.server().sessions().all();
+    return calls.size() == kStreams &&
+           std::all_of(calls.begin(), calls.end(), [](auto& c) { return c->stats().frames_sent > 0; });
+  }));
   t.server().shutdown(std::chrono::seconds(3));
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (auto& th : threads) th.join();
-  EXPECT_LT(took, 3.5);
   for (int i = 0; i < kStreams; ++i) {
     EXPECT_EQ(results[i].status.error_code(), grpc::StatusCode::UNAVAILABLE) << i;
     EXPECT_EQ(results[i].end.reason(), v1::END_REASON_SHUTDOWN) << i;

@@ -1,73 +1,11 @@
 // Steering a live session: pause, resume, reseed, noise scale, stop; and steering after the end.
 #include <gtest/gtest.h>
 
-#include <condition_variable>
-#include <mutex>
-#include <thread>
-
+#include "server/stream_call.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {
 namespace {
-
-// A stream whose frames a background thread collects.
-class LiveStream {
- public:
-  LiveStream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open)
-      : stub_(v1::MotionSynthesis::NewStub(channel)), stream_(stub_->Stream(&ctx_)) {
-    stream_->Write(open_request(open));
-    reader_ = std::thread([this] {
-      v1::StreamResponse msg;
-      while (stream_->Read(&msg)) {
-        std::lock_guard<std::mutex> lock(mu_);
-        if (msg.has_header()) header_ = msg.header();
-        if (msg.has_frame()) frames_.push_back(msg.frame());
-        if (msg.has_end()) end_ = msg.end();
-        cv_.notify_all();
-      }
-    });
-  }
-  ~LiveStream() {
-    if (reader_.joinable()) {
-      ctx_.TryCancel();
-      reader_.join();
-    }
-  }
-  void send(const v1::StreamRequest& r) { stream_->Write(r); }
-  size_t frames() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return frames_.size();
-  }
-  bool wait_frames(size_t n, double seconds = 10) {
-    std::unique_lock<std::mutex> lock(mu_);
-    return cv_.wait_for(lock, std::chrono::duration<double>(seconds), [&] { return frames_.size() >= n; });
-  }
-  std::vector<v1::Frame> copy() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return frames_;
-  }
-  v1::SessionHeader header() {
-    std::lock_guard<std::mutex> lock(mu_);
-    return header_;
-  }
-  grpc::Status finish(v1::SessionEnd* end) {
-    stream_->WritesDone();
-    reader_.join();
-    if (end) *end = end_;
-    return stream_->Finish();
-  }
-
- private:
-  grpc::ClientContext ctx_;
-  std::unique_ptr<v1::MotionSynthesis::Stub> stub_;
-  std::unique_ptr<grpc::ClientReaderWriter<v1::StreamRequest, v1::StreamResponse>> stream_;
-  std::thread reader_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  v1::SessionHeader header_;
-  std::vector<v1::Frame> frames_;
-  v1::SessionEnd end_;
-};
 
 v1::StreamRequest pause() {
   v1::StreamRequest r;
@@ -85,17 +23,66 @@ v1::StreamRequest stop() {
   return r;
 }
 
-TEST(Steering, PauseStopsFramesAndResumeContinuesWithoutGaps) {
+std::shared_ptr<server::StreamCall> call_of(TestServer& t, LiveStream& s) {
+  const auto call = t.server().sessions().find(s.header().session_id());
+  EXPECT_TRUE(call) << "no live session " << s.header().session_id();
+  return call;
+}
+
+Seed dataset_seed(const ModelInfo& info) {
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = info.seed_trials.at(0);
+  seed.frame = 1;
+  return seed;
+}
+
+v1::StreamRequest reseed_request(const Seed& seed, uint64_t rng_seed) {
+  v1::StreamRequest r;
+  r.mutable_reseed()->mutable_seed()->mutable_dataset()->set_trial(seed.trial);
+  r.mutable_reseed()->mutable_seed()->mutable_dataset()->set_frame(seed.frame);
+  r.mutable_reseed()->set_rng_seed(rng_seed);
+  return r;
+}
+
+// The first frame at or after `from` that is `pose`; -1 if none.
+int64_t find_frame(const std::vector<v1::Frame>& frames, const std::vector<float>& pose, size_t from) {
+  for (size_t i = from; i < frames.size(); ++i)
+    if (max_abs_diff(frames[i], pose) < kChannelTolerance) return static_cast<int64_t>(i);
+  return -1;
+}
+
+double seconds_of(const google::protobuf::Timestamp& ts) { return ts.seconds() + ts.nanos() * 1e-9; }
+
+// No sleeps: a second session at the same fps shares the paused one's ticks, so its frame
+// indices are the server's clock.
+TEST(Steering, PauseStopsFramesAndResumeRestartsTheTimeline) {
   TestServer t;
   v1::OpenSession open;
   open.set_fps(100);
   LiveStream s(t.channel(), open);
+  LiveStream clock(t.channel(), open);
   ASSERT_TRUE(s.wait_frames(5));
+  ASSERT_TRUE(clock.wait_frames(1));
+  const auto call = call_of(t, s);
+  ASSERT_TRUE(call);
   s.send(pause());
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // frames already under way land
+  ASSERT_TRUE(eventually([&] { return call->stats().paused; }));
+  // A step that started before the pause is done once the clock has a frame of a later step
+  // (at most one is being written and one waits behind it, per session); then everything the
+  // paused session produced reaches the client.
+  ASSERT_TRUE(clock.wait_index(clock.last_index() + 4));
+  ASSERT_TRUE(eventually([&] {
+    const auto st = call->stats();
+    return st.buffered_frames == 0 && s.frames() == static_cast<size_t>(st.frames_sent);
+  }));
   const size_t paused_at = s.frames();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_EQ(s.frames(), paused_at);  // 30 frames would have come at 100 fps
+  ASSERT_TRUE(clock.wait_index(clock.last_index() + 30));  // 30 ticks of the shared timeline
+  EXPECT_EQ(s.frames(), paused_at);
+  EXPECT_EQ(call->stats().frames_sent, static_cast<int64_t>(paused_at));
+
+  const double resumed_at = std::chrono::duration<double>(
+      std::chrono::system_clock::now().time_since_epoch()).count();
   s.send(resume());
   ASSERT_TRUE(s.wait_frames(paused_at + 5));
   s.send(stop());
@@ -108,56 +95,99 @@ TEST(Steering, PauseStopsFramesAndResumeContinuesWithoutGaps) {
   for (size_t i = 0; i < frames.size(); ++i)
     EXPECT_EQ(frames[i].index(), static_cast<int64_t>(i) + frames[i].dropped_frames()) << i;
   EXPECT_EQ(end.frames(), static_cast<int64_t>(frames.size()));
+  // The timeline restarts at the resume instead of being due in the past (and bursting); 1 ms
+  // for the server's steady-to-wall clock conversion.
+  EXPECT_GE(seconds_of(frames[paused_at].due_time()), resumed_at - 1e-3);
+  for (size_t i = paused_at + 1; i < frames.size(); ++i)
+    EXPECT_NEAR(seconds_of(frames[i].due_time()) - seconds_of(frames[i - 1].due_time()),
+                (frames[i].index() - frames[i - 1].index()) / 100.0, 1e-3) << i;
 }
 
+// Unpaced, so nothing is dropped and every frame after the reseed is compared.
 TEST(Steering, ReseedAndNoiseScaleRestartFromTheNewSeed) {
   TestServer t;
-  auto model = t.server().registry().get("v1");
-  const ModelInfo& info = model->info();
-  ASSERT_FALSE(info.seed_trials.empty());
+  const ModelInfo& info = t.server().registry().get("v1")->info();
   v1::OpenSession open;
-  open.set_fps(100);
   open.set_rng_seed(5);
   LiveStream s(t.channel(), open);
   ASSERT_TRUE(s.wait_frames(3));
+  const auto call = call_of(t, s);
+  ASSERT_TRUE(call);
   s.send(pause());
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_TRUE(eventually([&] { return call->stats().paused; }));
   const size_t before = s.frames();
-
   v1::StreamRequest noise;
   noise.mutable_set_noise_scale()->set_noise_scale(0.25f);
   s.send(noise);
-  v1::StreamRequest reseed;
-  reseed.mutable_reseed()->mutable_seed()->mutable_dataset()->set_trial(info.seed_trials[0]);
-  reseed.mutable_reseed()->mutable_seed()->mutable_dataset()->set_frame(1);
-  reseed.mutable_reseed()->set_rng_seed(77);
-  s.send(reseed);
+  const Seed seed = dataset_seed(info);
+  s.send(reseed_request(seed, 77));
   s.send(resume());
-  ASSERT_TRUE(s.wait_frames(before + 10));
+  constexpr int kCompared = 10;
+  ASSERT_TRUE(s.wait_frames(before + 2 + kCompared));
   s.send(stop());
   ASSERT_TRUE(s.finish(nullptr).ok());
 
   const auto frames = s.copy();
-  Seed seed;
-  seed.kind = Seed::Kind::kDataset;
-  seed.trial = info.seed_trials[0];
-  seed.frame = 1;
-  const StyleMode style =
-      s.header().style() == v1::STYLE_MODE_ONES ? StyleMode::kOnes : StyleMode::kCurrent;
   auto direct = load_generator(default_model_dir(), 1);
-  const auto expected = direct_frames(*direct, seed, 77, 0.25f, style, OutputFormat::kChannels, 10);
-  // Indices continue across the pause; a paced frame a loaded machine dropped is counted, and
-  // the frames that did arrive are the direct run's at their index.
-  const int64_t next = frames[before - 1].index() + 1;
-  int compared = 0;
-  for (size_t i = before; i < frames.size(); ++i) {
-    EXPECT_EQ(frames[i].index(), static_cast<int64_t>(i) + frames[i].dropped_frames()) << i;
-    const int64_t k = frames[i].index() - next;
-    if (k < 0 || k >= 10) continue;
-    EXPECT_LT(max_abs_diff(frames[i], expected[k]), 1e-2) << "frame " << k;
-    ++compared;
+  const auto expected = direct_frames(*direct, seed, 77, 0.25f, from_proto(s.header().style()),
+                                      OutputFormat::kChannels, kCompared);
+  const int64_t k0 = find_frame(frames, expected[0], 1);
+  ASSERT_GE(k0, 1) << "no frame is the new seed pose";
+  // Paused, the session produced at most the frame being written and one step under way.
+  EXPECT_LE(k0, static_cast<int64_t>(before + 2));
+  ASSERT_GE(frames.size(), static_cast<size_t>(k0 + kCompared));
+  for (int k = 0; k < kCompared; ++k) {
+    EXPECT_EQ(frames[k0 + k].index(), k0 + k);  // indices continue
+    EXPECT_LT(max_abs_diff(frames[k0 + k], expected[k]), kChannelTolerance) << "frame " << k;
   }
-  EXPECT_GT(compared, 0);
+}
+
+// rng_seed 0 in a reseed keeps the session's noise sequence: the frames after the new seed pose
+// are what the seed state gives with the rng the session had reached.
+TEST(Steering, ReseedWithRngSeedZeroKeepsTheNoiseSequence) {
+  TestServer t;
+  const ModelInfo& info = t.server().registry().get("v1")->info();
+  v1::OpenSession open;
+  open.set_rng_seed(5);
+  open.set_noise_scale(4);  // noise that shows: the check below must tell two sequences apart
+  LiveStream s(t.channel(), open);
+  ASSERT_TRUE(s.wait_frames(3));
+  const Seed seed = dataset_seed(info);
+  s.send(reseed_request(seed, 0));
+  auto direct = load_generator(default_model_dir(), 1);
+  const StyleMode style = from_proto(s.header().style());
+  const std::vector<float> seed_pose = direct->output(
+      direct->start(seed, 1, 1.0f, style, OutputFormat::kChannels));
+  constexpr int kCompared = 20;
+  int64_t k0 = -1;
+  ASSERT_TRUE(eventually([&] {
+    const auto frames = s.copy();
+    k0 = find_frame(frames, seed_pose, 1);
+    return k0 > 0 && frames.size() >= static_cast<size_t>(k0 + kCompared);
+  }));
+  s.send(stop());
+  ASSERT_TRUE(s.finish(nullptr).ok());
+  const auto frames = s.copy();
+
+  // The session's own run up to the reseed: frame 0 is its seed pose, then k0 - 1 steps.
+  SessionState old_state = direct->start(Seed{}, 5, 4.0f, style, OutputFormat::kChannels);
+  std::vector<std::vector<float>> out;
+  for (int64_t i = 1; i < k0; ++i) direct->step({&old_state}, out);
+  SessionState kept = direct->start(seed, 1, 1.0f, style, OutputFormat::kChannels);
+  kept.rng = old_state.rng;
+  kept.noise_scale = old_state.noise_scale;
+  SessionState fresh = kept;
+  fresh.rng.seed(1);
+  const auto expected = direct_frames(*direct, kept, kCompared);
+  const auto restarted = direct_frames(*direct, fresh, kCompared);
+  double apart = 0;
+  for (int k = 0; k < kCompared; ++k) {
+    EXPECT_LT(max_abs_diff(frames[k0 + k], expected[k]), kChannelTolerance) << "frame " << k;
+    apart = std::max(apart, max_abs_diff(frames[k0 + k], restarted[k]));
+  }
+  // The check can tell: a restarted noise sequence gives other frames.
+  std::cout << "a restarted noise sequence differs by up to " << apart << "\n";
+  EXPECT_GT(apart, 10 * kChannelTolerance);
 }
 
 TEST(Steering, SteeringAfterTheEndIsFailedPrecondition) {

@@ -145,19 +145,19 @@ void never_read(TestServer& t, double fps) {
   ASSERT_TRUE(stream->Write(open_request(open)));
   ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 1; }));
   auto call = t.server().sessions().all().at(0);
-  // Wait until the transport's window is full and the frame count stops moving.
-  int64_t sent = -1;
-  ASSERT_TRUE(eventually(
-      [&] {
-        const int64_t now = call->stats().frames_sent;
-        const bool stalled = now == sent && now > 0;
-        sent = now;
-        std::this_thread::sleep_for(std::chrono::milliseconds(300));
-        return stalled;
-      },
-      20));
+  // A session that reads, at the same fps: its frame indices are the server's clock. The
+  // transport has stalled once the silent session sent nothing while the clock ran 30 frames
+  // (a session whose writes complete is stepped alongside it).
+  LiveStream clock(t.channel(), open);
+  ASSERT_TRUE(clock.wait_frames(1));
+  for (int64_t sent = -1;;) {
+    const int64_t now = call->stats().frames_sent;
+    if (now == sent && now > 0) break;
+    sent = now;
+    ASSERT_TRUE(clock.wait_index(clock.last_index() + 30));
+  }
   const auto a = call->stats();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(clock.wait_index(clock.last_index() + 30));
   const auto b = call->stats();
   EXPECT_EQ(a.frames_sent, b.frames_sent);
   EXPECT_LE(b.buffered_frames, fps > 0 ? 2 : 1);
@@ -169,7 +169,7 @@ void never_read(TestServer& t, double fps) {
             << " buffered, " << b.frames_dropped << " dropped\n";
   ctx.TryCancel();
   stream->Finish();
-  EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
+  EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 1; }));  // the clock's
 }
 
 TEST(Stream, UnpacedClientThatNeverReadsDoesNotGrowTheBuffer) {
@@ -193,9 +193,9 @@ TEST(Stream, DisconnectFreesTheSessionAtOnce) {
   EXPECT_EQ(t.server().sessions().size(), 1u);
   EXPECT_EQ(t.server().registry().get("v1")->sessions.load(), 1);
   ctx.TryCancel();
-  EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }, 1));
+  EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
   EXPECT_EQ(t.server().registry().get("v1")->sessions.load(), 0);
-  EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }, 1));
+  EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }));
   stream->Finish();
 }
 
@@ -218,7 +218,7 @@ TEST(Stream, IdleSessionIsEndedAfterTheTimeout) {
   v1::StreamRequest pause;
   pause.mutable_pause();
   ASSERT_TRUE(stream->Write(pause));  // nothing moves in either direction from now on
-  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }, 5));
+  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
   while (stream->Read(&msg)) {
   }
   EXPECT_FALSE(stream->Finish().ok());

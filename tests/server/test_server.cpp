@@ -99,7 +99,11 @@ grpc::Status stream_status(const std::shared_ptr<grpc::Channel>& channel,
 std::vector<std::vector<float>> direct_frames(const Generator& generator, const Seed& seed,
                                               uint64_t rng_seed, float noise, StyleMode style,
                                               OutputFormat format, int frames) {
-  SessionState state = generator.start(seed, rng_seed, noise, style, format);
+  return direct_frames(generator, generator.start(seed, rng_seed, noise, style, format), frames);
+}
+
+std::vector<std::vector<float>> direct_frames(const Generator& generator, SessionState state,
+                                              int frames) {
   std::vector<std::vector<float>> out{generator.output(state)};
   std::vector<std::vector<float>> step;
   for (int i = 1; i < frames; ++i) {

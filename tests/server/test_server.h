@@ -4,10 +4,13 @@
 // use_tiny_model() makes v2 a different network).
 #include <grpcpp/grpcpp.h>
 
+#include <condition_variable>
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "model/generate/generator.h"
@@ -46,10 +49,81 @@ struct StreamResult {
 
 // Opens a session, reads until the server ends it, half-closes and finishes.
 StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open);
+v1::StreamRequest open_request(const v1::OpenSession& open);
+
+// A live stream whose responses a background thread collects; the test steers it meanwhile.
+class LiveStream {
+ public:
+  LiveStream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open)
+      : stub_(v1::MotionSynthesis::NewStub(channel)), stream_(stub_->Stream(&ctx_)) {
+    stream_->Write(open_request(open));
+    reader_ = std::thread([this] {
+      v1::StreamResponse msg;
+      while (stream_->Read(&msg)) {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (msg.has_header()) header_ = msg.header();
+        if (msg.has_frame()) frames_.push_back(msg.frame());
+        if (msg.has_end()) end_ = msg.end();
+        cv_.notify_all();
+      }
+    });
+  }
+  ~LiveStream() {
+    if (reader_.joinable()) {
+      ctx_.TryCancel();
+      reader_.join();
+    }
+  }
+  void send(const v1::StreamRequest& r) { stream_->Write(r); }
+  size_t frames() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return frames_.size();
+  }
+  // Hang guards of 60 s: both wait on frames the server sends.
+  bool wait_frames(size_t n) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return frames_.size() >= n; });
+  }
+  // Until a frame with index >= `index` has arrived (dropped frames leave gaps in the indices).
+  bool wait_index(int64_t index) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(60),
+                        [&] { return !frames_.empty() && frames_.back().index() >= index; });
+  }
+  int64_t last_index() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return frames_.empty() ? -1 : frames_.back().index();
+  }
+  std::vector<v1::Frame> copy() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return frames_;
+  }
+  v1::SessionHeader header() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return header_;
+  }
+  grpc::Status finish(v1::SessionEnd* end) {
+    stream_->WritesDone();
+    reader_.join();
+    if (end) *end = end_;
+    return stream_->Finish();
+  }
+
+ private:
+  grpc::ClientContext ctx_;
+  std::unique_ptr<v1::MotionSynthesis::Stub> stub_;
+  std::unique_ptr<grpc::ClientReaderWriter<v1::StreamRequest, v1::StreamResponse>> stream_;
+  std::thread reader_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  v1::SessionHeader header_;
+  std::vector<v1::Frame> frames_;
+  v1::SessionEnd end_;
+};
+
 // Sends `requests`, reads everything, returns the final status.
 grpc::Status stream_status(const std::shared_ptr<grpc::Channel>& channel,
                            const std::vector<v1::StreamRequest>& requests);
-v1::StreamRequest open_request(const v1::OpenSession& open);
 
 // The style a header reports, as the generator's enum.
 inline StyleMode from_proto(v1::StyleMode s) {
@@ -65,6 +139,9 @@ constexpr double kChannelTolerance = 1e-2;
 std::vector<std::vector<float>> direct_frames(const Generator& generator, const Seed& seed,
                                               uint64_t rng_seed, float noise, StyleMode style,
                                               OutputFormat format, int frames);
+// The same from a given state.
+std::vector<std::vector<float>> direct_frames(const Generator& generator, SessionState state,
+                                              int frames);
 // Largest |a - b| over the frame's values; infinity on a size mismatch.
 double max_abs_diff(const v1::Frame& frame, const std::vector<float>& expected);
 
