@@ -118,8 +118,9 @@ TEST(Features, SixDColumnsAreOrthonormalisedOnTheWayBack) {
   for (double v : joint_positions(invert(l, zero, m))) ASSERT_TRUE(std::isfinite(v));
 }
 
-// Every walk/run trial of every release: BVH/AMC -> features -> BVH within 1 mm of FK.
-TEST(Features, RoundTripWithinOneMillimetreOnEveryWalkRunTrial) {
+// Every walk/run trial of every release: BVH/AMC -> features -> BVH within 1 um of FK (1.5e-7 m
+// measured on 138 trials; the margin is float rounding on trials the data may add).
+TEST(Features, RoundTripWithinOneMicrometreOnEveryWalkRunTrial) {
   int trials = 0;
   double worst = 0;
   for (const IndexRow& r : read_index(test::kCmu + "/index.tsv")) {
@@ -129,12 +130,12 @@ TEST(Features, RoundTripWithinOneMillimetreOnEveryWalkRunTrial) {
       const FeatureLayout l = FeatureLayout::for_skeleton(m.skeleton, format);
       const Motion back = invert(l, to_features(l, m), m);
       const double d = test::max_joint_distance(joint_positions(m), joint_positions(back));
-      EXPECT_LT(d, 1e-3) << r.file << (format == RotationFormat::k6d ? " (6d)" : " (euler)");
+      EXPECT_LT(d, 1e-6) << r.file << (format == RotationFormat::k6d ? " (6d)" : " (euler)");
       worst = std::max(worst, d);
     }
     ++trials;
   }
-  EXPECT_GE(trials, 43 + 45 + 8);
+  EXPECT_EQ(trials, test::raw_index_count(5, "walk") + test::raw_index_count(5, "run"));
   std::printf("features round trip: %d walk/run trials, worst joint error %.3g m\n", trials, worst);
 }
 

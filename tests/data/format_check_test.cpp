@@ -58,8 +58,8 @@ TEST(FormatCheck, AmcEqualsItsBvhConversion) {
 // cgspeed conversion collapses the thorax and both wrist bones: the joints after them (Neck and
 // the shoulders, the hand's FingerBase and Thumb) have zero offsets where the ASF has the bone's
 // direction * length. So: the offsets agree except there, the rotations agree exactly (AMC posed
-// on the mb offsets matches within 1 mm), and with each file's own offsets every joint before a
-// collapsed bone (legs, spine up to Spine1) agrees within 1 mm.
+// on the mb offsets matches within 20 um), and with each file's own offsets every joint before a
+// collapsed bone (legs, spine up to Spine1) agrees within 20 um.
 TEST(FormatCheck, AmcMatchesMbBvh) {
   const std::set<std::string> collapsed = {"Neck", "LeftShoulder", "RightShoulder", "LeftFingerBase", "LThumb",
                                            "RightFingerBase", "RThumb"};
@@ -83,13 +83,13 @@ TEST(FormatCheck, AmcMatchesMbBvh) {
     Motion posed = amc;
     posed.skeleton = mb.skeleton;
     const double d_all = test::max_joint_distance(joint_positions(posed), joint_positions(mb));
-    EXPECT_LT(d_all, 1e-3) << trial;
+    EXPECT_LT(d_all, 2e-5) << trial;  // 5.4e-6 m measured (print precision of the files)
     const auto pa = joint_positions(amc), pm = joint_positions(mb);
     double d_own = 0;
     for (size_t i = 0; i < pa.size(); i += 3)
       if (!after_collapse[(i / 3) % nj])
         d_own = std::max(d_own, test::max_joint_distance({pa[i], pa[i + 1], pa[i + 2]}, {pm[i], pm[i + 1], pm[i + 2]}));
-    EXPECT_LT(d_own, 1e-3) << trial;
+    EXPECT_LT(d_own, 2e-5) << trial;
     std::printf("(b) %s: %d frames; on mb offsets max joint distance %.3g m; own offsets, joints before a collapsed bone %.3g m, all joints %.3g m\n",
                 trial, amc.frames, d_all, d_own, test::max_joint_distance(pa, pm));
   }
@@ -112,7 +112,7 @@ TEST(FormatCheck, AmcMatchesDazBvh) {
     for (int f = 0; f < n; ++f)
       rot = std::max(rot, rotation_angle_deg(joint_rotation(amc.skeleton.joints[0], amc.frame(f)),
                                              joint_rotation(daz.skeleton.joints[0], daz.frame(f))));
-    EXPECT_LT(rot, 1e-3) << trial;
+    EXPECT_LT(rot, 2e-4) << trial;  // 9.1e-5 deg measured
     // Root translation: per-axis least-squares fit daz = scale * amc + shift (file units).
     double scale[3], resid[3];
     for (int k = 0; k < 3; ++k) {
