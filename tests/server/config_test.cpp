@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <fstream>
+#include <unistd.h>
 
 #include "model/data/error.h"
 #include "server/config.h"
@@ -11,8 +12,12 @@
 namespace motion::server {
 namespace {
 
+// A file in this process's own temporary directory, so parallel test runs never share it.
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto path = std::filesystem::temp_directory_path() / name;
+  const auto dir = std::filesystem::path(::testing::TempDir()) /
+                   ("motion-config-test-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = dir / name;
   std::ofstream(path) << text;
   return path.string();
 }
@@ -66,6 +71,66 @@ TEST(Config, ErrorsNameTheSetting) {
   fails_with("log_level = \"loud\"\n", "log_level");
   fails_with("listen = \n", "motion-config-bad.toml:1");
   EXPECT_THROW(parse({"--max-batch", "0"}), InvalidArgument);
+}
+
+// motion-server's flag refuses it before anything starts; a config file read directly is named.
+TEST(Config, MissingConfigFileIsNamed) {
+  const std::string missing = write_temp("present.toml", "") + ".missing";
+  try {
+    parse({"--config", missing});
+    ADD_FAILURE() << "no error for a missing --config file";
+  } catch (const CLI::ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+  ServerConfig c;
+  try {
+    load_config_file(missing, c);
+    ADD_FAILURE() << "no error for a missing config file";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+}
+
+// Each numeric setting at both ends of its range, and just outside them.
+TEST(Config, EveryRangeIsChecked) {
+  struct Range {
+    const char* key;
+    std::vector<const char*> good, bad;
+  };
+  const std::vector<Range> ranges = {
+      {"max_sessions", {"1"}, {"0", "-1"}},
+      {"max_frames_per_session", {"0", "1"}, {"-1"}},
+      {"max_generate_frames", {"1"}, {"0"}},
+      {"max_fps", {"0.001", "10000"}, {"0", "10000.5", "nan", "inf"}},
+      {"max_batch", {"1", "65536"}, {"0", "65537"}},
+      {"max_queue_delay_ms", {"0", "1000"}, {"-0.1", "1000.5", "nan"}},
+      {"inference_threads", {"1", "256"}, {"0", "257"}},
+      {"grpc_threads", {"0", "1024"}, {"-1", "1025"}},
+      {"idle_timeout_seconds", {"0.001"}, {"0", "-1", "inf"}},
+      {"shutdown_deadline_seconds", {"0", "30"}, {"-0.5", "nan"}},
+  };
+  for (const Range& r : ranges) {
+    for (const char* v : r.good) {
+      ServerConfig c;
+      load_config_file(write_temp("range.toml", std::string(r.key) + " = " + v + "\n"), c);
+      EXPECT_NO_THROW(validate(c)) << r.key << " = " << v;
+    }
+    for (const char* v : r.bad) {
+      try {
+        ServerConfig c;
+        load_config_file(write_temp("range.toml", std::string(r.key) + " = " + v + "\n"), c);
+        validate(c);
+        ADD_FAILURE() << r.key << " = " << v << " accepted";
+      } catch (const InvalidArgument& e) {
+        EXPECT_NE(std::string(e.what()).find(r.key), std::string::npos) << e.what();
+      }
+    }
+  }
+  for (const char* empty : {"listen", "models_root", "default_model"}) {
+    ServerConfig c;
+    load_config_file(write_temp("range.toml", std::string(empty) + " = \"\"\n"), c);
+    EXPECT_THROW(validate(c), InvalidArgument) << empty;
+  }
 }
 
 }  // namespace

@@ -26,7 +26,8 @@ TEST(Stream, HeaderThenFramesInOrderThenEnd) {
   EXPECT_EQ(r.header.rng_seed(), 42u);
   EXPECT_EQ(r.header.max_frames(), 30);
   EXPECT_EQ(r.header.format(), v1::OUTPUT_FORMAT_CHANNELS);
-  EXPECT_NE(r.header.style(), v1::STYLE_MODE_UNSPECIFIED);
+  EXPECT_EQ(r.header.style(), info.default_style == StyleMode::kOnes ? v1::STYLE_MODE_ONES
+                                                                     : v1::STYLE_MODE_CURRENT);
   EXPECT_EQ(r.header.model_fps(), info.fps);
   EXPECT_EQ(static_cast<size_t>(r.header.value_names_size()), info.channel_names.size());
   EXPECT_EQ(r.header.skeleton().joint_names_size(), r.header.skeleton().joint_parents_size());
@@ -45,21 +46,96 @@ TEST(Stream, HeaderThenFramesInOrderThenEnd) {
   EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
 }
 
+// Positions (metres) and features against a direct run in the same format. Positions: 1e-5 m
+// (float rounding of a batch against a batch of one is ~1e-6 m); features are normalised.
 TEST(Stream, PositionsAndFeaturesFormats) {
   TestServer t;
   const auto& info = t.server().registry().get("v1")->info();
+  auto direct = load_generator(default_model_dir(), 1);
+  struct Case {
+    v1::OutputFormat proto;
+    OutputFormat format;
+    size_t width;
+    std::string first_name;
+    double tolerance;
+  };
+  const std::vector<Case> cases = {
+      {v1::OUTPUT_FORMAT_POSITIONS, OutputFormat::kPositions, 3 * info.joint_names.size(),
+       info.joint_names[0] + ".x", 1e-5},
+      {v1::OUTPUT_FORMAT_FEATURES, OutputFormat::kFeatures, info.feature_names.size(),
+       info.feature_names[0], 1e-5},
+  };
+  for (const Case& c : cases) {
+    v1::OpenSession open;
+    open.set_max_frames(8);
+    open.set_rng_seed(21);
+    open.set_format(c.proto);
+    const StreamResult r = run_stream(t.channel(), open);
+    ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+    EXPECT_EQ(r.header.format(), c.proto);
+    ASSERT_EQ(static_cast<size_t>(r.header.value_names_size()), c.width);
+    EXPECT_EQ(r.header.value_names(0), c.first_name);
+    ASSERT_EQ(r.frames.size(), 8u);
+    const auto expected =
+        direct_frames(*direct, Seed{}, 21, 1, from_proto(r.header.style()), c.format, 8);
+    for (int f = 0; f < 8; ++f)
+      EXPECT_LT(max_abs_diff(r.frames[f], expected[f]), c.tolerance) << c.first_name << " frame " << f;
+  }
+}
+
+// rng_seed 0: the server picks a seed, reports it, and the frames are that seed's.
+TEST(Stream, RngSeedZeroIsPickedAndReported) {
+  TestServer t;
   v1::OpenSession open;
-  open.set_max_frames(3);
-  open.set_format(v1::OUTPUT_FORMAT_POSITIONS);
-  StreamResult r = run_stream(t.channel(), open);
+  open.set_max_frames(6);
+  const StreamResult a = run_stream(t.channel(), open), b = run_stream(t.channel(), open);
+  ASSERT_TRUE(a.status.ok() && b.status.ok());
+  EXPECT_NE(a.header.rng_seed(), 0u);
+  EXPECT_NE(a.header.rng_seed(), b.header.rng_seed());
+  auto direct = load_generator(default_model_dir(), 1);
+  const auto expected = direct_frames(*direct, Seed{}, a.header.rng_seed(), 1,
+                                      from_proto(a.header.style()), OutputFormat::kChannels, 6);
+  ASSERT_EQ(a.frames.size(), 6u);
+  for (int f = 0; f < 6; ++f) EXPECT_LT(max_abs_diff(a.frames[f], expected[f]), kChannelTolerance);
+}
+
+// max_frames 0 falls back to the server's max_frames_per_session.
+TEST(Stream, MaxFramesZeroFallsBackToTheServerCap) {
+  TestServer t([](server::ServerConfig& c) { c.max_frames_per_session = 7; });
+  const StreamResult r = run_stream(t.channel(), v1::OpenSession());
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
-  ASSERT_EQ(r.frames.size(), 3u);
-  EXPECT_EQ(static_cast<size_t>(r.frames[0].values_size()), 3 * info.joint_names.size());
-  EXPECT_EQ(r.header.value_names(0), info.joint_names[0] + ".x");
-  open.set_format(v1::OUTPUT_FORMAT_FEATURES);
-  r = run_stream(t.channel(), open);
+  EXPECT_EQ(r.header.max_frames(), 7);
+  EXPECT_EQ(r.frames.size(), 7u);
+  EXPECT_EQ(r.end.reason(), v1::END_REASON_MAX_FRAMES);
+}
+
+// A pose seed (continuing from another replica's last two frames) through the server.
+TEST(Stream, PoseSeedStartsFromThePose) {
+  TestServer t;
+  v1::OpenSession first;
+  first.set_max_frames(5);
+  first.set_rng_seed(3);
+  const StreamResult a = run_stream(t.channel(), first);
+  ASSERT_TRUE(a.status.ok());
+  ASSERT_EQ(a.frames.size(), 5u);
+  v1::OpenSession next;
+  next.set_max_frames(6);
+  next.set_rng_seed(4);
+  auto* pose = next.mutable_seed()->mutable_pose();
+  for (float v : a.frames[4].values()) pose->add_values(v);
+  for (float v : a.frames[3].values()) pose->add_previous_values(v);
+  const StreamResult r = run_stream(t.channel(), next);
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
-  EXPECT_EQ(static_cast<size_t>(r.frames[0].values_size()), info.feature_names.size());
+  ASSERT_EQ(r.frames.size(), 6u);
+  Seed seed;
+  seed.kind = Seed::Kind::kPose;
+  seed.pose.assign(a.frames[4].values().begin(), a.frames[4].values().end());
+  seed.previous_pose.assign(a.frames[3].values().begin(), a.frames[3].values().end());
+  auto direct = load_generator(default_model_dir(), 1);
+  const auto expected =
+      direct_frames(*direct, seed, 4, 1, from_proto(r.header.style()), OutputFormat::kChannels, 6);
+  for (int f = 0; f < 6; ++f)
+    EXPECT_LT(max_abs_diff(r.frames[f], expected[f]), kChannelTolerance) << "frame " << f;
 }
 
 // 50 sessions at once: each gets its own frames, in order, with no gaps, equal to what the
