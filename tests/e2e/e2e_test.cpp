@@ -2,16 +2,14 @@
 // writes a BVH through `stream --out`; the project's BVH reader reads it back.
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
 #include <fcntl.h>
-#include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -24,18 +22,6 @@ extern char** environ;
 namespace fs = std::filesystem;
 
 namespace {
-
-int free_port() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-  socklen_t len = sizeof addr;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  close(fd);
-  return ntohs(addr.sin_port);
-}
 
 // Starts `args` with stdout and stderr sent to `log`; returns the pid.
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
@@ -65,32 +51,67 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
+int count_of(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+// The port a server logged for `what` ("listening on" or "metrics on"): "... (port N)".
+int logged_port(const std::string& log, const std::string& what) {
+  const size_t at = log.find(what);
+  if (at == std::string::npos) return 0;
+  const size_t port = log.find("(port ", at);
+  return port == std::string::npos ? 0 : std::atoi(log.c_str() + port + 6);
+}
+
+// Each test gets its own directory and a motion-server on ports it chose itself (port 0) and
+// logged, so parallel test runs never race for a port.
 class EndToEnd : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("motion-e2e-" + std::to_string(std::random_device{}()));
+    dir_ = fs::path(::testing::TempDir()) /
+           ("motion-e2e-" + std::to_string(getpid()) + "-" + std::to_string(std::random_device{}()));
     fs::create_directories(dir_);
-    address_ = "127.0.0.1:" + std::to_string(free_port());
-    server_ = spawn({std::string(MOTION_BINARY_DIR) + "/server/motion-server", "--listen", address_,
-                     "--metrics", "127.0.0.1:" + std::to_string(free_port()), "--models-root",
-                     std::string(MOTION_SOURCE_DIR) + "/models", "--inference-threads", "1",
-                     "--shutdown-deadline", "2"},
-                    (dir_ / "server.log").string());
-    ASSERT_GT(server_, 0);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (ctl({"health"}) != 0) {
-      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << slurp((dir_ / "server.log").string());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    if (!custom_server_) start_server({});
   }
   void TearDown() override {
-    if (server_ > 0) {
-      kill(server_, SIGTERM);
-      wait_exit(server_);
-    }
+    stop_server();
     std::error_code ec;
     fs::remove_all(dir_, ec);
   }
+  // Starts motion-server with `extra` flags and waits until it is healthy; `ctl_flags` are the
+  // connection flags health checks need (TLS).
+  void start_server(const std::vector<std::string>& extra, const std::vector<std::string>& ctl_flags = {}) {
+    std::vector<std::string> args = {std::string(MOTION_BINARY_DIR) + "/server/motion-server",
+                                     "--listen", "127.0.0.1:0", "--metrics", "127.0.0.1:0",
+                                     "--models-root", std::string(MOTION_SOURCE_DIR) + "/models",
+                                     "--inference-threads", "1", "--shutdown-deadline", "2"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server_ = spawn(args, log_path());
+    ASSERT_GT(server_, 0);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);  // hang guard
+    for (int port = 0; (port = logged_port(server_log(), "listening on")) == 0;) {
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << server_log();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    address_ = "127.0.0.1:" + std::to_string(logged_port(server_log(), "listening on"));
+    std::vector<std::string> health = ctl_flags;
+    health.push_back("health");
+    while (ctl(health) != 0) {
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << server_log();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  void stop_server() {
+    if (server_ > 0) {
+      kill(server_, SIGTERM);
+      wait_exit(server_);
+      server_ = -1;
+    }
+  }
+  std::string log_path() const { return (dir_ / "server.log").string(); }
+  std::string server_log() const { return slurp(log_path()); }
   // Runs motionctl --server <address> args...; output in dir_/ctl.log.
   int ctl(std::vector<std::string> args) {
     args.insert(args.begin(), {std::string(MOTION_BINARY_DIR) + "/client/motionctl", "--server", address_});
@@ -98,6 +119,7 @@ class EndToEnd : public ::testing::Test {
   }
   std::string ctl_output() { return slurp((dir_ / "ctl.log").string()); }
 
+  bool custom_server_ = false;  // the test starts its own server
   fs::path dir_;
   std::string address_;
   pid_t server_ = -1;
@@ -133,15 +155,73 @@ TEST_F(EndToEnd, OtherVerbsAndErrors) {
   EXPECT_EQ(ctl({"stream", "--fps", "-1", "--frames", "3"}), 2);
   EXPECT_NE(ctl_output().find("open.fps"), std::string::npos) << ctl_output();
   EXPECT_EQ(ctl({"models", "activate", "nope"}), 2);
-  EXPECT_NE(ctl(std::vector<std::string>{"stream", "--format", "bogus"}), 0);
+  // Refusals exit 3: over the Generate size cap, and a deadline that has passed.
+  EXPECT_EQ(ctl({"generate", "--count", "1000", "--frames", "100000"}), 3) << ctl_output();
+  EXPECT_NE(ctl_output().find("RESOURCE_EXHAUSTED"), std::string::npos) << ctl_output();
+  EXPECT_EQ(ctl({"--timeout", "0.000001", "models", "list"}), 3) << ctl_output();
+  EXPECT_NE(ctl_output().find("DEADLINE_EXCEEDED"), std::string::npos) << ctl_output();
+  EXPECT_EQ(ctl(std::vector<std::string>{"stream", "--format", "bogus"}), 2);  // not a crash
 }
 
-TEST_F(EndToEnd, SigtermShutsDownGracefully) {
+// SIGTERM with streams running: each gets SessionEnd(SHUTDOWN), motionctl reports UNAVAILABLE
+// (exit 3), the server exits 0 and then nobody listens.
+TEST_F(EndToEnd, SigtermWithLiveStreamsShutsDownGracefully) {
+  std::vector<pid_t> clients;
+  for (int i = 0; i < 2; ++i)
+    clients.push_back(spawn({std::string(MOTION_BINARY_DIR) + "/client/motionctl", "--server", address_,
+                             "stream", "--frames", "0", "--fps", i ? "30" : "0", "--format", "positions"},
+                            (dir_ / ("stream" + std::to_string(i) + ".log")).string()));
+  // Both sessions run once the server has logged their start.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);  // hang guard
+  for (std::string log; count_of(log = server_log(), "start peer") < 2;) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << log;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   kill(server_, SIGTERM);
-  EXPECT_EQ(wait_exit(server_), 0) << slurp((dir_ / "server.log").string());
+  EXPECT_EQ(wait_exit(server_), 0) << server_log();
   server_ = -1;
-  EXPECT_NE(slurp((dir_ / "server.log").string()).find("shutdown complete"), std::string::npos);
+  for (size_t i = 0; i < clients.size(); ++i) {
+    EXPECT_EQ(wait_exit(clients[i]), 3) << i;
+    const std::string out = slurp((dir_ / ("stream" + std::to_string(i) + ".log")).string());
+    EXPECT_NE(out.find("UNAVAILABLE"), std::string::npos) << out;
+  }
+  const std::string log = server_log();
+  EXPECT_NE(log.find("shutting down: 2 live streams"), std::string::npos) << log;
+  EXPECT_EQ(count_of(log, "end reason=shutdown"), 2) << log;
+  EXPECT_NE(log.find("shutdown complete"), std::string::npos);
   EXPECT_EQ(ctl({"health"}), 3);  // nobody listening: UNAVAILABLE
+}
+
+// TLS with a self-signed certificate made here: motionctl connects with --tls, --ca-cert and
+// --tls-server-name; without TLS, or without the CA, it does not.
+class EndToEndTls : public EndToEnd {
+ protected:
+  void SetUp() override {
+    custom_server_ = true;
+    EndToEnd::SetUp();
+    cert_ = (dir_ / "cert.pem").string();
+    const std::string key = (dir_ / "key.pem").string();
+    const std::string openssl = "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=motion-test"
+                                " -addext subjectAltName=DNS:motion-test -keyout " + key + " -out " + cert_ +
+                                " > " + (dir_ / "openssl.log").string() + " 2>&1";
+    ASSERT_EQ(std::system(openssl.c_str()), 0) << slurp((dir_ / "openssl.log").string());
+    start_server({"--tls-cert", cert_, "--tls-key", key}, tls_flags());
+  }
+  std::vector<std::string> tls_flags() const {
+    return {"--tls", "--ca-cert", cert_, "--tls-server-name", "motion-test"};
+  }
+  std::string cert_;
+};
+
+TEST_F(EndToEndTls, StreamsOverTlsAndRefusesPlaintext) {
+  std::vector<std::string> args = tls_flags();
+  for (const char* a : {"stream", "--frames", "5", "--format", "positions"}) args.push_back(a);
+  ASSERT_EQ(ctl(args), 0) << ctl_output();
+  EXPECT_NE(ctl_output().find("# index time"), std::string::npos) << ctl_output();
+  EXPECT_EQ(ctl({"health"}), 3) << ctl_output();                      // plaintext to a TLS port
+  EXPECT_EQ(ctl({"--tls", "health"}), 3) << ctl_output();             // the system CAs do not know it
+  EXPECT_EQ(ctl({"--tls", "--ca-cert", cert_, "--tls-server-name", "someone-else", "health"}), 3)
+      << ctl_output();                                                 // the name does not match
 }
 
 }  // namespace
