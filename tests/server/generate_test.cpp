@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <set>
+#include <utility>
 
 #include "model/data/bvh.h"
 #include "tests/server/test_server.h"
@@ -66,6 +67,57 @@ TEST(Generate, SequencesMatchDirectRunsAndParseAsBvh) {
     EXPECT_NEAR(m.values[width + 5], s.values(static_cast<int>(width + 5)), 1e-3 * (1 + std::abs(m.values[width + 5])));
   }
   EXPECT_EQ(indices, (std::set<int>{0, 1, 2}));
+}
+
+// Positions and features, from a dataset seed: every sequence starts at that pose, and sequence
+// i is the direct run with rng_seed + i.
+TEST(Generate, PositionsAndFeaturesFromADatasetSeed) {
+  TestServer t;
+  auto direct = load_generator(default_model_dir(), 1);
+  const ModelInfo& info = direct->info();
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = info.seed_trials.at(0);
+  seed.frame = 10;
+  for (auto [proto, format] : {std::pair{v1::OUTPUT_FORMAT_POSITIONS, OutputFormat::kPositions},
+                               std::pair{v1::OUTPUT_FORMAT_FEATURES, OutputFormat::kFeatures}}) {
+    v1::GenerateRequest req;
+    req.set_count(2);
+    req.set_frames(6);
+    req.set_rng_seed(40);
+    req.set_format(proto);
+    req.mutable_seed()->mutable_dataset()->set_trial(seed.trial);
+    req.mutable_seed()->mutable_dataset()->set_frame(seed.frame);
+    const GenerateResult r = generate(t.channel(), req);
+    ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+    EXPECT_EQ(r.header.format(), proto);
+    const size_t width = static_cast<size_t>(r.header.value_names_size());
+    EXPECT_EQ(width, format == OutputFormat::kPositions ? 3 * info.joint_names.size()
+                                                         : info.feature_names.size());
+    ASSERT_EQ(r.sequences.size(), 2u);
+    for (const auto& s : r.sequences) {
+      ASSERT_EQ(static_cast<size_t>(s.values_size()), 6 * width);
+      const auto expected = direct_frames(*direct, seed, 40 + s.index(), 1, info.default_style, format, 6);
+      double worst = 0;
+      for (int f = 0; f < 6; ++f)
+        for (size_t c = 0; c < width; ++c)
+          worst = std::max<double>(worst, std::abs(s.values(static_cast<int>(f * width + c)) - expected[f][c]));
+      EXPECT_LT(worst, 1e-5) << "sequence " << s.index();  // metres / normalised units
+    }
+  }
+}
+
+// count * frames exactly at max_generate_frames is served; one frame more is refused.
+TEST(Generate, ExactlyAtTheSizeCap) {
+  TestServer t([](server::ServerConfig& c) { c.max_generate_frames = 60; });
+  v1::GenerateRequest req;
+  req.set_count(3);
+  req.set_frames(20);
+  const GenerateResult ok = generate(t.channel(), req);
+  ASSERT_TRUE(ok.status.ok()) << ok.status.error_message();
+  EXPECT_EQ(ok.sequences.size(), 3u);
+  req.set_frames(21);
+  EXPECT_EQ(generate(t.channel(), req).status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
 }
 
 TEST(Generate, BadRequestsAreRejected) {

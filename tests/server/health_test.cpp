@@ -33,6 +33,7 @@ TEST(Health, NotServingUntilTheModelIsReadyThenServing) {
   auto channel = t.channel();
   EXPECT_EQ(check(channel, ""), HealthCheckResponse::NOT_SERVING);
   EXPECT_EQ(check(channel, "motion.v1.MotionSynthesis"), HealthCheckResponse::NOT_SERVING);
+  EXPECT_EQ(check(channel, "motion.v1.Models"), HealthCheckResponse::NOT_SERVING);
   v1::OpenSession open;
   open.set_max_frames(1);
   EXPECT_EQ(run_stream(channel, open).status.error_code(), grpc::StatusCode::UNAVAILABLE);
@@ -47,7 +48,8 @@ TEST(Health, NotServingUntilTheModelIsReadyThenServing) {
   t.server().serve();
   ASSERT_TRUE(watch->Read(&w));
   EXPECT_EQ(w.status(), HealthCheckResponse::SERVING);
-  EXPECT_EQ(check(channel, ""), HealthCheckResponse::SERVING);
+  for (const char* service : {"", "motion.v1.MotionSynthesis", "motion.v1.Models"})
+    EXPECT_EQ(check(channel, service), HealthCheckResponse::SERVING) << service;
   EXPECT_TRUE(run_stream(channel, open).status.ok());
 
   grpc::Status status;

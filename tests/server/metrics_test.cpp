@@ -25,7 +25,13 @@ TEST(Metrics, SeriesAreSaneAfterStreaming) {
   EXPECT_FALSE(run_stream(t.channel(), bad).status.ok());
   ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
 
-  const std::string response = http_get(t.metrics_port(), "/metrics");
+  // The last step's frames are counted just after they are handed to the sessions.
+  std::string response;
+  EXPECT_TRUE(eventually([&] {
+    response = http_get(t.metrics_port(), "/metrics");
+    return response.find("\nmotion_frames_generated_total " + std::to_string(kSessions * kFrames) + "\n") !=
+           std::string::npos;
+  }));
   ASSERT_NE(response.find("200 OK"), std::string::npos) << response.substr(0, 200);
   EXPECT_EQ(sample(response, "motion_sessions_active"), 0);
   EXPECT_EQ(sample(response, "motion_sessions_started_total"), kSessions);
@@ -55,6 +61,89 @@ TEST(Metrics, SeriesAreSaneAfterStreaming) {
   EXPECT_TRUE(std::regex_search(response, std::regex("motion_model_info\\{[^}]*active=\"true\"[^}]*version=\"v1\"[^}]*\\} 1")))
       << response;
   EXPECT_NE(response.find("motion_generate_sequences_total 0"), std::string::npos);
+}
+
+// Each way a session ends is counted under its reason. (shutdown: the exposer stops with the
+// server, so the e2e SIGTERM test reads it from the log; error needs a failing generator.)
+TEST(Metrics, EndedTotalCountsEveryReason) {
+  TestServer t([](server::ServerConfig& c) { c.idle_timeout_seconds = 0.5; });
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  v1::OpenSession open;
+  open.set_max_frames(2);
+  ASSERT_TRUE(run_stream(t.channel(), open).status.ok());  // max_frames
+  {  // bad_request: a bad command to a running session (a bad open is no session)
+    LiveStream s(t.channel(), v1::OpenSession());
+    ASSERT_TRUE(s.wait_frames(1));
+    v1::StreamRequest noise;
+    noise.mutable_set_noise_scale()->set_noise_scale(-1);
+    s.send(noise);
+    EXPECT_EQ(s.finish(nullptr).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  {  // stopped
+    LiveStream s(t.channel(), v1::OpenSession());
+    ASSERT_TRUE(s.wait_frames(1));
+    v1::StreamRequest stop;
+    stop.mutable_stop();
+    s.send(stop);
+    EXPECT_TRUE(s.finish(nullptr).ok());
+  }
+  {  // client_closed: the client half-closes a running session
+    LiveStream s(t.channel(), v1::OpenSession());
+    ASSERT_TRUE(s.wait_frames(1));
+    EXPECT_TRUE(s.finish(nullptr).ok());
+  }
+  {  // cancelled: the client goes away
+    LiveStream s(t.channel(), v1::OpenSession());
+    ASSERT_TRUE(s.wait_frames(1));
+  }
+  {  // idle: paced and paused, nothing moves
+    v1::OpenSession paced;
+    paced.set_fps(30);
+    LiveStream s(t.channel(), paced);
+    ASSERT_TRUE(s.wait_frames(1));
+    v1::StreamRequest pause;
+    pause.mutable_pause();
+    s.send(pause);
+    ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
+  }
+  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
+  const std::string m = http_get(t.metrics_port(), "/metrics");
+  for (const char* reason : {"max_frames", "bad_request", "stopped", "client_closed", "cancelled", "idle"})
+    EXPECT_EQ(sample(m, std::string("motion_sessions_ended_total{reason=\"") + reason + "\"}"), 1) << reason;
+  EXPECT_EQ(sample(m, "motion_sessions_started_total"), 6);
+}
+
+TEST(Metrics, GenerateCallsAreCounted) {
+  TestServer t;
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  for (int count : {2, 0}) {  // one that runs, one INVALID_ARGUMENT
+    grpc::ClientContext ctx;
+    v1::GenerateRequest req;
+    req.set_count(count);
+    req.set_frames(3);
+    auto reader = stub->Generate(&ctx, req);
+    v1::GenerateResponse msg;
+    while (reader->Read(&msg)) {
+    }
+    EXPECT_EQ(reader->Finish().ok(), count > 0);
+  }
+  // The last step's frames are counted just after they are handed to the call.
+  std::string m;
+  EXPECT_TRUE(eventually([&] {
+    m = http_get(t.metrics_port(), "/metrics");
+    return sample(m, "motion_frames_generated_total") == 6;
+  }));
+  EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"OK\",method=\"motion.v1.MotionSynthesis/Generate\"}"), 1);
+  EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"INVALID_ARGUMENT\",method=\"motion.v1.MotionSynthesis/Generate\"}"), 1);
+  EXPECT_EQ(sample(m, "motion_generate_sequences_total"), 2);
+}
+
+TEST(Metrics, EmptyAddressTurnsTheExposerOff) {
+  TestServer t([](server::ServerConfig& c) { c.metrics = ""; });
+  EXPECT_EQ(t.metrics_port(), 0);
+  v1::OpenSession open;
+  open.set_max_frames(2);
+  EXPECT_TRUE(run_stream(t.channel(), open).status.ok());  // serving without it
 }
 
 }  // namespace

@@ -98,6 +98,50 @@ TEST(Models, BrokenVersionIsFailedPrecondition) {
   EXPECT_EQ(t.server().registry().active()->version, "v1");
 }
 
+// The root is rescanned on every List: a version copied in at run time appears; the evaluator
+// (a manifest without "variant") never does.
+TEST(Models, ListSeesNewVersionsAndSkipsTheEvaluator) {
+  TestServer t;
+  std::filesystem::create_directory_symlink(MOTION_SOURCE_DIR "/models/evaluator", t.root() / "evaluator");
+  auto stub = v1::Models::NewStub(t.channel());
+  auto versions = [&] {
+    grpc::ClientContext ctx;
+    v1::ListModelsResponse resp;
+    EXPECT_TRUE(stub->List(&ctx, {}, &resp).ok());
+    std::vector<std::string> out;
+    for (const auto& m : resp.models()) out.push_back(m.version());
+    return out;
+  };
+  EXPECT_EQ(versions(), (std::vector<std::string>{"v1", "v2"}));
+  std::filesystem::copy(default_model_dir(), t.root() / "v3");
+  EXPECT_EQ(versions(), (std::vector<std::string>{"v1", "v2", "v3"}));
+  grpc::ClientContext ctx;
+  v1::GetModelRequest req;
+  req.set_version("evaluator");
+  v1::ModelDetail detail;
+  EXPECT_EQ(stub->Get(&ctx, req, &detail).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// After an Activate the scrape says which version is active, and counts the Models calls.
+TEST(Models, ActivateShowsInModelInfoAndRpcCounts) {
+  TestServer t;
+  auto stub = v1::Models::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  v1::ActivateModelRequest req;
+  req.set_version("v2");
+  v1::ActivateModelResponse resp;
+  ASSERT_TRUE(stub->Activate(&ctx, req, &resp).ok());
+  grpc::ClientContext lctx;
+  v1::ListModelsResponse list;
+  ASSERT_TRUE(stub->List(&lctx, {}, &list).ok());
+  const std::string m = http_get(t.metrics_port(), "/metrics");
+  EXPECT_EQ(sample(m, "motion_model_info{active=\"true\",variant=\"adain\",version=\"v2\"}"), 1) << m;
+  // v1, no longer active and held by no session, is unloaded: no series says it is active.
+  EXPECT_EQ(m.find("active=\"true\",variant=\"adain\",version=\"v1\""), std::string::npos) << m;
+  EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"OK\",method=\"motion.v1.Models/Activate\"}"), 1);
+  EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"OK\",method=\"motion.v1.Models/List\"}"), 1);
+}
+
 // Streams opened before an Activate keep their version and its network; new ones get the new
 // one. v2 is a different network, so each stream's frames are compared with a direct run of
 // the checkpoint it should be using.
