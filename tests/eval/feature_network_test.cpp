@@ -1,6 +1,7 @@
 // The feature network on real data: it learns actions from a tiny subset, and survives storage.
 #include "model/eval/feature_network.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -12,6 +13,7 @@
 #include "model/eval/evaluator_builder.h"
 #include "model/eval/evaluator_training.h"
 #include "model/eval/real_data.h"
+#include "tests/temp_path.h"
 
 namespace motion::eval {
 namespace {
@@ -76,7 +78,7 @@ TEST(FeatureNetwork, SaveLoadGivesTheSameFeatures) {
   FeatureNetwork net(c, 5);
   const WindowSet w = labelled_windows({d.test.front()}, kLabels, c.window, 16, c.frame);
   ASSERT_GT(w.count(), 0);
-  const auto dir = std::filesystem::temp_directory_path() / "motion_eval_feature_net_test";
+  const auto dir = test::temp_path("motion_eval_feature_net_test");
   std::filesystem::remove_all(dir);
   net.save(dir.string(), {{"version", "test-v1"}});
   const FeatureNetwork loaded = FeatureNetwork::load(dir.string());
@@ -102,7 +104,7 @@ TEST(FeatureNetwork, BadInputIsAClearError) {
   wrong.trial = {"x"};
   EXPECT_THROW(net.features(wrong), InvalidArgument);
   EXPECT_THROW(FeatureNetwork::load("/nonexistent/evaluator"), NotFound);
-  const auto dir = std::filesystem::temp_directory_path() / "motion_eval_bad_manifest_test";
+  const auto dir = test::temp_path("motion_eval_bad_manifest_test");
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "manifest.json") << "{\"format\": \"motion-evaluator\", \"format_version\": 1, \"config\": {}}";
   EXPECT_THROW(FeatureNetwork::load(dir.string()), ParseError);
@@ -122,8 +124,16 @@ TEST(FeatureNetwork, ShippedEvaluatorTellsWalkFromRunOnTheModelsTestSplit) {
     EXPECT_TRUE(std::count(recorded.begin(), recorded.end(), t)) << t;
   const WindowSet test = labelled_windows(d.test, net.config().labels, 32, 8, net.config().frame);
   const ClassifierReport r = classify_report(net, test);
-  const auto walk = std::find(net.config().labels.begin(), net.config().labels.end(), "walk") - net.config().labels.begin();
-  EXPECT_GT(double(r.confusion[walk][walk]) / r.windows_per_label[walk], 0.8);
+  // Both recalls: an evaluator that always answers walk has a walk recall of 1.
+  for (const char* label : {"walk", "run"}) {
+    const auto i = std::find(net.config().labels.begin(), net.config().labels.end(), label) -
+                   net.config().labels.begin();
+    ASSERT_LT(static_cast<size_t>(i), net.config().labels.size()) << label;
+    ASSERT_GT(r.windows_per_label[i], 0) << label;
+    const double recall = double(r.confusion[i][i]) / r.windows_per_label[i];
+    std::printf("%s recall %.3f over %d windows\n", label, recall, int(r.windows_per_label[i]));
+    EXPECT_GT(recall, 0.8) << label;
+  }
 }
 
 }  // namespace

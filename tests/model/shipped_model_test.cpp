@@ -9,6 +9,7 @@
 #include "model/data/bvh.h"
 #include "model/generate/generator.h"
 #include "model/generate/rollout_check.h"
+#include "tests/temp_path.h"
 
 namespace motion {
 namespace {
@@ -28,7 +29,9 @@ RolloutOptions few_seed_rollouts() {
 }
 
 TEST(ShippedModel, DoesNotFreezeOnTestSeeds) {
-  for (const auto& r : check_rollouts(kModel, few_seed_rollouts()).results)
+  const RolloutReport report = check_rollouts(kModel, few_seed_rollouts());
+  ASSERT_EQ(report.results.size(), 3u);
+  for (const auto& r : report.results)
     EXPECT_FALSE(r.frozen) << r.trial << ": speed " << r.tail_speed << " m/s";
 }
 
@@ -67,13 +70,15 @@ TEST(ShippedModel, TenThousandFramesStayFiniteInBothStyleModes) {
     o.frames = 10000;
     o.max_seeds = 2;
     o.style = style;
-    for (const auto& r : check_rollouts(kModel, o).results)
+    const RolloutReport report = check_rollouts(kModel, o);
+    ASSERT_EQ(report.results.size(), 2u);
+    for (const auto& r : report.results)
       EXPECT_TRUE(r.finite) << r.trial << (style == StyleMode::kOnes ? " ones" : " current");
   }
 }
 
 TEST(ShippedModel, MotionGenerateWritesReadableBvh) {
-  const fs::path out = fs::path(::testing::TempDir()) / "shipped_generate";
+  const fs::path out = test::temp_path("shipped_generate");
   fs::remove_all(out);
   const std::string tool = std::string(MOTION_BINARY_DIR) + "/model/tools/motion-generate";
   const std::string command = tool + " --model " + kModel + " --count 2 --frames 40 --out " +

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/run_tool.h"
+#include "tests/temp_path.h"
 
 namespace motion {
 namespace {
@@ -18,7 +19,7 @@ int run(const std::string& args, std::string& output) { return test::run_tool(kT
 
 TEST(TrainCli, ResumeRefusesDataAndModelFlagsByName) {
   std::string out;
-  const std::string dir = ::testing::TempDir() + "/train_cli_never_written";
+  const std::string dir = test::temp_path("train_cli_never_written").string();
   EXPECT_NE(run("--resume " + dir + " --out " + dir + " --latent 8 --rotation euler --steps 10", out), 0);
   EXPECT_NE(out.find("--rotation, --latent may not be given"), std::string::npos) << out;
   // [train] flags are accepted: the run then fails only because there is nothing to resume.
@@ -29,7 +30,7 @@ TEST(TrainCli, ResumeRefusesDataAndModelFlagsByName) {
 
 TEST(TrainCli, FromRefusesDataAndModelFlagsAndResume) {
   std::string out;
-  const std::string dir = ::testing::TempDir() + "/train_cli_never_written";
+  const std::string dir = test::temp_path("train_cli_never_written").string();
   EXPECT_NE(run("--from " + dir + " --out " + dir + " --variant gru --steps 10", out), 0);
   EXPECT_NE(out.find("--from continues a run"), std::string::npos) << out;
   EXPECT_NE(out.find("--variant may not be given"), std::string::npos) << out;
@@ -40,7 +41,7 @@ TEST(TrainCli, FromRefusesDataAndModelFlagsAndResume) {
 TEST(TrainCli, FineTunesTheShippedModel) {
   std::string out;
   const std::string shipped = MOTION_SOURCE_DIR "/models/default";
-  const std::string dir = ::testing::TempDir() + "/train_cli_from_default";
+  const std::string dir = test::temp_path("train_cli_from_default").string();
   const std::string data = std::string(" --data ") + MOTION_DATA_DIR + "/cmu";
   std::ifstream manifest(shipped + "/manifest.json");
   const int steps = nlohmann::json::parse(manifest).at("training").at("step").get<int>() + 2;

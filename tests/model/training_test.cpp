@@ -13,6 +13,7 @@
 #include "model/train/checkpoint.h"
 #include "model/train/recovery_key.h"
 #include "model/train/trainer.h"
+#include "tests/temp_path.h"
 #include "tiny_config.h"
 
 namespace motion {
@@ -21,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / ("model_training_" + name);
+  const fs::path p = test::temp_path("model_training_" + name);
   fs::remove_all(p);
   return p;
 }
@@ -33,7 +34,10 @@ std::pair<double, double> first_and_last_loss(TrainConfig c, const fs::path& out
   trainer.run(out.string(), [&](const nlohmann::json& e) {
     if (e.at("event") == "progress") losses.push_back(e.at("loss_t").get<double>());
   });
-  EXPECT_GE(losses.size(), 2u);
+  if (losses.size() < 2) {  // fails the caller's comparisons instead of reading past the end
+    ADD_FAILURE() << "only " << losses.size() << " progress reports";
+    return {NAN, NAN};
+  }
   return {losses.front(), losses.back()};
 }
 
