@@ -1,8 +1,10 @@
 // Graceful shutdown with active streams: each gets SessionEnd(SHUTDOWN) and UNAVAILABLE (not
-// the deadline's cancellation) after the frames it was sent. How long it takes is for benchmarks.
+// the deadline's cancellation) after the frames it was sent; new calls are refused while it
+// drains. How long it takes is for benchmarks.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <thread>
 
 #include "server/stream_call.h"
@@ -36,6 +38,36 @@ TEST(Shutdown, ActiveStreamsEndCleanly) {
     EXPECT_EQ(results[i].end.frames(), static_cast<int64_t>(results[i].frames.size())) << i;
   }
   EXPECT_EQ(t.server().sessions().size(), 0u);
+}
+
+// While shutdown waits for an in-flight call (a Generate whose reader never reads, so its
+// sequence cannot be written), new calls get UNAVAILABLE; the deadline then ends the Generate.
+TEST(Shutdown, NewCallsAreRefusedWhileItDrains) {
+  TestServer t;
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  grpc::ClientContext gctx;
+  v1::GenerateRequest req;
+  req.set_count(1);
+  req.set_frames(2000);  // ~0.8 MB in one message: more than the transport's window
+  auto generate = stub->Generate(&gctx, req);
+  ASSERT_TRUE(eventually([&] {
+    const std::string m = http_get(t.metrics_port(), "/metrics");
+    return sample(m, "motion_generate_sequences_total") == 1;  // complete, being written
+  }));
+  std::atomic<bool> drained{false};
+  std::thread stopper([&] {
+    t.server().shutdown(std::chrono::seconds(5));
+    drained = true;
+  });
+  v1::OpenSession open;
+  open.set_max_frames(1);
+  ASSERT_TRUE(eventually([&] {
+    return run_stream(t.channel(), open).status.error_code() == grpc::StatusCode::UNAVAILABLE;
+  }));
+  EXPECT_FALSE(drained) << "refused only after the shutdown had finished";
+  gctx.TryCancel();
+  stopper.join();
+  generate->Finish();
 }
 
 }  // namespace
