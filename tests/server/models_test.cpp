@@ -13,6 +13,15 @@
 namespace motion::test {
 namespace {
 
+grpc::Status activate(TestServer& t, const std::string& version, v1::ActivateModelResponse* resp = nullptr) {
+  auto stub = v1::Models::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  v1::ActivateModelRequest req;
+  req.set_version(version);
+  v1::ActivateModelResponse ignored;
+  return stub->Activate(&ctx, req, resp ? resp : &ignored);
+}
+
 TEST(Models, ListGetActivate) {
   TestServer t;
   auto stub = v1::Models::NewStub(t.channel());
@@ -57,11 +66,7 @@ TEST(Models, ListGetActivate) {
     }
   }
   for (const char* bad : {"nope", ""}) {
-    grpc::ClientContext ctx;
-    v1::ActivateModelRequest req;
-    req.set_version(bad);
-    v1::ActivateModelResponse resp;
-    const auto status = stub->Activate(&ctx, req, &resp);
+    const auto status = activate(t, bad);
     EXPECT_EQ(status.error_code(), *bad ? grpc::StatusCode::NOT_FOUND : grpc::StatusCode::INVALID_ARGUMENT);
     EXPECT_NE(status.error_message().find("version"), std::string::npos);
   }
@@ -73,11 +78,8 @@ TEST(Models, ListGetActivate) {
     EXPECT_EQ(stub->Get(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
   }
   {
-    grpc::ClientContext ctx;
-    v1::ActivateModelRequest req;
-    req.set_version("v2");
     v1::ActivateModelResponse resp;
-    ASSERT_TRUE(stub->Activate(&ctx, req, &resp).ok());
+    ASSERT_TRUE(activate(t, "v2", &resp).ok());
     EXPECT_EQ(resp.previous_version(), "v1");
     EXPECT_EQ(resp.model().summary().version(), "v2");
     EXPECT_TRUE(resp.model().summary().active());
@@ -88,12 +90,7 @@ TEST(Models, BrokenVersionIsFailedPrecondition) {
   TestServer t;
   std::filesystem::create_directory(t.root() / "broken");
   { std::ofstream(t.root() / "broken" / "manifest.json") << "{ not json"; }
-  auto stub = v1::Models::NewStub(t.channel());
-  grpc::ClientContext ctx;
-  v1::ActivateModelRequest req;
-  req.set_version("broken");
-  v1::ActivateModelResponse resp;
-  const auto status = stub->Activate(&ctx, req, &resp);
+  const auto status = activate(t, "broken");
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
   EXPECT_EQ(t.server().registry().active()->version, "v1");
 }
@@ -125,12 +122,8 @@ TEST(Models, ListSeesNewVersionsAndSkipsTheEvaluator) {
 // After an Activate the scrape says which version is active, and counts the Models calls.
 TEST(Models, ActivateShowsInModelInfoAndRpcCounts) {
   TestServer t;
+  ASSERT_TRUE(activate(t, "v2").ok());
   auto stub = v1::Models::NewStub(t.channel());
-  grpc::ClientContext ctx;
-  v1::ActivateModelRequest req;
-  req.set_version("v2");
-  v1::ActivateModelResponse resp;
-  ASSERT_TRUE(stub->Activate(&ctx, req, &resp).ok());
   grpc::ClientContext lctx;
   v1::ListModelsResponse list;
   ASSERT_TRUE(stub->List(&lctx, {}, &list).ok());
@@ -177,12 +170,8 @@ TEST(Models, HotSwapWhileStreamsRun) {
   });
   ASSERT_TRUE(eventually([&] { return last_index >= 5; }));
 
+  ASSERT_TRUE(activate(t, "v2").ok());
   auto models = v1::Models::NewStub(t.channel());
-  grpc::ClientContext actx;
-  v1::ActivateModelRequest req;
-  req.set_version("v2");
-  v1::ActivateModelResponse resp;
-  ASSERT_TRUE(models->Activate(&actx, req, &resp).ok());
 
   v1::OpenSession fresh_open;
   fresh_open.set_rng_seed(12);
