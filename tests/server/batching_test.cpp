@@ -139,7 +139,9 @@ TEST(Batching, SessionsDueTogetherShareOneStep) {
     // Frame 0 of each session is its seed pose (no step); each later round is one shared step.
     const auto steps = f.generator->steps();
     ASSERT_EQ(steps.size(), round - 1);
-    if (round > 1) EXPECT_EQ(steps.back().size(), static_cast<size_t>(kSessions)) << "round " << round;
+    if (round > 1) {
+      EXPECT_EQ(steps.back().size(), static_cast<size_t>(kSessions)) << "round " << round;
+    }
     if (round < kFrames)
       for (auto& s : f.sessions) scheduler.writable(s.get());  // every frame written at once
   }
