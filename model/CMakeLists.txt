@@ -1,18 +1,41 @@
 # Library `model`: motion data, the networks, training, generation, evaluation. No gRPC.
 add_subdirectory(data)
 
+# The torch-free part of generation: the manifest, the shared Generator logic and the native
+# engine (model/runtime). Built without torch's include paths, so a torch header here fails to
+# compile; the server can later link these objects and model_data without torch.
+set(MODEL_TORCH_FREE_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/net/model_config.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/net/pose_shape.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/train/train_config.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/train/model_spec.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/generator_base.cpp)
+file(GLOB MODEL_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)
+find_package(BLAS REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(fmt REQUIRED)
+add_library(model_runtime OBJECT ${MODEL_TORCH_FREE_SOURCES} ${MODEL_RUNTIME_SOURCES})
+target_include_directories(model_runtime PUBLIC ${PROJECT_SOURCE_DIR})
+# -O3: GCC vectorises the element-wise layer loops only above -O2 (docs/PERFORMANCE.md).
+target_compile_options(model_runtime PRIVATE ${MOTION_WARNINGS} -O3)
+# The layer kernels may fuse multiply-adds (ISO C++ mode turns contraction off): FMA rounds once.
+set_source_files_properties(runtime/native_layers.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
+target_link_libraries(model_runtime PUBLIC nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB ${BLAS_LIBRARIES})
+
 file(GLOB MODEL_TORCH_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/net/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
-add_library(model STATIC ${MODEL_TORCH_SOURCES} $<TARGET_OBJECTS:model_data>)
+list(REMOVE_ITEM MODEL_TORCH_SOURCES ${MODEL_TORCH_FREE_SOURCES})
+add_library(model STATIC ${MODEL_TORCH_SOURCES} $<TARGET_OBJECTS:model_data>
+            $<TARGET_OBJECTS:model_runtime>)
 target_include_directories(model PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(model PRIVATE ${MOTION_WARNINGS})
 # torch is PRIVATE: users of `model` (server, tools) see only torch-free headers unless they
 # include a torch header themselves and link torch explicitly.
 target_link_libraries(model
-  PUBLIC nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC nlohmann_json::nlohmann_json Threads::Threads ZLIB::ZLIB ${BLAS_LIBRARIES}
   PRIVATE ${TORCH_LIBRARIES} PNG::PNG fmt::fmt)
 
 add_subdirectory(tools)

@@ -89,6 +89,9 @@ struct Normalizer {
   static Normalizer fit(const std::vector<FeatureClip>& clips, float std_floor);
   void normalize(std::vector<float>& frame_values) const;    // in place, any number of frames
   void denormalize(std::vector<float>& frame_values) const;  // in place; constants restored
+  float denormalized(size_t d, float value) const {         // one value of channel d
+    return constant[d] ? mean[d] : value * std[d] + mean[d];
+  }
 };
 
 }  // namespace motion

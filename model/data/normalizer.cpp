@@ -52,10 +52,7 @@ void Normalizer::normalize(std::vector<float>& v) const {
 void Normalizer::denormalize(std::vector<float>& v) const {
   const size_t dim = mean.size();
   if (dim == 0 || v.size() % dim) throw InvalidArgument("denormalize: value count is not a multiple of the dimension");
-  for (size_t i = 0; i < v.size(); ++i) {
-    const size_t d = i % dim;
-    v[i] = constant[d] ? mean[d] : v[i] * std[d] + mean[d];
-  }
+  for (size_t i = 0; i < v.size(); ++i) v[i] = denormalized(i % dim, v[i]);
 }
 
 }  // namespace motion

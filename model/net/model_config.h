@@ -42,6 +42,10 @@ struct ModelConfig {
   std::string root_height = "state";
 
   bool recurrent() const { return variant == "gru" || variant == "lstm"; }
+  // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.
+  int state_size() const {
+    return variant == "gru" ? recurrent_hidden : variant == "lstm" ? 2 * recurrent_hidden : 0;
+  }
   // Throws InvalidArgument naming the bad field.
   void validate() const;
 };

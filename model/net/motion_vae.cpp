@@ -118,11 +118,7 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
       "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size));
 }
 
-int MotionVaeImpl::state_size() const {
-  if (config.variant == "gru") return config.recurrent_hidden;
-  if (config.variant == "lstm") return 2 * config.recurrent_hidden;
-  return 0;
-}
+int MotionVaeImpl::state_size() const { return config.state_size(); }
 
 VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& prev,
                                  const torch::Tensor& style, const torch::Tensor& eps,

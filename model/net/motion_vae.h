@@ -7,7 +7,7 @@
 
 #include "model/net/blocks.h"
 #include "model/net/model_config.h"
-#include "model/net/pose_shape.h"
+#include "model/net/pose_packer.h"
 
 namespace motion {
 

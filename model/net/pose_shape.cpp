@@ -31,57 +31,23 @@ PoseShape PoseShape::make(const std::vector<int>& joint_of, const std::vector<bo
   return s;
 }
 
-PosePacker::PosePacker(const PoseShape& shape) : shape_(shape) {
+PoseSlots pose_slots(const PoseShape& shape) {
   const int D = shape.dim, W = shape.width, P = shape.positions, J = shape.joints;
-  std::vector<int64_t> pack(static_cast<size_t>(P) * W, D), unpack(D, 0);
+  PoseSlots s;
+  s.pack.assign(static_cast<size_t>(P) * W, D);
+  s.unpack.assign(D, 0);
   // Features of one joint are contiguous in position space, joints in order of first feature.
-  std::vector<std::vector<int>> features(J);
-  for (int d = 0; d < D; ++d) features[shape.joint_of[d]].push_back(d);
+  s.features.resize(J);
+  for (int d = 0; d < D; ++d) s.features[shape.joint_of[d]].push_back(d);
   int slot = 0;
   for (int j = 0; j < J; ++j) {
-    for (size_t k = 0; k < features[j].size(); ++k) {
-      pack[slot + k] = features[j][k];
-      unpack[features[j][k]] = slot + static_cast<int>(k);
+    for (size_t k = 0; k < s.features[j].size(); ++k) {
+      s.pack[slot + k] = s.features[j][k];
+      s.unpack[s.features[j][k]] = slot + static_cast<int>(k);
     }
-    slot += static_cast<int>((features[j].size() + W - 1) / W) * W;
+    slot += static_cast<int>((s.features[j].size() + W - 1) / W) * W;
   }
-  pack_index_ = torch::tensor(pack, torch::kLong);
-  unpack_index_ = torch::tensor(unpack, torch::kLong);
-  mean_matrix_ = torch::zeros({D, J});
-  for (int j = 0; j < J; ++j)
-    for (int d : features[j]) mean_matrix_[d][j] = 1.0f / static_cast<float>(features[j].size());
-  std::vector<float> m(shape.modelled.begin(), shape.modelled.end());
-  mask_ = torch::tensor(m);
-}
-
-torch::Tensor PosePacker::pack(const torch::Tensor& x) const {
-  const int64_t B = x.size(0);
-  auto padded = torch::cat({x, torch::zeros({B, 1}, x.options())}, 1);
-  return padded.index_select(1, pack_index_)
-      .view({B, shape_.positions, shape_.width})
-      .transpose(1, 2);
-}
-
-torch::Tensor PosePacker::unpack(const torch::Tensor& s) const {
-  const int64_t B = s.size(0);
-  auto flat = s.narrow(2, 0, shape_.positions).transpose(1, 2).reshape({B, -1});
-  return flat.index_select(1, unpack_index_);
-}
-
-std::pair<torch::Tensor, torch::Tensor> PosePacker::stats(const torch::Tensor& x,
-                                                          bool whole_pose) const {
-  if (whole_pose) {
-    auto mu = x.mean(1, true);
-    auto var = (x - mu).pow(2).mean(1, true);
-    return {mu, var.clamp_min(1e-12).sqrt()};
-  }
-  auto mu = x.matmul(mean_matrix_);
-  auto var = (x * x).matmul(mean_matrix_) - mu * mu;
-  return {mu, var.clamp_min(1e-12).sqrt()};
-}
-
-torch::Tensor PosePacker::rms(const torch::Tensor& x) const {
-  return ((x * x).matmul(mean_matrix_) + 1e-8).sqrt();
+  return s;
 }
 
 }  // namespace motion

@@ -5,8 +5,6 @@
 // most common per-joint feature count (3 Euler angles), so nothing assumes one skeleton.
 #include <vector>
 
-#include <torch/torch.h>
-
 namespace motion {
 
 struct PoseShape {
@@ -21,26 +19,12 @@ struct PoseShape {
   static PoseShape make(const std::vector<int>& joint_of, const std::vector<bool>& constant);
 };
 
-// Precomputed index tensors for packing, unpacking and per-joint statistics.
-class PosePacker {
- public:
-  explicit PosePacker(const PoseShape& shape);
-  const PoseShape& shape() const { return shape_; }
-  torch::Tensor pack(const torch::Tensor& x) const;    // (B, D) -> (B, W, P)
-  torch::Tensor unpack(const torch::Tensor& s) const;  // (B, W, >=P) -> (B, D), cropped to P
-  torch::Tensor mask() const { return mask_; }         // (D) 1 for modelled channels
-  // Equations 3-4: mean and (population) std of each joint's features, each (B, J); with
-  // `whole_pose` one mean and std over all features, each (B, 1).
-  std::pair<torch::Tensor, torch::Tensor> stats(const torch::Tensor& x, bool whole_pose) const;
-  // Root mean square of each joint's features, (B, J), differentiable at zero.
-  torch::Tensor rms(const torch::Tensor& x) const;
-
- private:
-  PoseShape shape_;
-  torch::Tensor pack_index_;    // (P*W) feature index or D (the zero pad column)
-  torch::Tensor unpack_index_;  // (D) position*W + channel
-  torch::Tensor mean_matrix_;   // (D, J) averaging weights
-  torch::Tensor mask_;
+// Where each feature goes in the (W, P) signal, as the packer and the native engine use it.
+struct PoseSlots {
+  std::vector<int> pack;    // P*W: position*W + channel -> feature index, or D (zero padding)
+  std::vector<int> unpack;  // D: feature -> position*W + channel
+  std::vector<std::vector<int>> features;  // J: the features of each joint
 };
+PoseSlots pose_slots(const PoseShape& shape);
 
 }  // namespace motion

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/data/error.h"
+#include "model/runtime/native_weights.h"
 #include "model/train/trainer.h"
 
 namespace {
@@ -44,7 +45,28 @@ struct Progress {
 
 }  // namespace
 
+// `motion-train export DIR`: the native engine's weights file for a checkpoint written before the
+// trainer wrote one (docs/NATIVE_WEIGHTS.md).
+int export_main(int argc, char** argv) {
+  CLI::App app{"Write the native weights file of an existing checkpoint and record it in its manifest"};
+  std::string dir;
+  app.add_option("DIR", dir, "checkpoint directory (manifest.json + weights.pt)")->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    motion::export_native_weights(dir);
+    fmt::print("wrote {}/{}\n", dir, motion::kNativeWeightsFile);
+  } catch (const motion::NotFound& e) {
+    std::cerr << "motion-train export: not found: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "motion-train export: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "export") return export_main(argc - 1, argv + 1);
   CLI::App app{"Train the AdaIN VAE-GAN of PAPER.md on CMU motion capture"};
   std::string config_path, out_dir, resume_dir, from_dir, progress_mode = "auto";
   motion::TrainConfig c;

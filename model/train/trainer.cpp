@@ -18,6 +18,7 @@
 #include "model/net/window_discriminator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
+#include "model/runtime/native_weights.h"
 #include "model/train/recovery_key.h"
 
 namespace motion {
@@ -352,7 +353,12 @@ struct Trainer::Impl {
                             {"macs_per_frame", vae->macs_per_frame()}};
     std::ostringstream rng;
     rng << sampler;
+    const std::string native = native_weights_bytes(*vae);
+    record_native_weights(manifest, native);
     write_checkpoint(dir, manifest, [&](const std::string& tmp) {
+      std::ofstream native_out(fs::path(tmp) / kNativeWeightsFile, std::ios::binary);
+      native_out << native;
+      if (!native_out.flush()) throw std::runtime_error("cannot write " + tmp + "/" + kNativeWeightsFile);
       torch::serialize::OutputArchive weights;
       add_module(weights, *vae, "vae");
       add_module(weights, *disc, "disc");
@@ -559,6 +565,27 @@ void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
     m.validate();
     m.save(out_dir);
   }
+}
+
+// Writes `text` to `path` through a temporary sibling renamed into place.
+static void replace_file(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out.flush()) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+void export_native_weights(const std::string& dir) {
+  ModelSpec spec = read_model_spec(dir);
+  MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
+  load_module((fs::path(dir) / "weights.pt").string(), *vae, "vae");
+  const std::string bytes = native_weights_bytes(*vae);
+  record_native_weights(spec.manifest, bytes);
+  replace_file(fs::path(dir) / kNativeWeightsFile, bytes);
+  replace_file(fs::path(dir) / "manifest.json", spec.manifest.dump(1) + "\n");
 }
 
 }  // namespace motion

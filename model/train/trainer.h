@@ -54,4 +54,8 @@ class Trainer {
   std::unique_ptr<Impl> impl_;
 };
 
+// `motion-train export DIR`: writes the native weights file of an existing checkpoint from its
+// weights.pt and records it in its manifest (each file replaced atomically).
+void export_native_weights(const std::string& dir);
+
 }  // namespace motion

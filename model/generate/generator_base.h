@@ -1,0 +1,41 @@
+#pragma once
+// What every Generator implementation shares (torch-free): the model's info, session start from
+// a seed, the batch inputs of a step (poses, style, noise in one order), and what follows the
+// network: joint-limit clamp, heading/position integration and the output formats. The torch and
+// native engines differ only in the forward pass between gather() and finish().
+#include "model/generate/generator.h"
+#include "model/train/model_spec.h"
+
+namespace motion {
+
+class GeneratorBase : public Generator {
+ public:
+  GeneratorBase(ModelSpec spec, bool joint_limits);
+
+  const ModelInfo& info() const override { return info_; }
+  SessionState start(const Seed& seed, uint64_t rng_seed, float noise_scale, StyleMode style,
+                     OutputFormat format) const override;
+  std::vector<float> output(const SessionState& state) const override;
+  const ModelSpec& spec() const { return spec_; }
+
+ protected:
+  // Writes state b's row of each (B, D) / (B, latent) / (B, state_size) input, drawing its noise.
+  void gather(SessionState& s, int64_t b, float* cur, float* prev, float* style, float* eps,
+              float* hidden) const;
+  // Advances `s` to the network's next pose (and recurrent state) and writes its output to out.
+  void finish(SessionState& s, const float* next, const float* hidden, std::vector<float>& out) const;
+  void check_state(const SessionState& s) const;
+
+ private:
+  void clamp_to_limits(std::vector<float>& features) const;
+  std::vector<double> channel_values(const SessionState& s) const;
+  void pose_features(const Seed& seed, std::vector<float>& cur, std::vector<float>& prev,
+                     SessionState& s) const;
+
+  ModelSpec spec_;
+  int state_size_;
+  bool joint_limits_;
+  ModelInfo info_;
+};
+
+}  // namespace motion

@@ -1,0 +1,179 @@
+#include "model/runtime/native_layers.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <cblas.h>
+
+namespace motion {
+
+void prepare_dense(Dense& layer) {
+  const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
+  layer.weight_t.assign(static_cast<size_t>(layer.in) * padded, 0.0f);
+  for (int o = 0; o < layer.out; ++o)
+    for (int i = 0; i < layer.in; ++i)
+      layer.weight_t[static_cast<size_t>(i) * padded + o] = layer.weight[static_cast<size_t>(o) * layer.in + i];
+}
+
+namespace {
+
+// kDenseBlock floats as one vector (AVX-512: one register; AVX2: two; SSE: four), unaligned.
+typedef float Block __attribute__((vector_size(kDenseBlock * sizeof(float)), aligned(4)));
+
+// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in C registers while the
+// inputs stream past.
+template <int C>
+__attribute__((always_inline)) inline void dense_block(const Dense& layer, int padded, const float* x,
+                                                       int n, int o0, int j0, float* y) {
+  Block acc[C] = {};
+  for (int i = 0; i < layer.in; ++i) {
+    const Block w = *reinterpret_cast<const Block*>(layer.weight_t.data() + static_cast<size_t>(i) * padded + o0);
+    const float* xi = x + static_cast<size_t>(i) * n + j0;
+    for (int j = 0; j < C; ++j) acc[j] += xi[j] * w;
+  }
+  const int outs = std::min(kDenseBlock, layer.out - o0);
+  for (int o = 0; o < outs; ++o)
+    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[j][o] + layer.bias[o0 + o];
+}
+
+// Small n: SGEMM's packing of W costs more than the product itself.
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void dense_small(const Dense& layer, const float* x, int n, float* y) {
+  const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
+  for (int o0 = 0; o0 < layer.out; o0 += kDenseBlock) {
+    int j0 = 0;
+    for (; j0 + 8 <= n; j0 += 8) dense_block<8>(layer, padded, x, n, o0, j0, y);
+    switch (n - j0) {
+      case 7: dense_block<7>(layer, padded, x, n, o0, j0, y); break;
+      case 6: dense_block<6>(layer, padded, x, n, o0, j0, y); break;
+      case 5: dense_block<5>(layer, padded, x, n, o0, j0, y); break;
+      case 4: dense_block<4>(layer, padded, x, n, o0, j0, y); break;
+      case 3: dense_block<3>(layer, padded, x, n, o0, j0, y); break;
+      case 2: dense_block<2>(layer, padded, x, n, o0, j0, y); break;
+      case 1: dense_block<1>(layer, padded, x, n, o0, j0, y); break;
+      default: break;
+    }
+  }
+}
+
+}  // namespace
+
+void dense(const Dense& layer, const float* x, int n, float* y) {
+  if (n < kSmallDenseColumns) return dense_small(layer, x, n, y);
+  // Larger n: SGEMM, bias first.
+  for (int o = 0; o < layer.out; ++o) std::fill(y + static_cast<size_t>(o) * n, y + static_cast<size_t>(o + 1) * n, layer.bias[o]);
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, layer.out, n, layer.in, 1.0f,
+              layer.weight.data(), layer.in, x, n, 1.0f, y, n);
+}
+
+// Rows are short (3 to 33 positions): a call to memmove per row costs more than the copy, so
+// GCC may not turn the loops into one.
+__attribute__((optimize("no-tree-loop-distribute-patterns")))
+void im2col3(const float* x, int channels, int batch, int length, int stride, int out_length,
+             float* col) {
+  const size_t n = static_cast<size_t>(batch) * out_length;
+  for (int k = 0; k < 3; ++k) {
+    // Output positions [lo, hi) read input position l * stride + k - 1 inside the signal.
+    const int lo = k == 0 ? 1 : 0;
+    const int hi = length - k < 0 ? 0 : std::min(out_length, (length - k) / stride + 1);
+    for (int c = 0; c < channels; ++c) {
+      float* row = col + (static_cast<size_t>(c) * 3 + k) * n;
+      for (int b = 0; b < batch; ++b) {
+        const float* in = x + (static_cast<size_t>(c) * batch + b) * length + (k - 1);
+        float* out = row + static_cast<size_t>(b) * out_length;
+        for (int l = 0; l < lo; ++l) out[l] = 0.0f;
+        for (int l = lo; l < hi; ++l) out[l] = in[l * stride];
+        for (int l = std::max(hi, lo); l < out_length; ++l) out[l] = 0.0f;
+      }
+    }
+  }
+}
+
+void transpose_conv3_gather(const float* t, int out, int batch, int length, const float* bias,
+                            float* y) {
+  // Output position j = 2l - 1 + k: even j = 2m reads tap 1 at m, odd j = 2m+1 taps 0 at m+1
+  // and 2 at m.
+  const int out_length = 2 * length - 1;
+  const size_t n = static_cast<size_t>(batch) * length;
+  for (int o = 0; o < out; ++o) {
+    const float* t0 = t + static_cast<size_t>(o) * n;
+    const float* t1 = t + static_cast<size_t>(out + o) * n;
+    const float* t2 = t + static_cast<size_t>(2 * out + o) * n;
+    for (int b = 0; b < batch; ++b) {
+      float* row = y + (static_cast<size_t>(o) * batch + b) * out_length;
+      const size_t s = static_cast<size_t>(b) * length;
+      for (int m = 0; m < length; ++m) row[2 * m] = t1[s + m] + bias[o];
+      for (int m = 0; m + 1 < length; ++m) row[2 * m + 1] = t0[s + m + 1] + t2[s + m] + bias[o];
+    }
+  }
+}
+
+void leaky_relu(float* x, int n) {
+  for (int i = 0; i < n; ++i) x[i] = std::max(x[i], 0.2f * x[i]);  // branch-free: vectorises
+}
+
+void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
+                const float* beta) {
+  const size_t row = static_cast<size_t>(batch) * length;
+  for (int b = 0; b < batch; ++b) {
+    double sum = 0, sq = 0;
+    for (int c = 0; c < channels; ++c)
+      for (int l = 0; l < length; ++l) sum += x[c * row + b * length + l];
+    const double mean = sum / (static_cast<double>(channels) * length);
+    for (int c = 0; c < channels; ++c)
+      for (int l = 0; l < length; ++l) {
+        const double d = x[c * row + b * length + l] - mean;
+        sq += d * d;
+      }
+    const double inv = 1.0 / std::sqrt(sq / (static_cast<double>(channels) * length) + 1e-5);
+    for (int c = 0; c < channels; ++c) {
+      float* v = x + c * row + b * length;
+      for (int l = 0; l < length; ++l)
+        v[l] = static_cast<float>((v[l] - mean) * inv) * gamma[c] + beta[c];
+    }
+  }
+}
+
+void adaptive_norm(float* h, int channels, int batch, int length, const float* gamma,
+                   const float* beta, const float* mu_hat, const float* sigma_hat) {
+  for (int c = 0; c < channels; ++c)
+    for (int b = 0; b < batch; ++b) {
+      float* v = h + (static_cast<size_t>(c) * batch + b) * length;
+      double sum = 0, sq = 0;
+      for (int l = 0; l < length; ++l) sum += v[l];
+      const double mean = sum / length;
+      for (int l = 0; l < length; ++l) sq += (v[l] - mean) * (v[l] - mean);
+      const double sd = std::sqrt(std::max(sq / length, 1e-12));
+      const float scale = static_cast<float>(1.0 / (sd + 1e-5)) * gamma[c];
+      const float g = sigma_hat ? sigma_hat[c * batch + b] : 1.0f;
+      const float m = mu_hat ? mu_hat[c * batch + b] : 0.0f;
+      for (int l = 0; l < length; ++l)
+        v[l] = g * (static_cast<float>(v[l] - mean) * scale + beta[c]) + m;
+    }
+}
+
+static float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
+
+void gru_update(const float* gi, const float* gh, int hidden, int batch, float* h) {
+  const size_t n = static_cast<size_t>(hidden) * batch;
+  for (size_t i = 0; i < n; ++i) {
+    const float r = sigmoid(gi[i] + gh[i]);
+    const float z = sigmoid(gi[n + i] + gh[n + i]);
+    const float c = std::tanh(gi[2 * n + i] + r * gh[2 * n + i]);
+    h[i] = (1 - z) * c + z * h[i];
+  }
+}
+
+void lstm_update(const float* gi, const float* gh, int hidden, int batch, float* h, float* c) {
+  const size_t n = static_cast<size_t>(hidden) * batch;
+  for (size_t i = 0; i < n; ++i) {
+    const float in = sigmoid(gi[i] + gh[i]);
+    const float forget = sigmoid(gi[n + i] + gh[n + i]);
+    const float cell = std::tanh(gi[2 * n + i] + gh[2 * n + i]);
+    const float out = sigmoid(gi[3 * n + i] + gh[3 * n + i]);
+    c[i] = forget * c[i] + in * cell;
+    h[i] = out * std::tanh(c[i]);
+  }
+}
+
+}  // namespace motion

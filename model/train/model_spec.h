@@ -1,0 +1,43 @@
+#pragma once
+// What manifest.json holds, parsed and validated (torch-free: the native engine reads it too).
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "model/data/dataset.h"
+#include "model/net/model_config.h"
+#include "model/train/train_config.h"
+
+namespace motion {
+
+inline constexpr int kManifestFormat = 1;
+inline constexpr float kLimitMargin = 0.1f;
+
+// A test-split clip stored in the manifest as a generation seed (raw features at the model fps).
+struct SeedClip {
+  std::string trial, label;
+  FeatureClip clip;
+};
+
+// What manifest.json holds, parsed and validated.
+struct ModelSpec {
+  std::string dir;
+  TrainConfig train;             // includes the model config and the data selection
+  FeatureLayout layout;          // rebuilt from the stored skeleton, checked against the names
+  Normalizer normalizer;
+  std::vector<SeedClip> seeds;
+  // Per-channel range of the normalised training frames (empty in manifests without "limits"):
+  // the generator keeps every channel within it, widened by kLimitMargin of the range.
+  std::vector<float> limit_min, limit_max;
+  nlohmann::json manifest;       // the whole file (metrics, split, git commit, ...)
+};
+
+nlohmann::json skeleton_to_json(const Skeleton& skeleton);
+Skeleton skeleton_from_json(const nlohmann::json& j);  // throws ParseError
+
+// Reads and validates dir/manifest.json. Throws NotFound (no directory or manifest) or ParseError
+// naming the field that is missing or inconsistent.
+ModelSpec read_model_spec(const std::string& dir);
+
+}  // namespace motion

@@ -1,0 +1,27 @@
+#pragma once
+// Models for the native engine's tests: tiny checkpoints of each variant trained a few steps on
+// real data, and the shipped model.
+#include <filesystem>
+#include <string>
+
+#include "../model/tiny_config.h"
+#include "model/train/trainer.h"
+
+namespace motion::testing {
+
+inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
+
+// A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this test's temp dir.
+inline std::string tiny_model(const std::string& variant, bool conditional = false) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("native_" + variant + (conditional ? "_cvae" : ""));
+  TrainConfig c = tiny_config();
+  c.model.variant = variant;
+  c.model.conditional = conditional;
+  c.model.style_bound = 3;  // as the shipped model: the bounded style path runs too
+  c.steps = 3;
+  Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
+  return dir.string();
+}
+
+}  // namespace motion::testing
