@@ -1,9 +1,14 @@
-// Training throughput at the default batch size and generator step latency (docs/PERFORMANCE.md).
+// Training throughput at the default batch size, generator step latency through libtorch and the
+// native engine, and the machine's SGEMM peak, all in one run (docs/PERFORMANCE.md).
 #include <benchmark/benchmark.h>
 
 #include <memory>
 
+#include <cblas.h>
+
 #include "model/generate/generator.h"
+#include "model/runtime/native_generator.h"
+#include "model/train/model_spec.h"
 #include "model/train/trainer.h"
 
 namespace {
@@ -22,25 +27,68 @@ void BM_TrainPairs(benchmark::State& state) {
 }
 BENCHMARK(BM_TrainPairs)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// One batched generator step of the shipped model: args batch size, intra-op threads.
-void BM_GeneratorStep(benchmark::State& state) {
-  const int batch = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
-  const auto g = motion::load_generator(std::string(MOTION_SOURCE_DIR) + "/models/default", threads);
+const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
+
+// Multiply-accumulates of one frame of the shipped model (its manifest's count).
+double shipped_macs_per_frame() {
+  static const double macs = motion::read_model_spec(kShippedModel)
+                                 .manifest.at("training").at("macs_per_frame").get<double>();
+  return macs;
+}
+
+// Steps `batch` sessions of `g` per iteration; counters: frames/s and network FLOP/s (2 per MAC).
+void run_steps(benchmark::State& state, const motion::Generator& g, int batch,
+               motion::OutputFormat format) {
   std::vector<motion::SessionState> states;
   for (int i = 0; i < batch; ++i)
-    states.push_back(g->start(motion::Seed{}, i, 1.0f, g->info().default_style,
-                              motion::OutputFormat::kChannels));
+    states.push_back(g.start(motion::Seed{}, i, 1.0f, g.info().default_style, format));
   std::vector<motion::SessionState*> pointers;
   for (auto& s : states) pointers.push_back(&s);
   std::vector<std::vector<float>> out;
-  for (auto _ : state) g->step(pointers, out);
+  for (auto _ : state) g.step(pointers, out);
   state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["FLOPS"] = benchmark::Counter(2 * shipped_macs_per_frame() * batch * state.iterations(),
+                                               benchmark::Counter::kIsRate);
+}
+
+// One batched generator step of the shipped model through libtorch: args batch size, intra-op
+// threads, output format (0 channels, 2 features).
+void BM_GeneratorStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0)), threads = static_cast<int>(state.range(1));
+  const auto g = motion::load_generator(kShippedModel, threads);
+  run_steps(state, *g, batch, static_cast<motion::OutputFormat>(state.range(2)));
 }
 BENCHMARK(BM_GeneratorStep)
-    ->ArgsProduct({{1, 16, 256}, {1, 2}})
-    ->ArgNames({"batch", "threads"})
+    ->ArgsProduct({{1, 16, 256}, {1, 2}, {0, 2}})
+    ->ArgNames({"batch", "threads", "format"})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
+
+// The same step through the native engine (one thread).
+void BM_NativeStep(benchmark::State& state) {
+  const int batch = static_cast<int>(state.range(0));
+  const auto g = motion::load_native_generator(kShippedModel);
+  run_steps(state, *g, batch, static_cast<motion::OutputFormat>(state.range(1)));
+}
+BENCHMARK(BM_NativeStep)
+    ->ArgsProduct({{1, 16, 256}, {0, 2}})
+    ->ArgNames({"batch", "format"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// The machine's SGEMM peak through the same BLAS the engines call: square n x n products.
+void BM_SgemmPeak(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<float> a(n * n, 0.5f), b(n * n, 0.25f), c(n * n);
+  for (auto _ : state) {
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0f, a.data(), n, b.data(), n,
+                0.0f, c.data(), n);
+    benchmark::DoNotOptimize(c.data());
+  }
+  state.counters["FLOPS"] = benchmark::Counter(2.0 * n * n * n * state.iterations(),
+                                               benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SgemmPeak)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
