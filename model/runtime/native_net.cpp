@@ -329,7 +329,9 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
 }
 
 NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_) : max_batch(max_batch_) {
-  if (max_batch < 1) throw InvalidArgument("native workspace: max batch " + std::to_string(max_batch) + " < 1");
+  if (max_batch < 1 || max_batch > kMaxNativeBatch)
+    throw InvalidArgument("native workspace: max batch " + std::to_string(max_batch) +
+                          " out of range [1, " + std::to_string(kMaxNativeBatch) + "]");
   const auto [signal, col_size] = buffer_sizes(net);
   const size_t B = static_cast<size_t>(max_batch);
   for (std::vector<float>* v : {&a, &b, &c}) v->assign(signal * B, 0.0f);

@@ -54,7 +54,9 @@ struct NativeNet {
 NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
                           const std::vector<NativeTensor>& tensors, const std::string& where);
 
-// Scratch memory of forward(), sized once for up to max_batch samples.
+inline constexpr int kMaxNativeBatch = 65536;  // a larger workspace would be a giant allocation
+
+// Scratch memory of forward(), sized once for up to max_batch samples (1 to kMaxNativeBatch).
 struct NativeWorkspace {
   explicit NativeWorkspace(const NativeNet& net, int max_batch);
   int max_batch;

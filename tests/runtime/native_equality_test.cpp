@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/runtime/native_generator.h"
 #include "native_fixtures.h"
@@ -106,6 +107,8 @@ TEST(NativeEquality, BatchLargerThanWorkspaceRunsInChunks) {
   native->step(pb, ob);
   ASSERT_EQ(ob.size(), 10u);
   for (int i = 0; i < 10; ++i) EXPECT_LE(relative_difference(ob[i], oa[i]), 1e-5) << i;
+  EXPECT_THROW(load_native_generator(testing::kShippedModel, true, 0), InvalidArgument);
+  EXPECT_THROW(load_native_generator(testing::kShippedModel, true, 1 << 30), InvalidArgument);
 }
 
 // Free-running 1,000-frame rollouts of the shipped model from the same seeds. With style "ones"
