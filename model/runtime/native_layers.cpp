@@ -139,16 +139,15 @@ void adaptive_norm(float* h, int channels, int batch, int length, const float* g
   for (int c = 0; c < channels; ++c)
     for (int b = 0; b < batch; ++b) {
       float* v = h + (static_cast<size_t>(c) * batch + b) * length;
-      double sum = 0, sq = 0;
+      float sum = 0, sq = 0;
       for (int l = 0; l < length; ++l) sum += v[l];
-      const double mean = sum / length;
+      const float mean = sum / static_cast<float>(length);
       for (int l = 0; l < length; ++l) sq += (v[l] - mean) * (v[l] - mean);
-      const double sd = std::sqrt(std::max(sq / length, 1e-12));
-      const float scale = static_cast<float>(1.0 / (sd + 1e-5)) * gamma[c];
+      const float sd = std::sqrt(std::max(sq / static_cast<float>(length), 1e-12f));
+      const float scale = gamma[c] / (sd + 1e-5f);
       const float g = sigma_hat ? sigma_hat[c * batch + b] : 1.0f;
       const float m = mu_hat ? mu_hat[c * batch + b] : 0.0f;
-      for (int l = 0; l < length; ++l)
-        v[l] = g * (static_cast<float>(v[l] - mean) * scale + beta[c]) + m;
+      for (int l = 0; l < length; ++l) v[l] = g * ((v[l] - mean) * scale + beta[c]) + m;
     }
 }
 

@@ -114,7 +114,7 @@ TEST(NativeEquality, BatchLargerThanWorkspaceRunsInChunks) {
 // Free-running 1,000-frame rollouts of the shipped model from the same seeds. With style "ones"
 // they stay equal to float rounding; with style "current" the pose feeds back through the style
 // path and rounding differences grow (measured worst, relative to the features' largest value,
-// over the kernel versions of docs/PERFORMANCE.md: 1.6-2.4e-6 by frame 100, 1.4-2.7e-5 by 300,
+// over the kernel versions of docs/PERFORMANCE.md: 1.6-2.6e-6 by frame 100, 1.4-3.5e-5 by 300,
 // 5e-3 to 7e-2 by 1,000). The bounds below are the largest of those widened about 4 times.
 TEST(NativeEquality, ShippedModelThousandFrameRolloutsAgree) {
   const auto torch = load_generator(testing::kShippedModel, 1);
