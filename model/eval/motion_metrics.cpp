@@ -304,9 +304,9 @@ BodyKinematics::BodyKinematics(Skeleton skeleton) : skeleton_(std::move(skeleton
 template <class T>
 void BodyKinematics::append(const T* channels, std::vector<float>& out) {
   std::copy(channels, channels + frame_.size(), frame_.begin());
-  std::vector<Mat3> rot;
-  std::vector<Vec3> pos;
-  forward_kinematics(skeleton_, frame_.data(), rot, pos);
+  forward_kinematics(skeleton_, frame_.data(), rot_, pos_);
+  const std::vector<Mat3>& rot = rot_;
+  const std::vector<Vec3>& pos = pos_;
   const double u = skeleton_.unit_metres;
   for (const Vec3& p : pos)
     for (double c : p) out.push_back(static_cast<float>(c * u));

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "model/data/rotation.h"
 #include "model/data/skeleton.h"
 
 namespace motion::eval {
@@ -45,6 +46,8 @@ class BodyKinematics {
   Skeleton skeleton_;
   int points_ = 0;
   std::vector<double> frame_;
+  std::vector<Mat3> rot_;  // reused by every frame: a 5-minute report appends ~300,000
+  std::vector<Vec3> pos_;
 };
 BodyTrack body_track(const Motion& motion);
 
