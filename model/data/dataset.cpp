@@ -43,9 +43,12 @@ Dataset Dataset::load(const DatasetConfig& config) {
   Dataset ds;
   ds.config = config;
   const std::string index = config.index_path.empty() ? config.data_root + "/index.tsv" : config.index_path;
-  const std::set<std::string> labels(config.labels.begin(), config.labels.end());
+  const std::set<std::string> labels(config.labels.begin(), config.labels.end()),
+      excluded(config.exclude_subjects.begin(), config.exclude_subjects.end());
   for (IndexRow& r : read_index(index))
-    if (r.release == config.release && (labels.empty() || labels.count(r.label))) ds.rows.push_back(std::move(r));
+    if (r.release == config.release && (labels.empty() || labels.count(r.label)) &&
+        !excluded.count(r.trial.substr(0, r.trial.find('_'))))
+      ds.rows.push_back(std::move(r));
   if (ds.rows.empty())
     throw NotFound(index + ": no trials with release '" + config.release + "' and labels '" + join(config.labels) + "'");
   std::sort(ds.rows.begin(), ds.rows.end(), [](const IndexRow& a, const IndexRow& b) { return a.trial < b.trial; });

@@ -37,6 +37,7 @@ struct DatasetConfig {
   double test_fraction = 0.2;
   double validation_fraction = 0;          // of each label's trials, after test's share
   std::vector<std::string> test_subjects, validation_subjects;  // whole subjects held out ("35")
+  std::vector<std::string> exclude_subjects;  // subjects left out of every split (03: uneven terrain)
   uint64_t split_seed = 1;
   bool mirror = false;                     // add mirrored copies of training clips
   std::string rotation = "euler";          // joint rotation features: euler | 6d (features.h)

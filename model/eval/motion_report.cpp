@@ -335,7 +335,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   std::ifstream manifest_in((std::filesystem::path(model_dir) / "manifest.json").string());
   const json manifest = json::parse(manifest_in);  // read_model_record has checked it parses
   const Real real = load_real(record.data, c.split, model_dir);
-  const auto served = load_generator(model_dir, 1, true);
+  const auto served = load_generator(model_dir, 1, true, c.filters);
   const ModelInfo& info = served->info();
   if (info.joint_names != std::vector<std::string>(real.points.names.begin(), real.points.names.begin() + real.points.joints))
     throw InvalidArgument("model " + model_dir + ": its skeleton differs from its data's");
@@ -370,7 +370,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
     };
   };
   roll(*served, seeds, c, frames, false, rollouts, tick(0));
-  if (c.raw) roll(*load_generator(model_dir, 1, false), seeds, c, frames, true, rollouts, tick(1));
+  if (c.raw) roll(*load_generator(model_dir, 1, false, c.filters), seeds, c, frames, true, rollouts, tick(1));
 
   json per_label = json::object();
   const std::vector<std::string> posture_keys = {"hand_shoulder_m", "lean_deg", "hip_height_m"};
@@ -417,6 +417,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   }
   json report = {
       {"model", model_dir},
+      {"filters", c.filters ? manifest.at("config").value("filters", json::object()) : json("off")},
       {"version", info.version},
       {"variant", info.variant},
       {"split", c.split},

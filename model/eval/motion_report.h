@@ -22,6 +22,7 @@ struct ReportConfig {
   float noise = 1;               // latent noise scale
   uint64_t seed = 1;             // of the sessions' noise and the floor's sampling
   bool raw = true;               // also roll out without the joint-limit clamp (health bars)
+  bool filters = true;           // the model's filters (motion_filters.h) on; off: the raw network
   double distribution_span_s = 4;  // FID windows start within this span before each time point
   int distribution_stride = 4;   // frames between those window starts
   MetricOptions metrics;

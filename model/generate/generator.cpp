@@ -17,8 +17,8 @@ namespace {
 
 class TorchGenerator : public GeneratorBase {
  public:
-  TorchGenerator(ModelSpec spec, int threads, bool joint_limits)
-      : GeneratorBase(std::move(spec), joint_limits), threads_(threads) {
+  TorchGenerator(ModelSpec spec, int threads, bool joint_limits, bool filters)
+      : GeneratorBase(std::move(spec), joint_limits, filters), threads_(threads) {
     if (threads < 1 || threads > 256)
       throw InvalidArgument("generator threads " + std::to_string(threads) + " out of range [1, 256]");
     at::set_num_threads(threads_);
@@ -59,8 +59,8 @@ class TorchGenerator : public GeneratorBase {
 }  // namespace
 
 std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads,
-                                          bool joint_limits) {
-  return std::make_unique<TorchGenerator>(read_model_spec(model_dir), threads, joint_limits);
+                                          bool joint_limits, bool filters) {
+  return std::make_unique<TorchGenerator>(read_model_spec(model_dir), threads, joint_limits, filters);
 }
 
 }  // namespace motion

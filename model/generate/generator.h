@@ -52,6 +52,8 @@ struct SessionState {
   std::vector<float> previous;   // the pose before (models that read two poses)
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
   double heading = 0;            // integrated root heading, radians about the up axis
+  double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)
+  std::vector<float> latent;     // the last latent draw (filters.noise_correlation), else empty
   double position[2] = {0, 0};   // integrated root planar position, file units
   std::mt19937_64 rng;           // this session's own noise source
   float noise_scale = 1;         // temperature on the latent sample
@@ -82,9 +84,9 @@ class Generator {
 
 // Loads a checkpoint directory (manifest.json + weights), validating it; `threads` is the
 // intra-op thread count of this generator's forward passes. `joint_limits` clamps every channel to
-// its training range widened by 10% after each step (off: to measure the raw model). Throws
-// NotFound / ParseError.
+// its training range widened by 10% after each step; `filters` runs the manifest's filters
+// (motion_filters.h) before it (both off: the raw network). Throws NotFound / ParseError.
 std::unique_ptr<Generator> load_generator(const std::string& model_dir, int threads,
-                                          bool joint_limits = true);
+                                          bool joint_limits = true, bool filters = true);
 
 }  // namespace motion

@@ -14,8 +14,10 @@ namespace {
 constexpr float kMaxNoiseScale = 10;
 }  // namespace
 
-GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits)
+GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
+  if (filters && spec_.train.filters.enabled())
+    filters_ = MotionFilters(spec_.train.filters, spec_.pose_database, spec_.train.data.fps);
   const Skeleton& sk = spec_.layout.skeleton;
   info_.version = std::filesystem::path(spec_.dir).filename().string();
   if (info_.version.empty() || info_.version == ".")
@@ -91,15 +93,36 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   std::normal_distribution<float> normal;
-  for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
+  const float rho = filters_.noise_correlation();
+  if (rho > 0) {
+    // A correlated draw: the same N(0, noise^2) per frame, changing smoothly (motion_filters.h).
+    const bool first = s.latent.size() != static_cast<size_t>(L);
+    if (first) s.latent.resize(L);
+    const float fresh = std::sqrt(1 - rho * rho);
+    for (int64_t i = 0; i < L; ++i) {
+      const float n = normal(s.rng);
+      s.latent[i] = first ? n : rho * s.latent[i] + fresh * n;
+      eps[b * L + i] = s.noise_scale * s.latent[i];
+    }
+  } else {
+    for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
+  }
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 
 void GeneratorBase::finish(SessionState& s, const float* next, const float* hidden,
                            std::vector<float>& out) const {
   const int D = spec_.layout.dim();
-  s.previous.swap(s.current);
-  s.current.assign(next, next + D);
+  if (filters_.active()) {
+    thread_local std::vector<float> filtered;  // grows once per thread, then reused
+    filtered.assign(next, next + D);
+    filters_.apply(s.previous.data(), s.current.data(), filtered.data(), s.turn_mean, spec_.normalizer);
+    s.previous.swap(s.current);
+    s.current.assign(filtered.begin(), filtered.end());
+  } else {
+    s.previous.swap(s.current);
+    s.current.assign(next, next + D);
+  }
   clamp_to_limits(s.current);
   s.recurrent.assign(hidden, hidden + state_size_);
   // Integrate heading and planar position as from_features does (DESIGN.md, Data).

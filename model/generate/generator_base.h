@@ -4,13 +4,14 @@
 // network: joint-limit clamp, heading/position integration and the output formats. The torch and
 // native engines differ only in the forward pass between gather() and finish().
 #include "model/generate/generator.h"
+#include "model/generate/motion_filters.h"
 #include "model/train/model_spec.h"
 
 namespace motion {
 
 class GeneratorBase : public Generator {
  public:
-  GeneratorBase(ModelSpec spec, bool joint_limits);
+  GeneratorBase(ModelSpec spec, bool joint_limits, bool filters);
 
   const ModelInfo& info() const override { return info_; }
   SessionState start(const Seed& seed, uint64_t rng_seed, float noise_scale, StyleMode style,
@@ -35,6 +36,7 @@ class GeneratorBase : public Generator {
   ModelSpec spec_;
   int state_size_;
   bool joint_limits_;
+  MotionFilters filters_;
   ModelInfo info_;
 };
 

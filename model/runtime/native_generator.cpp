@@ -36,8 +36,8 @@ NativeNet load_net(const ModelSpec& spec) {
 
 class NativeGenerator : public GeneratorBase {
  public:
-  NativeGenerator(ModelSpec spec, bool joint_limits, int max_batch)
-      : GeneratorBase(std::move(spec), joint_limits), net_(load_net(this->spec())),
+  NativeGenerator(ModelSpec spec, bool joint_limits, int max_batch, bool filters)
+      : GeneratorBase(std::move(spec), joint_limits, filters), net_(load_net(this->spec())),
         ws_(net_, max_batch) {
     const size_t B = max_batch, D = net_.shape.dim;
     for (std::vector<float>* v : {&cur_, &prev_, &style_, &next_}) v->assign(B * D, 0.0f);
@@ -72,8 +72,8 @@ class NativeGenerator : public GeneratorBase {
 }  // namespace
 
 std::unique_ptr<Generator> load_native_generator(const std::string& model_dir, bool joint_limits,
-                                                 int max_batch) {
-  return std::make_unique<NativeGenerator>(read_model_spec(model_dir), joint_limits, max_batch);
+                                                 int max_batch, bool filters) {
+  return std::make_unique<NativeGenerator>(read_model_spec(model_dir), joint_limits, max_batch, filters);
 }
 
 }  // namespace motion

@@ -14,9 +14,10 @@ inline constexpr int kDefaultNativeMaxBatch = 256;
 // tensor's shape). A step of more than `max_batch` sessions runs in chunks of max_batch. The
 // forward pass runs on the calling thread (OpenBLAS may add its own; OMP_NUM_THREADS=1 keeps it
 // on one). Throws NotFound (no directory, manifest, weights file or manifest entry) or
-// ParseError naming what differs.
+// ParseError naming what differs. `joint_limits` and `filters` as load_generator's.
 std::unique_ptr<Generator> load_native_generator(const std::string& model_dir,
                                                  bool joint_limits = true,
-                                                 int max_batch = kDefaultNativeMaxBatch);
+                                                 int max_batch = kDefaultNativeMaxBatch,
+                                                 bool filters = true);
 
 }  // namespace motion

@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
     std::optional<int> rollouts;
     std::optional<float> noise;
     std::optional<uint64_t> seed;
-    bool quick = false, no_raw = false;
+    bool quick = false, no_raw = false, no_filters = false;
   } v2;
   auto add_v2 = [&](CLI::App* cmd) {
     cmd->add_option("--model", v2.model, "model directory")->required();
@@ -160,6 +160,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--out", v2.out, "directory for report.json, report.md, metrics.png and time.png");
     cmd->add_flag("--quick", v2.quick, "4 rollouts of 20 s (tests, smoke runs)");
     cmd->add_flag("--no-raw", v2.no_raw, "skip the rollouts without the joint-limit clamp");
+    cmd->add_flag("--no-filters", v2.no_filters, "without the model's filters (smoothing, projection, heading): the raw network");
   };
   auto* report_cmd = app.add_subcommand("report", "evaluation v2: long rollouts beside the real floor (JSON, Markdown, plots)");
   add_v2(report_cmd);
@@ -192,6 +193,7 @@ int main(int argc, char** argv) {
       if (v2.noise) rc.noise = *v2.noise;
       if (v2.seed) rc.seed = *v2.seed;
       rc.raw = !v2.no_raw;
+      rc.filters = !v2.no_filters;
       nlohmann::json report;
       if (!v2.report_json.empty()) {
         std::ifstream in(v2.report_json);

@@ -49,11 +49,16 @@ struct Progress {
 // trainer wrote one (docs/NATIVE_WEIGHTS.md).
 int export_main(int argc, char** argv) {
   CLI::App app{"Write the native weights file of an existing checkpoint and record it in its manifest"};
-  std::string dir;
+  std::string dir, filters_config, data;
   app.add_option("DIR", dir, "checkpoint directory (manifest.json + weights.pt)")->required();
+  app.add_option("--filters", filters_config,
+                 "TOML config whose [filters] replace the model's (the projector's database is rebuilt)");
+  app.add_option("--data", data, "folder holding index.tsv (default: the manifest's data root)");
   CLI11_PARSE(app, argc, argv);
   try {
-    motion::export_native_weights(dir);
+    std::optional<motion::FilterConfig> filters;
+    if (!filters_config.empty()) filters = motion::read_train_config(filters_config).filters;
+    motion::export_model(dir, filters, data);
     fmt::print("wrote {}/{}\n", dir, motion::kNativeWeightsFile);
   } catch (const motion::NotFound& e) {
     std::cerr << "motion-train export: not found: " << e.what() << "\n";
@@ -76,7 +81,7 @@ int main(int argc, char** argv) {
   std::optional<std::string> data_root, variant, style_mode, release;
   std::optional<int> steps, threads, batch, rollout, recovery_pool, kl_warmup, val_every, checkpoint_every, log_every;
   std::optional<uint64_t> seed;
-  std::optional<double> style_dropout, lr_vae, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
+  std::optional<double> style_dropout, lr_vae, lr_vae_final, lr_disc, w_kl, w_d, w_t, w_speed, w_accel, free_bits,
       weight_decay, input_noise, recovery, w_window, clip_grad, fps, style_bound;
   std::optional<std::vector<std::string>> recovery_ignore;
   std::optional<bool> recovery_chain, mirror, residual, previous_pose, conditional;
@@ -107,6 +112,7 @@ int main(int argc, char** argv) {
   app.add_option("--rollout", rollout, "steps per sample fed back (1 = the paper's pairs)");
   app.add_option("--sampling", sampling, "frames (training windows uniformly) | labels (each label equally often) | trials (each label, then each of its trials, equally often)");
   app.add_option("--lr-vae", lr_vae, "VAE Adam learning rate");
+  app.add_option("--lr-vae-final", lr_vae_final, "> 0: the VAE learning rate follows a cosine from --lr-vae to this at --steps");
   app.add_option("--lr-disc", lr_disc, "discriminator Adam learning rate");
   app.add_option("--w-t", w_t, "temporal loss weight");
   app.add_option("--w-kl", w_kl, "KL weight");
@@ -167,6 +173,7 @@ int main(int argc, char** argv) {
     if (rollout) t.rollout = *rollout;
     if (sampling) t.sampling = *sampling;
     if (lr_vae) t.lr_vae = *lr_vae;
+    if (lr_vae_final) t.lr_vae_final = *lr_vae_final;
     if (lr_disc) t.lr_disc = *lr_disc;
     if (w_t) t.w_t = *w_t;
     if (w_kl) t.w_kl = *w_kl;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "model/data/error.h"
+#include "model/runtime/native_weights.h"
 
 namespace motion {
 
@@ -151,6 +152,16 @@ ModelSpec read_model_spec(const std::string& dir) {
     if (spec.limit_min.size() != D || spec.limit_max.size() != D)
       throw ParseError(fmt::format("{}: limits have {} / {} values for {} features", path,
                                    spec.limit_min.size(), spec.limit_max.size(), D));
+  }
+  if (spec.train.filters.projection > 0) {
+    // The projector's poses: a file beside the weights, named with its CRC-32 in the manifest.
+    const auto entry = field<nlohmann::json>(m, "pose_database", path);
+    const std::string file = (fs::path(dir) / field<std::string>(entry, "file", path + ": pose_database")).string();
+    const std::string bytes = read_file_bytes(file);
+    const std::string crc = crc32_hex(crc32_of(bytes));
+    if (crc != field<std::string>(entry, "crc32", path + ": pose_database"))
+      throw ParseError(file + ": CRC-32 " + crc + " differs from the manifest's (a changed or damaged file)");
+    spec.pose_database = decode_pose_database(decode_native_weights(bytes, file), static_cast<int>(D), file);
   }
   const auto style = field<std::string>(m, "default_style", path);
   if (style != "ones" && style != "current")

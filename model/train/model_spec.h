@@ -30,6 +30,7 @@ struct ModelSpec {
   // Per-channel range of the normalised training frames (empty in manifests without "limits"):
   // the generator keeps every channel within it, widened by kLimitMargin of the range.
   std::vector<float> limit_min, limit_max;
+  PoseDatabase pose_database;    // the projector's poses (empty unless train.filters.projection > 0)
   nlohmann::json manifest;       // the whole file (metrics, split, git commit, ...)
 };
 

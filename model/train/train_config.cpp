@@ -12,9 +12,12 @@ namespace motion {
 void TrainConfig::validate() const {
   auto fail = [](const std::string& m) { throw InvalidArgument("train config: " + m); };
   model.validate();
+  filters.validate();
   if (batch < 1 || batch > 65536) fail(fmt::format("batch {} out of range [1, 65536]", batch));
   if (steps < 0) fail(fmt::format("steps {} is negative", steps));
   if (!(lr_vae > 0 && lr_vae < 1)) fail(fmt::format("lr_vae {} out of range (0, 1)", lr_vae));
+  if (!(lr_vae_final >= 0 && lr_vae_final <= lr_vae))
+    fail(fmt::format("lr_vae_final {} out of range [0, lr_vae {}]", lr_vae_final, lr_vae));
   if (!(lr_disc > 0 && lr_disc < 1)) fail(fmt::format("lr_disc {} out of range (0, 1)", lr_disc));
   if (!(weight_decay >= 0)) fail("weight_decay is negative");
   if (!(w_t >= 0 && w_kl >= 0 && w_d >= 0 && w_speed >= 0 && w_accel >= 0 && w_window >= 0))
@@ -55,7 +58,8 @@ void to_json(nlohmann::json& j, const DatasetConfig& c) {
   j = {{"data_root", c.data_root}, {"index_path", c.index_path}, {"release", c.release},
        {"labels", c.labels},       {"fps", c.fps},               {"test_fraction", c.test_fraction},
        {"validation_fraction", c.validation_fraction}, {"test_subjects", c.test_subjects},
-       {"validation_subjects", c.validation_subjects}, {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"rotation", c.rotation},     {"std_floor", c.std_floor},
+       {"validation_subjects", c.validation_subjects},
+       {"exclude_subjects", c.exclude_subjects}, {"split_seed", c.split_seed}, {"mirror", c.mirror},       {"rotation", c.rotation},     {"std_floor", c.std_floor},
        {"window", c.window}};
 }
 
@@ -74,6 +78,7 @@ void from_json(const nlohmann::json& j, DatasetConfig& c) {
   get(j, "validation_fraction", c.validation_fraction);
   get(j, "test_subjects", c.test_subjects);
   get(j, "validation_subjects", c.validation_subjects);
+  get(j, "exclude_subjects", c.exclude_subjects);
   get(j, "split_seed", c.split_seed);
   get(j, "mirror", c.mirror);
   get(j, "rotation", c.rotation);
@@ -84,10 +89,12 @@ void from_json(const nlohmann::json& j, DatasetConfig& c) {
 void to_json(nlohmann::json& j, const TrainConfig& c) {
   j = {{"data", c.data},
        {"model", c.model},
+       {"filters", c.filters},
        {"train",
         {{"batch", c.batch},
          {"steps", c.steps},
          {"lr_vae", c.lr_vae},
+         {"lr_vae_final", c.lr_vae_final},
          {"lr_disc", c.lr_disc},
          {"weight_decay", c.weight_decay},
          {"w_t", c.w_t},
@@ -121,11 +128,13 @@ void to_json(nlohmann::json& j, const TrainConfig& c) {
 void from_json(const nlohmann::json& j, TrainConfig& c) {
   if (j.contains("data")) j.at("data").get_to(c.data);
   if (j.contains("model")) j.at("model").get_to(c.model);
+  if (j.contains("filters")) j.at("filters").get_to(c.filters);
   if (!j.contains("train")) return;
   const auto& t = j.at("train");
   get(t, "batch", c.batch);
   get(t, "steps", c.steps);
   get(t, "lr_vae", c.lr_vae);
+  get(t, "lr_vae_final", c.lr_vae_final);
   get(t, "lr_disc", c.lr_disc);
   get(t, "weight_decay", c.weight_decay);
   get(t, "w_t", c.w_t);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/data/dataset.h"
+#include "model/generate/motion_filters.h"
 #include "model/net/model_config.h"
 
 namespace motion {
@@ -16,9 +17,13 @@ namespace motion {
 struct TrainConfig {
   DatasetConfig data;
   ModelConfig model;
+  FilterConfig filters;            // what the generator does after the network ([filters])
   int batch = 64;
   int steps = 6000;
   double lr_vae = 1e-3;
+  // > 0: the VAE's learning rate falls from lr_vae at step 0 to this at `steps` along a cosine
+  // (the schedule lives in the config, not in a chain of stages; docs/MODEL.md, session 10).
+  double lr_vae_final = 0;
   double lr_disc = 1e-4;
   double weight_decay = 0;        // Adam L2 on the VAE
   double w_t = 1, w_kl = 1e-3, w_d = 0.01;  // eq. 8 weights

@@ -18,6 +18,7 @@
 #include "model/net/window_discriminator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
+#include "model/train/pose_database.h"
 #include "model/runtime/native_weights.h"
 #include "model/train/recovery_key.h"
 
@@ -75,6 +76,19 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
   return f;
 }
 
+// A loaded Adam state carries the options it was saved with; a resumed stage sets its own.
+static void set_options(torch::optim::Adam& optimizer, double lr, double weight_decay = 0) {
+  for (auto& group : optimizer.param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr).weight_decay(weight_decay);
+}
+
+// The VAE's learning rate at `step`: lr_vae, or a cosine from lr_vae to lr_vae_final over `steps`.
+static double vae_learning_rate(const TrainConfig& c, int step) {
+  if (c.lr_vae_final <= 0 || c.steps <= 0) return c.lr_vae;
+  const double progress = std::min(1.0, double(step) / c.steps);
+  return c.lr_vae_final + 0.5 * (c.lr_vae - c.lr_vae_final) * (1 + std::cos(M_PI * progress));
+}
+
 struct Trainer::Impl {
   TrainConfig config;
   Dataset dataset;
@@ -93,6 +107,8 @@ struct Trainer::Impl {
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
   nlohmann::json last_validation, last_losses;
+  std::string pose_database;     // the projector's file, built at the first checkpoint that needs it
+  nlohmann::json pose_database_entry;
 
   Impl(const TrainConfig& c, Dataset d) : config(c), dataset(std::move(d)) {
     config.validate();
@@ -171,6 +187,7 @@ struct Trainer::Impl {
 
   nlohmann::json train_step() {
     const int B = config.batch, K = config.rollout;
+    if (config.lr_vae_final > 0) set_options(*vae_opt, vae_learning_rate(config, step), config.weight_decay);
     std::uniform_int_distribution<size_t> pick(0, train.starts.size() - 1);
     std::vector<int64_t> start(B), prev_index(B);
     for (int b = 0; b < B; ++b) {
@@ -311,6 +328,7 @@ struct Trainer::Impl {
     ++step;
     // How far the pooled states are from the data (per-feature squared distance): the drift.
     if (config.recovery > 0) losses["pool_distance"] = pool_distance;
+    if (config.lr_vae_final > 0) losses["lr_vae"] = vae_learning_rate(config, step);
     return losses;
   }
 
@@ -359,7 +377,18 @@ struct Trainer::Impl {
     rng << sampler;
     const std::string native = native_weights_bytes(*vae);
     record_native_weights(manifest, native);
+    if (config.filters.projection > 0 && pose_database.empty()) {
+      const PoseDatabase db = build_pose_database(dataset, config.filters);
+      pose_database = pose_database_bytes(db);
+      record_pose_database(pose_database_entry, pose_database, db);
+    }
+    if (!pose_database.empty()) manifest["pose_database"] = pose_database_entry["pose_database"];
     write_checkpoint(dir, manifest, [&](const std::string& tmp) {
+      if (!pose_database.empty()) {
+        std::ofstream db_out(fs::path(tmp) / kPoseDatabaseFile, std::ios::binary);
+        db_out << pose_database;
+        if (!db_out.flush()) throw std::runtime_error("cannot write " + tmp + "/" + kPoseDatabaseFile);
+      }
       std::ofstream native_out(fs::path(tmp) / kNativeWeightsFile, std::ios::binary);
       native_out << native;
       if (!native_out.flush()) throw std::runtime_error("cannot write " + tmp + "/" + kNativeWeightsFile);
@@ -392,12 +421,6 @@ struct Trainer::Impl {
     });
   }
 };
-
-// A loaded Adam state carries the options it was saved with; a resumed stage sets its own.
-static void set_options(torch::optim::Adam& optimizer, double lr, double weight_decay = 0) {
-  for (auto& group : optimizer.param_groups())
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr).weight_decay(weight_decay);
-}
 
 Trainer::Trainer(const TrainConfig& config, Dataset dataset)
     : impl_(std::make_unique<Impl>(config, std::move(dataset))) {}
@@ -483,7 +506,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
     archive.read("disc_opt", disc_state);
     impl->vae_opt->load(vae_state);
     impl->disc_opt->load(disc_state);
-    set_options(*impl->vae_opt, impl->config.lr_vae, impl->config.weight_decay);
+    set_options(*impl->vae_opt, vae_learning_rate(impl->config, impl->step), impl->config.weight_decay);
     set_options(*impl->disc_opt, impl->config.lr_disc);
     torch::Tensor generator;
     archive.read("generator", generator);
@@ -582,8 +605,25 @@ static void replace_file(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
-void export_native_weights(const std::string& dir) {
+void export_model(const std::string& dir, const std::optional<FilterConfig>& filters,
+                  const std::string& data_root) {
   ModelSpec spec = read_model_spec(dir);
+  if (filters) {
+    filters->validate();
+    spec.manifest["config"]["filters"] = *filters;
+    spec.manifest.erase("pose_database");
+    fs::remove(fs::path(dir) / kPoseDatabaseFile);
+    if (filters->projection > 0) {
+      DatasetConfig data = spec.train.data;
+      if (!data_root.empty()) data.data_root = data_root;
+      Dataset dataset = Dataset::load(data);
+      dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
+      const PoseDatabase db = build_pose_database(dataset, *filters);
+      const std::string bytes = pose_database_bytes(db);
+      record_pose_database(spec.manifest, bytes, db);
+      replace_file(fs::path(dir) / kPoseDatabaseFile, bytes);
+    }
+  }
   MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
   load_module((fs::path(dir) / "weights.pt").string(), *vae, "vae");
   const std::string bytes = native_weights_bytes(*vae);

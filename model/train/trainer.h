@@ -4,6 +4,7 @@
 // checkpoints and exact resume. Torch stays behind the pimpl so the CLI compiles fast.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -56,7 +57,10 @@ class Trainer {
 };
 
 // `motion-train export DIR`: writes the native weights file of an existing checkpoint from its
-// weights.pt and records it in its manifest (each file replaced atomically).
-void export_native_weights(const std::string& dir);
+// weights.pt and records it in its manifest (each file replaced atomically). With `filters`, the
+// manifest's filters are replaced and the projector's pose database is rebuilt from the model's
+// training split (read from `data_root`, or the manifest's when empty).
+void export_model(const std::string& dir, const std::optional<FilterConfig>& filters = std::nullopt,
+                  const std::string& data_root = "");
 
 }  // namespace motion

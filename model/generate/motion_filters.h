@@ -1,0 +1,95 @@
+#pragma once
+// What the generator does to each pose after the network and before the joint-limit clamp
+// (docs/MODEL.md, "Session 10"). Part of the model's output: the manifest's config says which run
+// (`[filters]` of the training config), and each is switchable off to show the raw network.
+// Torch-free: both engines share it through GeneratorBase.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "model/runtime/native_weights.h"
+
+namespace motion {
+
+struct Normalizer;
+
+struct FilterConfig {
+  // Correlation of the latent noise from frame to frame (0: a new draw each frame, the paper's):
+  // eps_t = rho eps_t-1 + sqrt(1 - rho^2) n_t keeps eps ~ N(0, noise^2) per frame while the
+  // variation the latent adds changes smoothly, not every frame.
+  double noise_correlation = 0;
+  // Share of each step's change of pose kept from the step before (0: off): a one-pole low-pass
+  // of the pose velocity. It keeps the speed (its fixed point is the network's own step) and
+  // takes out the frame-to-frame jitter of a latent drawn anew every frame.
+  double smoothing = 0;
+  // Pull toward real motion per frame (0: off; after Learned Motion Matching's projector, by
+  // nearest neighbour): the training frame nearest to the state (x_t, x_t - x_t-1) is found, and
+  // next += projection x (that frame's successor - next) on the searched body channels. Pulling
+  // toward the successor, not the match itself, keeps the motion going (pulled toward the match,
+  // a rollout settles on one pose: measured, docs/MODEL.md). The search key is (pose,
+  // velocity_weight x pose change) in a PCA space of `projection_rank` dimensions over training
+  // frames taken every `projection_stride` frames.
+  double projection = 0;
+  double velocity_weight = 1;
+  int projection_rank = 32;
+  int projection_stride = 2;
+  // Time constant of the heading-drift correction (0: off): the heading change the network
+  // predicts, minus its own running mean over this many seconds, so a constant turn fades while
+  // turns of a few seconds stay.
+  double heading_seconds = 0;
+
+  bool enabled() const {
+    return noise_correlation > 0 || smoothing > 0 || projection > 0 || heading_seconds > 0;
+  }
+  void validate() const;  // InvalidArgument naming the field
+};
+
+void to_json(nlohmann::json& j, const FilterConfig& c);
+void from_json(const nlohmann::json& j, FilterConfig& c);  // missing keys keep their defaults
+
+inline constexpr char kPoseDatabaseFile[] = "projection.native";
+
+// The projector's training poses (normalised features), written in the native weights format
+// (docs/NATIVE_WEIGHTS.md) as tensors "channels" (M), "mean" (2M), "basis" (K x 2M), "keys"
+// (N x K), "poses" (N x M) and "next" (N x M, each frame's successor).
+struct PoseDatabase {
+  std::vector<int> channels;   // feature index of each searched and pulled channel
+  std::vector<float> mean;     // of the key (pose, velocity_weight x change), 2M
+  std::vector<float> basis;    // K principal directions of the key, row-major K x 2M
+  std::vector<float> keys;     // every frame's key in that basis, N x K
+  std::vector<float> poses;    // every frame's searched channels, N x M
+  std::vector<float> next;     // the same channels of the frame after it, N x M
+  size_t rank() const { return channels.empty() ? 0 : basis.size() / (2 * channels.size()); }
+  size_t frames() const { return rank() ? keys.size() / rank() : 0; }
+};
+
+std::vector<NativeTensor> encode_pose_database(const PoseDatabase& db);
+// Checks every size against the others; `where` starts each ParseError.
+PoseDatabase decode_pose_database(const std::vector<NativeTensor>& tensors, int feature_dim,
+                                  const std::string& where);
+
+class MotionFilters {
+ public:
+  MotionFilters() = default;
+  // `db` may be empty when config.projection is 0. Throws InvalidArgument when it is not.
+  MotionFilters(FilterConfig config, PoseDatabase db, double fps);
+
+  bool active() const { return config_.enabled(); }
+  float noise_correlation() const { return static_cast<float>(config_.noise_correlation); }
+  // Filters the network's next pose `next` (normalised, D values) of a state whose last two poses
+  // are `before` and `cur`; `turn_mean` is the state's running mean heading change (radians per frame),
+  // updated. Allocation-free.
+  void apply(const float* before, const float* cur, float* next, double& turn_mean,
+             const Normalizer& normalizer) const;
+  // Index of the database frame nearest to the key of (pose, pose - previous).
+  size_t nearest(const float* pose, const float* previous) const;
+
+ private:
+  FilterConfig config_;
+  PoseDatabase db_;
+  double turn_rate_ = 0;  // weight of the newest heading change in the running mean
+};
+
+}  // namespace motion

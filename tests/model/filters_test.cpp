@@ -1,0 +1,231 @@
+// The generator's filters (model/generate/motion_filters.h): what each does to a pose, the
+// projector's database from training, its file and manifest entry, and switching them off.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "model/data/error.h"
+#include "model/generate/generator.h"
+#include "model/generate/motion_filters.h"
+#include "model/train/model_spec.h"
+#include "model/train/pose_database.h"
+#include "model/train/trainer.h"
+#include "tiny_config.h"
+
+namespace motion {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A normaliser of D channels that leaves values as they are (mean 0, std 1).
+Normalizer identity(size_t D) {
+  Normalizer z;
+  z.mean.assign(D, 0);
+  z.std.assign(D, 1);
+  z.constant.assign(D, false);
+  return z;
+}
+
+TEST(Filters, SmoothingKeepsASteadyStepAndDampsJitter) {
+  FilterConfig c;
+  c.smoothing = 0.5;
+  const MotionFilters f(c, {}, 30);
+  const Normalizer z = identity(8);
+  std::vector<float> before(8, 0), cur(8, 1), next(8, 2);
+  double turn = 0;
+  f.apply(before.data(), cur.data(), next.data(), turn, z);
+  for (float v : next) EXPECT_FLOAT_EQ(v, 2);  // the network's own step, kept
+  std::vector<float> jitter(8, 0);               // a step back after a step forward
+  f.apply(before.data(), cur.data(), jitter.data(), turn, z);
+  for (float v : jitter) EXPECT_FLOAT_EQ(v, 1);  // half of -1 and half of +1
+}
+
+TEST(Filters, HeadingCorrectionRemovesASteadyTurnAndKeepsAShortOne) {
+  FilterConfig c;
+  c.heading_seconds = 2;
+  const MotionFilters f(c, {}, 30);
+  const Normalizer z = identity(8);
+  const size_t h = FeatureLayout::kHeadingChange;
+  std::vector<float> before(8, 0), cur(8, 0), next(8, 0);
+  double mean = 0, heading = 0;
+  for (int t = 0; t < 30 * 60; ++t) {  // a minute of 0.01 rad per frame (17 deg/s)
+    next[h] = 0.01f;
+    f.apply(before.data(), cur.data(), next.data(), mean, z);
+    if (t >= 30 * 50) heading += next[h];
+  }
+  EXPECT_NEAR(mean, 0.01, 1e-5);
+  EXPECT_LT(std::abs(heading), 0.01 * 300 * 0.01);  // the last 10 s turn < 1% of the raw turn
+  // A turn of one frame passes almost whole (the mean of 60 frames moves by a 60th).
+  next[h] = 0.2f;
+  f.apply(before.data(), cur.data(), next.data(), mean, z);
+  EXPECT_NEAR(next[h], 0.2 - 0.01 - (0.2 - 0.01) / 60, 1e-5);
+}
+
+TEST(Filters, BadConfigsAreRefusedByName) {
+  FilterConfig c;
+  c.projection = 1.5;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+  c = {};
+  c.smoothing = 1;
+  EXPECT_THROW(c.validate(), InvalidArgument);
+  c = {};
+  c.projection = 0.5;
+  try {
+    MotionFilters(c, {}, 30);
+    FAIL() << "projection without a database must be refused";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("pose database"), std::string::npos) << e.what();
+  }
+}
+
+// One tiny daz model trained with every filter on, shared by the tests below.
+class TrainedFilters : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::path(::testing::TempDir()) / ("model_filters_test_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    config_ = testing::tiny_config("daz");
+    config_.filters.smoothing = 0.3;
+    config_.filters.projection = 1;  // snap: every pose's searched channels are a database pose
+    config_.filters.projection_rank = 8;
+    config_.filters.projection_stride = 3;
+    config_.filters.heading_seconds = 2;
+    config_.filters.noise_correlation = 0.9;
+    Trainer(config_, Dataset::load(config_.data)).run((root_ / "m").string(), nullptr);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static std::vector<std::vector<float>> roll(const Generator& g, int frames) {
+    Seed seed;
+    seed.kind = Seed::Kind::kDataset;
+    seed.trial = g.info().seed_trials.front();
+    SessionState s = g.start(seed, 7, 1, StyleMode::kCurrent, OutputFormat::kFeatures);
+    std::vector<std::vector<float>> out(1), poses;
+    for (int t = 0; t < frames; ++t) {
+      g.step({&s}, out);
+      poses.push_back(out[0]);
+    }
+    return poses;
+  }
+  static inline fs::path root_;
+  static inline TrainConfig config_;
+};
+
+TEST_F(TrainedFilters, CheckpointHoldsTheDatabaseOfTheTrainingSplit) {
+  const ModelSpec spec = read_model_spec((root_ / "m").string());
+  const PoseDatabase& db = spec.pose_database;
+  ASSERT_GT(db.frames(), 0u);
+  EXPECT_EQ(db.rank(), 8u);
+  // Every third frame from frame 1 of each phase-0 train clip (mirrored copies included).
+  const Dataset ds = Dataset::load(config_.data);
+  size_t expected = 0;
+  for (const FeatureClip& c : ds.train)
+    if (c.phase == 0 && c.frames > 2) expected += (c.frames - 2 + 2) / 3;
+  EXPECT_EQ(db.frames(), expected);
+  // The root's path is never pulled, constant channels are not searched.
+  for (int c : db.channels) {
+    EXPECT_FALSE(c >= FeatureLayout::kPathBegin && c < FeatureLayout::kPathBegin + FeatureLayout::kPathSize);
+    EXPECT_FALSE(spec.normalizer.constant[c]);
+  }
+  EXPECT_EQ(spec.manifest.at("pose_database").at("frames"), db.frames());
+}
+
+TEST_F(TrainedFilters, ADatabasePoseIsItsOwnNearest) {
+  const ModelSpec spec = read_model_spec((root_ / "m").string());
+  const PoseDatabase& db = spec.pose_database;
+  const MotionFilters f(spec.train.filters, db, 30);
+  // Poses of the database with a zero velocity: the key differs from the stored one only in its
+  // velocity part, so test with velocity_weight 0 for an exact match.
+  FilterConfig c = spec.train.filters;
+  c.velocity_weight = 0;
+  PoseDatabase same = db;
+  for (size_t n = 0; n < same.frames(); ++n) {
+    // Rebuild keys without velocity: project (pose - mean) with the first half of the basis.
+    const size_t M = db.channels.size(), K = db.rank();
+    for (size_t k = 0; k < K; ++k) {
+      float sum = 0;
+      for (size_t m = 0; m < M; ++m) sum += db.basis[k * 2 * M + m] * (db.poses[n * M + m] - db.mean[m]);
+      for (size_t m = 0; m < M; ++m) sum += db.basis[k * 2 * M + M + m] * (0 - db.mean[M + m]);
+      same.keys[n * K + k] = sum;
+    }
+  }
+  const MotionFilters g(c, same, 30);
+  std::vector<float> pose(spec.layout.dim(), 0);
+  for (size_t n : {size_t(0), same.frames() / 2, same.frames() - 1}) {
+    for (size_t m = 0; m < db.channels.size(); ++m) pose[db.channels[m]] = db.poses[n * db.channels.size() + m];
+    const size_t found = g.nearest(pose.data(), pose.data());
+    // Equal poses may repeat (a clip standing still): the found one must be as near.
+    for (size_t m = 0; m < db.channels.size(); ++m)
+      EXPECT_NEAR(db.poses[found * db.channels.size() + m], pose[db.channels[m]], 1e-4) << n;
+  }
+}
+
+TEST_F(TrainedFilters, FiltersShapeTheOutputAndSwitchOff) {
+  const std::string dir = (root_ / "m").string();
+  const ModelSpec spec = read_model_spec(dir);
+  const auto filtered = roll(*load_generator(dir, 1, false, true), 30);
+  const auto raw = roll(*load_generator(dir, 1, false, false), 30);
+  ASSERT_NE(filtered, raw);
+  // With projection 1 every searched channel of every pose is the value of a database frame's
+  // successor.
+  const PoseDatabase& db = spec.pose_database;
+  const size_t M = db.channels.size();
+  for (const auto& pose : filtered) {
+    float nearest = INFINITY;  // of the root's height, the first searched channel
+    for (size_t n = 0; n < db.frames(); ++n)
+      nearest = std::min(nearest, std::abs(db.next[n * M] - pose[db.channels[0]]));
+    EXPECT_LT(nearest, 1e-5);
+  }
+  // Without the database file the model is refused by name, before any session.
+  fs::copy(dir, root_ / "broken", fs::copy_options::recursive);
+  fs::remove(root_ / "broken" / kPoseDatabaseFile);
+  EXPECT_THROW(load_generator((root_ / "broken").string(), 1), NotFound);
+  std::ofstream((root_ / "broken" / kPoseDatabaseFile).string()) << "not a database";
+  EXPECT_THROW(load_generator((root_ / "broken").string(), 1), ParseError);
+}
+
+TEST_F(TrainedFilters, CorrelatedNoiseKeepsItsVarianceAndChangesSmoothly) {
+  const auto g = load_generator((root_ / "m").string(), 1);
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = g->info().seed_trials.front();
+  SessionState s = g->start(seed, 3, 1, StyleMode::kCurrent, OutputFormat::kFeatures);
+  std::vector<std::vector<float>> out(1);
+  std::vector<float> last;
+  double sum = 0, squares = 0, lagged = 0;
+  int n = 0;
+  for (int t = 0; t < 3000; ++t) {
+    g->step({&s}, out);
+    ASSERT_EQ(s.latent.size(), 16u);  // tiny_config's latent
+    for (size_t i = 0; i < s.latent.size(); ++i) {
+      sum += s.latent[i];
+      squares += s.latent[i] * s.latent[i];
+      if (!last.empty()) lagged += s.latent[i] * last[i];
+    }
+    n += s.latent.size();
+    last = s.latent;
+  }
+  const double mean = sum / n, variance = squares / n - mean * mean;
+  EXPECT_NEAR(mean, 0, 0.1);   // 48,000 draws, but correlated: about 2,500 independent ones
+  EXPECT_NEAR(variance, 1, 0.1);
+  EXPECT_NEAR(lagged / (n - 16) / variance, 0.9, 0.03);
+}
+
+TEST_F(TrainedFilters, ExportReplacesTheFilters) {
+  const fs::path dir = root_ / "exported";
+  fs::copy(root_ / "m", dir, fs::copy_options::recursive);
+  FilterConfig off;
+  export_model(dir.string(), off);
+  const ModelSpec spec = read_model_spec(dir.string());
+  EXPECT_FALSE(spec.train.filters.enabled());
+  EXPECT_FALSE(spec.manifest.contains("pose_database"));
+  // Off in the manifest equals switched off at load.
+  EXPECT_EQ(roll(*load_generator(dir.string(), 1, false, true), 10),
+            roll(*load_generator((root_ / "m").string(), 1, false, false), 10));
+}
+
+}  // namespace
+}  // namespace motion
