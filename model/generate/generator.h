@@ -53,7 +53,7 @@ struct SessionState {
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
   double heading = 0;            // integrated root heading, radians about the up axis
   double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)
-  std::vector<float> latent;     // the last latent draw (filters.noise_correlation), else empty
+  std::vector<float> shown;      // the pose the output shows (filters.output_smoothing), else empty
   double position[2] = {0, 0};   // integrated root planar position, file units
   std::mt19937_64 rng;           // this session's own noise source
   float noise_scale = 1;         // temperature on the latent sample

@@ -93,20 +93,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   std::normal_distribution<float> normal;
-  const float rho = filters_.noise_correlation();
-  if (rho > 0) {
-    // A correlated draw: the same N(0, noise^2) per frame, changing smoothly (motion_filters.h).
-    const bool first = s.latent.size() != static_cast<size_t>(L);
-    if (first) s.latent.resize(L);
-    const float fresh = std::sqrt(1 - rho * rho);
-    for (int64_t i = 0; i < L; ++i) {
-      const float n = normal(s.rng);
-      s.latent[i] = first ? n : rho * s.latent[i] + fresh * n;
-      eps[b * L + i] = s.noise_scale * s.latent[i];
-    }
-  } else {
-    for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
-  }
+  for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 
@@ -134,15 +121,16 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
   s.position[1] += -sn * dx + c * dz;
   s.heading += z.denormalized(h, s.current[h]);
   ++s.frame;
+  filters_.show(s.current, s.shown);
   if (s.format == OutputFormat::kFeatures)
-    out.assign(s.current.begin(), s.current.end());  // reuses out's storage
+    out.assign(shown_pose(s).begin(), shown_pose(s).end());  // reuses out's storage
   else
     out = output(s);
 }
 
 std::vector<float> GeneratorBase::output(const SessionState& s) const {
   check_state(s);
-  if (s.format == OutputFormat::kFeatures) return s.current;
+  if (s.format == OutputFormat::kFeatures) return shown_pose(s);
   const std::vector<double> channels = channel_values(s);
   if (s.format == OutputFormat::kChannels) return {channels.begin(), channels.end()};
   const std::vector<double> p = joint_positions(spec_.layout.skeleton, channels.data());
@@ -165,7 +153,7 @@ std::vector<double> GeneratorBase::channel_values(const SessionState& s) const {
   FeatureClip clip;
   clip.dim = spec_.layout.dim();
   clip.frames = 1;
-  clip.values = s.current;
+  clip.values = shown_pose(s);
   spec_.normalizer.denormalize(clip.values);
   clip.values[FeatureLayout::kHeadingChange] = 0;  // already integrated into the state
   clip.values[FeatureLayout::kDisplacement] = 0;
@@ -177,7 +165,7 @@ std::vector<double> GeneratorBase::channel_values(const SessionState& s) const {
 
 void GeneratorBase::check_state(const SessionState& s) const {
   const size_t D = spec_.layout.dim();
-  if (s.current.size() != D || s.previous.size() != D ||
+  if (s.current.size() != D || s.previous.size() != D || (!s.shown.empty() && s.shown.size() != D) ||
       s.recurrent.size() != static_cast<size_t>(state_size_))
     throw InvalidArgument("session state has " + std::to_string(s.current.size()) + "/" +
                           std::to_string(s.previous.size()) + " pose values and " +

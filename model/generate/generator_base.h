@@ -29,6 +29,10 @@ class GeneratorBase : public Generator {
 
  private:
   void clamp_to_limits(std::vector<float>& features) const;
+  // The pose a state's output shows: its current pose, or the smoothed one (motion_filters.h).
+  static const std::vector<float>& shown_pose(const SessionState& s) {
+    return s.shown.empty() ? s.current : s.shown;
+  }
   std::vector<double> channel_values(const SessionState& s) const;
   void pose_features(const Seed& seed, std::vector<float>& cur, std::vector<float>& prev,
                      SessionState& s) const;

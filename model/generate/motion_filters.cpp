@@ -12,8 +12,8 @@ namespace motion {
 
 void FilterConfig::validate() const {
   auto fail = [](const std::string& m) { throw InvalidArgument("filters: " + m); };
-  if (!(noise_correlation >= 0 && noise_correlation < 1))
-    fail(fmt::format("noise_correlation {} out of range [0, 1)", noise_correlation));
+  if (!(output_smoothing >= 0 && output_smoothing < 1))
+    fail(fmt::format("output_smoothing {} out of range [0, 1)", output_smoothing));
   if (!(smoothing >= 0 && smoothing < 1)) fail(fmt::format("smoothing {} out of range [0, 1)", smoothing));
   if (!(projection >= 0 && projection <= 1)) fail(fmt::format("projection {} out of range [0, 1]", projection));
   if (!(velocity_weight >= 0 && velocity_weight <= 100))
@@ -27,8 +27,8 @@ void FilterConfig::validate() const {
 }
 
 void to_json(nlohmann::json& j, const FilterConfig& c) {
-  j = {{"noise_correlation", c.noise_correlation},
-       {"smoothing", c.smoothing},
+  j = {{"smoothing", c.smoothing},
+       {"output_smoothing", c.output_smoothing},
        {"projection", c.projection},
        {"velocity_weight", c.velocity_weight},
        {"projection_rank", c.projection_rank},
@@ -40,8 +40,8 @@ void from_json(const nlohmann::json& j, FilterConfig& c) {
   auto get = [&](const char* key, auto& field) {
     if (j.contains(key)) j.at(key).get_to(field);
   };
-  get("noise_correlation", c.noise_correlation);
   get("smoothing", c.smoothing);
+  get("output_smoothing", c.output_smoothing);
   get("projection", c.projection);
   get("velocity_weight", c.velocity_weight);
   get("projection_rank", c.projection_rank);
@@ -134,6 +134,16 @@ size_t MotionFilters::nearest(const float* pose, const float* previous) const {
     if (d < best_distance) best_distance = d, best = n;
   }
   return best;
+}
+
+void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {
+  if (config_.output_smoothing <= 0) return;
+  if (shown.size() != pose.size()) {
+    shown = pose;
+    return;
+  }
+  const float keep = static_cast<float>(config_.output_smoothing);
+  for (size_t d = 0; d < pose.size(); ++d) shown[d] += (1 - keep) * (pose[d] - shown[d]);
 }
 
 void MotionFilters::apply(const float* before, const float* cur, float* next, double& turn_mean,

@@ -16,14 +16,13 @@ namespace motion {
 struct Normalizer;
 
 struct FilterConfig {
-  // Correlation of the latent noise from frame to frame (0: a new draw each frame, the paper's):
-  // eps_t = rho eps_t-1 + sqrt(1 - rho^2) n_t keeps eps ~ N(0, noise^2) per frame while the
-  // variation the latent adds changes smoothly, not every frame.
-  double noise_correlation = 0;
   // Share of each step's change of pose kept from the step before (0: off): a one-pole low-pass
   // of the pose velocity. It keeps the speed (its fixed point is the network's own step) and
   // takes out the frame-to-frame jitter of a latent drawn anew every frame.
   double smoothing = 0;
+  // The same low-pass on what the output shows only (0: off): the state the network reads keeps
+  // its own motion, so the gait keeps its frequency; the shown pose trails it by a frame or two.
+  double output_smoothing = 0;
   // Pull toward real motion per frame (0: off; after Learned Motion Matching's projector, by
   // nearest neighbour): the training frame nearest to the state (x_t, x_t - x_t-1) is found, and
   // next += projection x (that frame's successor - next) on the searched body channels. Pulling
@@ -41,7 +40,8 @@ struct FilterConfig {
   double heading_seconds = 0;
 
   bool enabled() const {
-    return noise_correlation > 0 || smoothing > 0 || projection > 0 || heading_seconds > 0;
+    return smoothing > 0 || output_smoothing > 0 || projection > 0 ||
+           heading_seconds > 0;
   }
   void validate() const;  // InvalidArgument naming the field
 };
@@ -77,7 +77,8 @@ class MotionFilters {
   MotionFilters(FilterConfig config, PoseDatabase db, double fps);
 
   bool active() const { return config_.enabled(); }
-  float noise_correlation() const { return static_cast<float>(config_.noise_correlation); }
+  // Moves `shown` (D values; empty: starts at `pose`) toward the state's new pose.
+  void show(const std::vector<float>& pose, std::vector<float>& shown) const;
   // Filters the network's next pose `next` (normalised, D values) of a state whose last two poses
   // are `before` and `cur`; `turn_mean` is the state's running mean heading change (radians per frame),
   // updated. Allocation-free.

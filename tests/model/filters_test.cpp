@@ -94,7 +94,7 @@ class TrainedFilters : public ::testing::Test {
     config_.filters.projection_rank = 8;
     config_.filters.projection_stride = 3;
     config_.filters.heading_seconds = 2;
-    config_.filters.noise_correlation = 0.9;
+    config_.filters.output_smoothing = 0.5;
     Trainer(config_, Dataset::load(config_.data)).run((root_ / "m").string(), nullptr);
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
@@ -106,7 +106,7 @@ class TrainedFilters : public ::testing::Test {
     std::vector<std::vector<float>> out(1), poses;
     for (int t = 0; t < frames; ++t) {
       g.step({&s}, out);
-      poses.push_back(out[0]);
+      poses.push_back(s.current);  // the state (the output trails it: output_smoothing)
     }
     return poses;
   }
@@ -187,31 +187,25 @@ TEST_F(TrainedFilters, FiltersShapeTheOutputAndSwitchOff) {
   EXPECT_THROW(load_generator((root_ / "broken").string(), 1), ParseError);
 }
 
-TEST_F(TrainedFilters, CorrelatedNoiseKeepsItsVarianceAndChangesSmoothly) {
-  const auto g = load_generator((root_ / "m").string(), 1);
+TEST_F(TrainedFilters, OutputSmoothingTrailsTheStateItDoesNotChange) {
+  const std::string dir = (root_ / "m").string();
+  const auto g = load_generator(dir, 1, false, true);
   Seed seed;
   seed.kind = Seed::Kind::kDataset;
   seed.trial = g->info().seed_trials.front();
-  SessionState s = g->start(seed, 3, 1, StyleMode::kCurrent, OutputFormat::kFeatures);
+  SessionState s = g->start(seed, 7, 1, StyleMode::kCurrent, OutputFormat::kFeatures);
   std::vector<std::vector<float>> out(1);
-  std::vector<float> last;
-  double sum = 0, squares = 0, lagged = 0;
-  int n = 0;
-  for (int t = 0; t < 3000; ++t) {
+  g->step({&s}, out);
+  EXPECT_EQ(out[0], s.current);  // the first frame starts the shown pose
+  std::vector<float> shown = out[0];
+  for (int t = 0; t < 5; ++t) {
     g->step({&s}, out);
-    ASSERT_EQ(s.latent.size(), 16u);  // tiny_config's latent
-    for (size_t i = 0; i < s.latent.size(); ++i) {
-      sum += s.latent[i];
-      squares += s.latent[i] * s.latent[i];
-      if (!last.empty()) lagged += s.latent[i] * last[i];
-    }
-    n += s.latent.size();
-    last = s.latent;
+    for (size_t d = 0; d < shown.size(); ++d) shown[d] += (1 - 0.5f) * (s.current[d] - shown[d]);
+    EXPECT_EQ(out[0], shown);
   }
-  const double mean = sum / n, variance = squares / n - mean * mean;
-  EXPECT_NEAR(mean, 0, 0.1);   // 48,000 draws, but correlated: about 2,500 independent ones
-  EXPECT_NEAR(variance, 1, 0.1);
-  EXPECT_NEAR(lagged / (n - 16) / variance, 0.9, 0.03);
+  // A state whose shown pose has the wrong size is refused by name.
+  s.shown.resize(3);
+  EXPECT_THROW(g->step({&s}, out), InvalidArgument);
 }
 
 TEST_F(TrainedFilters, ExportReplacesTheFilters) {
