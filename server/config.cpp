@@ -47,7 +47,9 @@ void load_config_file(const std::string& path, ServerConfig& c) {
       "listen", "metrics", "models_root", "default_model", "max_sessions",
       "max_frames_per_session", "max_generate_frames", "max_fps", "max_batch",
       "max_queue_delay_ms", "inference_threads", "grpc_threads", "idle_timeout_seconds",
-      "shutdown_deadline_seconds", "tls_cert", "tls_key", "log_level"};
+      "shutdown_deadline_seconds", "tls_cert", "tls_key", "log_level", "admin_token_file",
+      "state_dir", "data_root", "configs_dir", "motion_train", "motion_eval", "max_running_jobs",
+      "max_queued_jobs", "job_threads", "job_nice", "job_cancel_grace_seconds"};
   for (const auto& [key, value] : table)
     if (!known.count(std::string(key.str())))
       throw InvalidArgument(path + ": unknown setting '" + std::string(key.str()) + "'");
@@ -68,6 +70,17 @@ void load_config_file(const std::string& path, ServerConfig& c) {
   read(table, path, "tls_cert", c.tls_cert);
   read(table, path, "tls_key", c.tls_key);
   read(table, path, "log_level", c.log_level);
+  read(table, path, "admin_token_file", c.admin_token_file);
+  read(table, path, "state_dir", c.state_dir);
+  read(table, path, "data_root", c.data_root);
+  read(table, path, "configs_dir", c.configs_dir);
+  read(table, path, "motion_train", c.motion_train);
+  read(table, path, "motion_eval", c.motion_eval);
+  read(table, path, "max_running_jobs", c.max_running_jobs);
+  read(table, path, "max_queued_jobs", c.max_queued_jobs);
+  read(table, path, "job_threads", c.job_threads);
+  read(table, path, "job_nice", c.job_nice);
+  read(table, path, "job_cancel_grace_seconds", c.job_cancel_grace_seconds);
 }
 
 void validate(const ServerConfig& c) {
@@ -94,6 +107,14 @@ void validate(const ServerConfig& c) {
   require(std::isfinite(c.shutdown_deadline_seconds) && c.shutdown_deadline_seconds >= 0,
           "shutdown_deadline_seconds must be >= 0");
   require(c.tls_cert.empty() == c.tls_key.empty(), "tls_cert and tls_key go together");
+  require(c.max_running_jobs >= 1 && c.max_running_jobs <= 64,
+          "max_running_jobs must be in [1, 64]");
+  require(c.max_queued_jobs >= 0 && c.max_queued_jobs <= 10000,
+          "max_queued_jobs must be in [0, 10000]");
+  require(c.job_threads >= 1 && c.job_threads <= 256, "job_threads must be in [1, 256]");
+  require(c.job_nice >= 0 && c.job_nice <= 19, "job_nice must be in [0, 19]");
+  require(std::isfinite(c.job_cancel_grace_seconds) && c.job_cancel_grace_seconds >= 0,
+          "job_cancel_grace_seconds must be >= 0");
   static const std::set<std::string> levels = {"trace", "debug", "info", "warn",
                                                "error", "critical", "off"};
   require(levels.count(c.log_level) > 0, "log_level must be one of trace debug info warn error critical off");
@@ -131,6 +152,24 @@ ConfigFlags::ConfigFlags(CLI::App& app) : app_(app) {
   app.add_option("--tls-cert", flags_.tls_cert, "PEM certificate chain");
   app.add_option("--tls-key", flags_.tls_key, "PEM private key");
   app.add_option("--log-level", flags_.log_level, "spdlog level")->capture_default_str();
+  app.add_option("--admin-token-file", flags_.admin_token_file,
+                 "bearer token of admin RPCs (empty: loopback clients only)");
+  app.add_option("--state-dir", flags_.state_dir, "job records (empty: jobs off)");
+  app.add_option("--data-root", flags_.data_root, "datasets training jobs may name");
+  app.add_option("--configs-dir", flags_.configs_dir, "base configs training jobs may name")
+      ->capture_default_str();
+  app.add_option("--motion-train", flags_.motion_train, "motion-train binary")
+      ->capture_default_str();
+  app.add_option("--motion-eval", flags_.motion_eval, "motion-eval binary")->capture_default_str();
+  app.add_option("--max-running-jobs", flags_.max_running_jobs, "jobs run at once")
+      ->capture_default_str();
+  app.add_option("--max-queued-jobs", flags_.max_queued_jobs, "jobs waiting at most")
+      ->capture_default_str();
+  app.add_option("--job-threads", flags_.job_threads, "cap on a job's threads")
+      ->capture_default_str();
+  app.add_option("--job-nice", flags_.job_nice, "niceness of job processes")->capture_default_str();
+  app.add_option("--job-cancel-grace", flags_.job_cancel_grace_seconds,
+                 "seconds from SIGTERM to SIGKILL of a cancelled job")->capture_default_str();
 }
 
 ServerConfig ConfigFlags::resolve() const {
@@ -154,6 +193,17 @@ ServerConfig ConfigFlags::resolve() const {
   if (given("--tls-cert")) c.tls_cert = flags_.tls_cert;
   if (given("--tls-key")) c.tls_key = flags_.tls_key;
   if (given("--log-level")) c.log_level = flags_.log_level;
+  if (given("--admin-token-file")) c.admin_token_file = flags_.admin_token_file;
+  if (given("--state-dir")) c.state_dir = flags_.state_dir;
+  if (given("--data-root")) c.data_root = flags_.data_root;
+  if (given("--configs-dir")) c.configs_dir = flags_.configs_dir;
+  if (given("--motion-train")) c.motion_train = flags_.motion_train;
+  if (given("--motion-eval")) c.motion_eval = flags_.motion_eval;
+  if (given("--max-running-jobs")) c.max_running_jobs = flags_.max_running_jobs;
+  if (given("--max-queued-jobs")) c.max_queued_jobs = flags_.max_queued_jobs;
+  if (given("--job-threads")) c.job_threads = flags_.job_threads;
+  if (given("--job-nice")) c.job_nice = flags_.job_nice;
+  if (given("--job-cancel-grace")) c.job_cancel_grace_seconds = flags_.job_cancel_grace_seconds;
   validate(c);
   return c;
 }

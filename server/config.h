@@ -28,6 +28,20 @@ struct ServerConfig {
   std::string tls_cert;                     // PEM files; both or neither
   std::string tls_key;
   std::string log_level = "info";           // trace debug info warn error critical off
+  // Admin RPCs (Jobs, Models.Activate): a file holding the bearer token; empty = only loopback
+  // clients may call them.
+  std::string admin_token_file;
+  // Jobs (training, evaluation): off while state_dir is empty.
+  std::string state_dir;                    // job records and their working files
+  std::string data_root;                    // datasets a training job may name
+  std::string configs_dir = "models";       // base configs a training job may name (NAME.toml)
+  std::string motion_train = "motion-train";  // the tools' paths (PATH is searched)
+  std::string motion_eval = "motion-eval";
+  int max_running_jobs = 1;                 // children at once; the rest queue in order
+  int max_queued_jobs = 16;                 // queued beyond that: RESOURCE_EXHAUSTED
+  int job_threads = 2;                      // cap on a job's intra-op threads
+  int job_nice = 10;                        // children's niceness, so streaming keeps its pace
+  double job_cancel_grace_seconds = 30;     // SIGTERM -> SIGKILL
 };
 
 // Reads a TOML file over `config`; throws InvalidArgument naming the file and key (unknown

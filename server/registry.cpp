@@ -20,8 +20,10 @@ namespace {
 
 // Other artifacts share the models root (the evaluator's feature network): a directory is a
 // model version unless its manifest parses and is not a generator checkpoint (no "variant").
+// Hidden directories are versions being installed (a job's checkpoint copied in, then renamed).
 bool is_version_dir(const fs::path& dir) {
   std::error_code ec;
+  if (dir.filename().string().rfind('.', 0) == 0) return false;
   if (!fs::is_directory(dir, ec) || !fs::exists(dir / "manifest.json", ec)) return false;
   std::ifstream in(dir / "manifest.json");
   const auto manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);

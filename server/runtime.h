@@ -1,7 +1,9 @@
 #pragma once
-// What the service handlers share: config, metrics, registry, scheduler, live sessions.
+// What the service handlers share: config, metrics, registry, scheduler, live sessions, the
+// admin check.
 #include <atomic>
 
+#include "server/admin_auth.h"
 #include "server/config.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -16,6 +18,7 @@ struct Runtime {
   ModelRegistry& registry;
   Scheduler& scheduler;
   SessionManager& sessions;
+  const AdminAuth& admin;
   std::atomic<bool> accepting{false};  // a model is ready and we are not shutting down
 };
 

@@ -29,9 +29,13 @@ MotionServer::MotionServer(ServerConfig config)
                 std::min(config_.max_batch, 16), &metrics_),
       scheduler_(config_.max_batch, config_.max_queue_delay_ms, &metrics_),
       sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),
-      runtime_{config_, metrics_, registry_, scheduler_, sessions_},
+      admin_(config_.admin_token_file),
+      jobs_(config_.state_dir.empty() ? nullptr
+                                      : std::make_unique<JobManager>(config_, *metrics_.registry())),
+      runtime_{config_, metrics_, registry_, scheduler_, sessions_, admin_},
       motion_service_(runtime_),
-      models_service_(runtime_) {}
+      models_service_(runtime_),
+      jobs_service_(jobs_.get(), admin_) {}
 
 MotionServer::~MotionServer() { shutdown(std::chrono::duration<double>(0)); }
 
@@ -54,6 +58,7 @@ void MotionServer::listen() {
   builder.RegisterService(&health_);
   builder.RegisterService(&motion_service_);
   builder.RegisterService(&models_service_);
+  builder.RegisterService(&jobs_service_);
   if (config_.grpc_threads > 0) {
     grpc::ResourceQuota quota("motion-server");
     quota.SetMaxThreads(config_.grpc_threads);
@@ -67,6 +72,9 @@ void MotionServer::listen() {
     throw InvalidArgument("listen: cannot listen on '" + config_.listen + "'");
   spdlog::info("listening on {} (port {}), health NOT_SERVING until the model is ready",
                config_.listen, port_);
+  if (!admin_.has_token())
+    spdlog::warn("no admin_token_file: admin RPCs (Jobs, Models.Activate) are open to any "
+                 "loopback client and refused to all others");
   if (!config_.metrics.empty()) {
     endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.registry());
     spdlog::info("metrics on http://{}/metrics (port {})", config_.metrics, endpoint_->port());
@@ -89,6 +97,7 @@ void MotionServer::shutdown(std::chrono::duration<double> deadline) {
   const auto streams = sessions_.all();
   spdlog::info("shutting down: {} live streams, deadline {:.1f} s", streams.size(), deadline.count());
   for (const auto& call : streams) call->shutdown();
+  if (jobs_) jobs_->shutdown();  // first, so that watches of running jobs end with them
   if (server_)
     server_->Shutdown(std::chrono::system_clock::now() +
                       std::chrono::duration_cast<std::chrono::system_clock::duration>(deadline));

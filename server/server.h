@@ -7,8 +7,11 @@
 #include <memory>
 #include <mutex>
 
+#include "server/admin_auth.h"
 #include "server/config.h"
 #include "server/health_service.h"
+#include "server/job_manager.h"
+#include "server/jobs_service.h"
 #include "server/metrics.h"
 #include "server/metrics_http.h"
 #include "server/registry.h"
@@ -39,7 +42,8 @@ class MotionServer {
   // The bound metrics port (0 when metrics are off).
   int metrics_port() const { return endpoint_ ? endpoint_->port() : 0; }
   // NOT_SERVING first, then new calls get UNAVAILABLE, live streams get SessionEnd(SHUTDOWN)
-  // and UNAVAILABLE, other calls get until `deadline` to finish. Idempotent.
+  // and UNAVAILABLE, running jobs are stopped (INTERRUPTED, after their checkpoint), other calls
+  // get until `deadline` to finish. Idempotent.
   void shutdown(std::chrono::duration<double> deadline);
   // Blocks until shutdown() has completed.
   void wait();
@@ -49,6 +53,7 @@ class MotionServer {
   ModelRegistry& registry() { return registry_; }
   SessionManager& sessions() { return sessions_; }
   Scheduler& scheduler() { return scheduler_; }
+  JobManager* jobs() { return jobs_.get(); }
 
  private:
   const ServerConfig config_;
@@ -56,10 +61,13 @@ class MotionServer {
   ModelRegistry registry_;
   Scheduler scheduler_;
   SessionManager sessions_;
+  AdminAuth admin_;
+  std::unique_ptr<JobManager> jobs_;  // null when jobs are off (no state_dir)
   Runtime runtime_;
   HealthService health_;
   MotionSynthesisService motion_service_;
   ModelsService models_service_;
+  JobsService jobs_service_;
   std::unique_ptr<MetricsEndpoint> endpoint_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

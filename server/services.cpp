@@ -73,6 +73,10 @@ grpc::ServerUnaryReactor* ModelsService::Activate(grpc::CallbackServerContext* c
                                                   const v1::ActivateModelRequest* request,
                                                   v1::ActivateModelResponse* response) {
   auto* reactor = ctx->DefaultReactor();
+  if (grpc::Status denied = rt_.admin.check(*ctx); !denied.ok()) {
+    reactor->Finish(denied);
+    return reactor;
+  }
   if (request->version().empty()) {
     reactor->Finish({grpc::StatusCode::INVALID_ARGUMENT, "version: required"});
     return reactor;

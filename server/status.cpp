@@ -15,6 +15,8 @@ grpc::Status current_exception_status() {
     return {grpc::StatusCode::RESOURCE_EXHAUSTED, e.what()};
   } catch (const FailedPrecondition& e) {
     return {grpc::StatusCode::FAILED_PRECONDITION, e.what()};
+  } catch (const AlreadyExists& e) {
+    return {grpc::StatusCode::ALREADY_EXISTS, e.what()};
   } catch (const Unavailable& e) {
     return {grpc::StatusCode::UNAVAILABLE, e.what()};
   } catch (const ParseError& e) {

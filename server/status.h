@@ -14,6 +14,9 @@ struct ResourceExhausted : std::runtime_error {
 struct FailedPrecondition : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+struct AlreadyExists : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 struct Unavailable : std::runtime_error {
   using std::runtime_error::runtime_error;
 };

@@ -1,7 +1,9 @@
 // motion-train: trains the AdaIN VAE-GAN and writes a checkpoint directory (models/README.md).
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -16,6 +18,11 @@
 #include "model/train/trainer.h"
 
 namespace {
+
+// SIGTERM (motion-server's Cancel, a shutdown) ends the run after the current step with a
+// checkpoint, so `--resume` continues it.
+std::atomic<bool> stop_requested{false};
+extern "C" void on_sigterm(int) { stop_requested = true; }
 
 // A one-line bar with ETA and the current losses (TTY), or the events as JSON lines.
 struct Progress {
@@ -67,6 +74,7 @@ int export_main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "export") return export_main(argc - 1, argv + 1);
+  std::signal(SIGTERM, on_sigterm);
   CLI::App app{"Train the AdaIN VAE-GAN of PAPER.md on CMU motion capture"};
   std::string config_path, out_dir, resume_dir, from_dir, progress_mode = "auto";
   motion::TrainConfig c;
@@ -233,7 +241,14 @@ int main(int argc, char** argv) {
     }
     Progress progress;
     progress.json = progress_mode == "json" || (progress_mode == "auto" && !isatty(STDOUT_FILENO));
-    trainer->run(out_dir, progress);
+    if (!trainer->run(out_dir, progress, &stop_requested)) {
+      if (progress.json)
+        std::cout << nlohmann::json{{"event", "stopped"}, {"dir", out_dir}, {"step", trainer->step()}}.dump()
+                  << std::endl;
+      else
+        fmt::print("\nSIGTERM: wrote checkpoint {} at step {}\n", out_dir, trainer->step());
+      return 128 + SIGTERM;
+    }
     if (progress.json)
       std::cout << nlohmann::json{{"event", "done"}, {"dir", out_dir}, {"step", trainer->step()}}.dump()
                 << std::endl;

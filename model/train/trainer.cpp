@@ -522,7 +522,8 @@ nlohmann::json Trainer::train_step() { return impl_->train_step(); }
 nlohmann::json Trainer::validate(const std::string& split) { return impl_->validate(split); }
 void Trainer::save(const std::string& dir) { impl_->save(dir); }
 
-void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
+bool Trainer::run(const std::string& out_dir, const ProgressFn& progress,
+                  const std::atomic<bool>* stop) {
   Impl& m = *impl_;
   at::set_num_threads(m.config.threads);
   const int total = m.config.steps;
@@ -560,15 +561,19 @@ void Trainer::run(const std::string& out_dir, const ProgressFn& progress) {
       event["event"] = "validation";
       if (progress) progress(event);
     }
-    if ((m.config.checkpoint_every > 0 && m.step % m.config.checkpoint_every == 0) || last) {
+    const bool stopping = !last && stop && stop->load();
+    if ((m.config.checkpoint_every > 0 && m.step % m.config.checkpoint_every == 0) || last ||
+        stopping) {
       m.save(out_dir);
       if (progress) progress({{"event", "checkpoint"}, {"step", m.step}, {"dir", out_dir}});
     }
+    if (stopping) return false;
   }
   if (first == total) {  // nothing to train (e.g. resumed at the end): still write the checkpoint
     m.validate("");
     m.save(out_dir);
   }
+  return true;
 }
 
 // Writes `text` to `path` through a temporary sibling renamed into place.

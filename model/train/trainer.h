@@ -2,6 +2,7 @@
 // The training loop of paper section 3.5: pairs (x_t, x_t+1) (or short rollouts), eq. 8-13,
 // separate Adam optimisers for the VAE and the discriminator, periodic test-split validation,
 // checkpoints and exact resume. Torch stays behind the pimpl so the CLI compiles fast.
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
@@ -35,8 +36,10 @@ class Trainer {
   const TrainConfig& config() const;
   int step() const;
   // Trains until `config().steps`, checkpointing into `out_dir` every checkpoint_every steps
-  // and at the end.
-  void run(const std::string& out_dir, const ProgressFn& progress);
+  // and at the end. When `*stop` turns true (a signal handler may set it) the run ends after the
+  // current step with a checkpoint, so a resume loses nothing; returns false then.
+  bool run(const std::string& out_dir, const ProgressFn& progress,
+           const std::atomic<bool>* stop = nullptr);
   // One optimisation step of both networks (no validation, no checkpoint); returns its losses.
   nlohmann::json train_step();
   // Temporal loss on a held-out split with the inference style input: sampled z ("val_t"),
