@@ -47,6 +47,15 @@ std::string read_text(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// The step of the checkpoint in WORK/run (0 when there is none): a child that outlived its
+// server checkpointed on SIGTERM after the last record was written.
+int64_t checkpoint_step(const std::string& work_dir) {
+  std::ifstream in(fs::path(work_dir) / "run" / "manifest.json");
+  const auto manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (manifest.is_discarded() || !manifest.is_object()) return 0;
+  return manifest.value("training", nlohmann::json::object()).value("step", int64_t{0});
+}
+
 }  // namespace
 
 JobManager::JobManager(const ServerConfig& config, prometheus::Registry& registry)
@@ -58,6 +67,8 @@ JobManager::JobManager(const ServerConfig& config, prometheus::Registry& registr
         spdlog::warn("job {}: ended its child {} left by a server that stopped", id, r.pid);
       r.job.set_state(v1::JOB_STATE_INTERRUPTED);
       r.job.set_ended_unix(now_unix());
+      if (r.job.kind() == v1::JOB_KIND_TRAINING)
+        r.job.mutable_progress()->set_checkpoint_step(checkpoint_step(store_.work_dir(id)));
       r.pid = 0;
       r.pid_start = 0;
       store_.save(r);
@@ -110,7 +121,6 @@ void JobManager::check_capacity_locked() const {
 
 v1::Job JobManager::start_training(const v1::StartTrainingRequest& request) {
   std::lock_guard<std::mutex> lock(mu_);
-  check_capacity_locked();
   check_version_name("version", request.version());
   std::error_code ec;
   const fs::path target = fs::path(config_.models_root) / request.version();
@@ -130,6 +140,7 @@ v1::Job JobManager::start_training(const v1::StartTrainingRequest& request) {
   const std::string work = store_.work_dir(job.id());
   try {
     prepare_training(config_, request, (fs::path(work) / "config.toml").string());
+    check_capacity_locked();  // after the fields: a bad request hears what is wrong with it
   } catch (...) {
     fs::remove_all(work, ec);
     throw;
@@ -139,8 +150,8 @@ v1::Job JobManager::start_training(const v1::StartTrainingRequest& request) {
 
 v1::Job JobManager::start_evaluation(const v1::StartEvaluationRequest& request) {
   std::lock_guard<std::mutex> lock(mu_);
-  check_capacity_locked();
   check_evaluation(config_, request);
+  check_capacity_locked();
   v1::Job job;
   job.set_id(new_id());
   job.set_kind(v1::JOB_KIND_EVALUATION);

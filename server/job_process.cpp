@@ -32,8 +32,7 @@ namespace {
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   setpgid(0, 0);  // a terminal's Ctrl-C for the server is not the job's
   setpriority(PRIO_PROCESS, 0, spec.nice);
-  if (dup2(stdout_fd, STDOUT_FILENO) < 0 || dup2(stderr_fd, STDERR_FILENO) < 0 ||
-      chdir(spec.cwd.c_str()) != 0) {
+  if (dup2(stdout_fd, STDOUT_FILENO) < 0 || dup2(stderr_fd, STDERR_FILENO) < 0) {
     const int err = errno;
     (void)!write(report, &err, sizeof err);
     _exit(127);

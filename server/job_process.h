@@ -12,8 +12,8 @@ namespace motion::server {
 
 struct ChildSpec {
   std::string program;             // path, or a name searched on PATH
-  std::vector<std::string> args;   // without argv[0]
-  std::string cwd;
+  std::vector<std::string> args;   // without argv[0]; the child keeps the server's working
+                                   // directory, so relative paths in manifests mean the same
   std::string stderr_path;         // appended to
   int threads = 1;                 // OMP_NUM_THREADS / MKL_NUM_THREADS of the child
   int nice = 10;

@@ -154,6 +154,10 @@ void prepare_training(const ServerConfig& config, const v1::StartTrainingRequest
 
 void check_evaluation(const ServerConfig& config, const v1::StartEvaluationRequest& r) {
   version_dir(config, "version", r.version());
+  if (!r.dataset().empty()) {
+    if (config.data_root.empty()) throw FailedPrecondition("dataset: the server has no data_root");
+    resolve_inside(config.data_root, r.dataset(), "dataset");
+  }
   if (!r.split().empty() && r.split() != "validation" && r.split() != "test")
     throw InvalidArgument("split: must be validation or test, got '" + r.split() + "'");
   if (r.rollouts() < 0 || r.rollouts() > 1024)
@@ -167,20 +171,20 @@ ChildSpec training_child(const ServerConfig& config, const v1::StartTrainingRequ
                          const std::string& work_dir, bool resume) {
   ChildSpec spec;
   spec.program = program(config.motion_train);
-  spec.cwd = work_dir;
   spec.stderr_path = (fs::path(work_dir) / "stderr.log").string();
   spec.threads = job_threads(config, r.threads(), "threads");
   spec.nice = config.job_nice;
   auto& a = spec.args;
-  a = {"--out", "run", "--data", resolve_inside(config.data_root, r.dataset(), "dataset"),
+  const std::string run = (fs::absolute(work_dir) / "run").string();
+  a = {"--out", run, "--data", resolve_inside(config.data_root, r.dataset(), "dataset"),
        "--threads", std::to_string(spec.threads), "--progress", "json"};
   if (r.steps() > 0) a.insert(a.end(), {"--steps", std::to_string(r.steps())});
   if (resume) {
-    a.insert(a.end(), {"--resume", "run"});
+    a.insert(a.end(), {"--resume", run});
   } else if (!r.from_version().empty()) {
     a.insert(a.end(), {"--from", version_dir(config, "from_version", r.from_version())});
   } else {
-    a.insert(a.end(), {"--config", "config.toml"});
+    a.insert(a.end(), {"--config", (fs::absolute(work_dir) / "config.toml").string()});
     if (r.seed() != 0) a.insert(a.end(), {"--seed", std::to_string(r.seed())});
   }
   return spec;
@@ -190,17 +194,15 @@ ChildSpec evaluation_child(const ServerConfig& config, const v1::StartEvaluation
                            const std::string& work_dir) {
   ChildSpec spec;
   spec.program = program(config.motion_eval);
-  spec.cwd = work_dir;
   spec.stderr_path = (fs::path(work_dir) / "stderr.log").string();
   spec.threads = job_threads(config, r.threads(), "threads");
   spec.nice = config.job_nice;
   auto& a = spec.args;
   a = {"--threads", std::to_string(spec.threads), "--progress", "json", "report",
-       "--model", version_dir(config, "version", r.version()), "--out", "report"};
-  // The feature network (FID) lives beside the versions; without it the report leaves FID out.
-  const fs::path evaluator = fs::path(config.models_root) / "evaluator";
-  if (fs::exists(evaluator / "manifest.json"))
-    a.insert(a.end(), {"--evaluator", fs::absolute(evaluator).string()});
+       "--model", version_dir(config, "version", r.version()), "--out",
+       (fs::absolute(work_dir) / "report").string()};
+  if (!r.dataset().empty())
+    a.insert(a.end(), {"--data", resolve_inside(config.data_root, r.dataset(), "dataset")});
   if (!r.split().empty()) a.insert(a.end(), {"--split", r.split()});
   if (r.rollouts() > 0) a.insert(a.end(), {"--rollouts", std::to_string(r.rollouts())});
   if (r.seconds() > 0) a.insert(a.end(), {"--seconds", std::to_string(r.seconds())});

@@ -27,7 +27,8 @@ void prepare_training(const ServerConfig& config, const v1::StartTrainingRequest
                       const std::string& config_path);
 void check_evaluation(const ServerConfig& config, const v1::StartEvaluationRequest& request);
 
-// The children's command lines. `resume`: continue the checkpoint in WORK/run.
+// The children's command lines, every path absolute. `resume`: continue the checkpoint in
+// WORK/run.
 ChildSpec training_child(const ServerConfig& config, const v1::StartTrainingRequest& request,
                          const std::string& work_dir, bool resume);
 ChildSpec evaluation_child(const ServerConfig& config, const v1::StartEvaluationRequest& request,
