@@ -22,7 +22,8 @@ std::shared_ptr<grpc::Channel> make_channel(const ConnectionOptions& options);
 // "NOT_FOUND: open.model_version: ..." for humans.
 std::string describe(const grpc::Status& status);
 
-// 0 OK; 2 bad request (INVALID_ARGUMENT, NOT_FOUND, FAILED_PRECONDITION); 3 server refused
+// 0 OK; 2 bad request (INVALID_ARGUMENT, NOT_FOUND, ALREADY_EXISTS, FAILED_PRECONDITION); 3
+// server refused
 // (RESOURCE_EXHAUSTED, UNAVAILABLE, DEADLINE_EXCEEDED); 1 anything else.
 int exit_code(const grpc::Status& status);
 

@@ -1,4 +1,5 @@
-// motionctl: command-line client of motion-server (stream, generate, models, health).
+// motionctl: command-line client of motion-server (stream, generate, models, health, train,
+// evaluate, jobs).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -7,10 +8,12 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "client/bvh_text.h"
 #include "client/connection.h"
+#include "client/jobs_client.h"
 #include "client/seed_spec.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "motion/v1/models.grpc.pb.h"
@@ -257,7 +260,11 @@ int main(int argc, char** argv) {
                  "gRPC load balancing over the addresses --server resolves to (default pick_first)")
       ->check(CLI::IsMember({"pick_first", "round_robin"}));
   double timeout = 0;
-  app.add_option("--timeout", timeout, "seconds before models/health calls give up (0: 10)");
+  app.add_option("--timeout", timeout, "seconds before models/health/jobs calls give up (0: 10)");
+  std::string token_file;
+  app.add_option("--token-file", token_file,
+                 "admin bearer token (jobs, models activate) when the server has one")
+      ->check(CLI::ExistingFile);
 
   StreamArgs s;
   auto* stream = app.add_subcommand("stream", "open a session; print frames or write --out BVH");
@@ -294,6 +301,58 @@ int main(int argc, char** argv) {
   auto* activate = models->add_subcommand("activate", "make a version the one new sessions get");
   activate->add_option("version", version, "model version")->required();
 
+  v1::StartTrainingRequest train_req;
+  std::vector<std::string> labels;
+  bool watch_job = false;
+  auto* train = app.add_subcommand("train", "train a new model version on the server (a job)");
+  train->add_option("--dataset", *train_req.mutable_dataset(), "folder under the server's data root")
+      ->required();
+  train->add_option("--version", *train_req.mutable_version(), "name of the new version")->required();
+  train->add_option("--release", *train_req.mutable_release(), "data release (mb, daz, asfamc, ...)");
+  train->add_option("--labels", labels, "labels to train on")->delimiter(',');
+  train->add_option("--base-config", *train_req.mutable_base_config(),
+                    "config name in the server's configs directory (e.g. default)");
+  std::string config_file;
+  train->add_option("--config", config_file, "TOML file of overrides ([data], [model], [train])")
+      ->check(CLI::ExistingFile);
+  int32_t steps = 0, threads = 0;
+  uint64_t seed = 0;
+  train->add_option("--steps", steps, "optimisation steps (0: the config's)");
+  train->add_option("--seed", seed, "seed (0: the config's)");
+  train->add_option("--threads", threads, "the job's threads (0: 1)");
+  train->add_option("--from", *train_req.mutable_from_version(), "fine-tune this model version");
+  train->add_flag("--watch", watch_job, "follow the job with a progress bar until it ends");
+
+  v1::StartEvaluationRequest eval_req;
+  auto* evaluate = app.add_subcommand("evaluate", "a motion-eval report of a model version (a job)");
+  evaluate->add_option("version", *eval_req.mutable_version(), "model version")->required();
+  evaluate->add_option("--split", *eval_req.mutable_split(), "validation | test");
+  int32_t rollouts = 0, eval_threads = 0;
+  double seconds = 0;
+  uint64_t eval_seed = 0;
+  bool quick = false;
+  evaluate->add_option("--rollouts", rollouts, "rollouts (0: motion-eval's default)");
+  evaluate->add_option("--seconds", seconds, "seconds per rollout (0: default)");
+  evaluate->add_option("--seed", eval_seed, "seed of the sessions' noise");
+  evaluate->add_option("--threads", eval_threads, "the job's threads (0: 1)");
+  evaluate->add_option("--dataset", *eval_req.mutable_dataset(), "folder under the data root (default: the model's data)");
+  evaluate->add_flag("--quick", quick, "4 rollouts of 20 s");
+  evaluate->add_flag("--watch", watch_job, "wait for the report and print it");
+
+  auto* jobs = app.add_subcommand("jobs", "list, inspect, watch, cancel or resume jobs");
+  jobs->require_subcommand(1);
+  std::string job_id, state_filter, kind_filter;
+  auto* jobs_list = jobs->add_subcommand("list", "jobs, oldest first");
+  jobs_list->add_option("--state", state_filter, "queued | running | succeeded | failed | cancelled | interrupted");
+  jobs_list->add_option("--kind", kind_filter, "training | evaluation");
+  auto* jobs_get = jobs->add_subcommand("get", "one job (an evaluation's report included)");
+  auto* jobs_watch = jobs->add_subcommand("watch", "follow a job until it ends");
+  auto* jobs_cancel = jobs->add_subcommand("cancel", "stop a job (training keeps its last checkpoint)");
+  auto* jobs_resume = jobs->add_subcommand("resume", "queue an interrupted or cancelled job again");
+  jobs_resume->add_flag("--watch", watch_job, "follow it until it ends");
+  for (auto* cmd : {jobs_get, jobs_watch, jobs_cancel, jobs_resume})
+    cmd->add_option("id", job_id, "job id")->required();
+
   std::string service;
   auto* health = app.add_subcommand("health", "print SERVING / NOT_SERVING (exit 0 only if serving)");
   health->add_option("--service", service, "service name (default: the whole server)");
@@ -305,6 +364,36 @@ int main(int argc, char** argv) {
       ctx.set_deadline(std::chrono::system_clock::now() +
                        std::chrono::milliseconds(static_cast<int64_t>((timeout > 0 ? timeout : 10) * 1000)));
     };
+    const std::string token = token_file.empty() ? "" : motion::client::read_token_file(token_file);
+    const motion::client::JobsClient jobs_client{channel, token, timeout > 0 ? timeout : 10};
+    if (*train) {
+      for (const auto& l : labels) train_req.add_labels(l);
+      if (!config_file.empty()) {
+        std::ifstream in(config_file);
+        std::ostringstream text;
+        text << in.rdbuf();
+        train_req.set_config_toml(text.str());
+      }
+      train_req.set_steps(steps);
+      train_req.set_seed(seed);
+      train_req.set_threads(threads);
+      return jobs_client.train(train_req, watch_job);
+    }
+    if (*evaluate) {
+      eval_req.set_rollouts(rollouts);
+      eval_req.set_seconds(seconds);
+      eval_req.set_seed(eval_seed);
+      eval_req.set_threads(eval_threads);
+      eval_req.set_quick(quick);
+      return jobs_client.evaluate(eval_req, watch_job);
+    }
+    if (*jobs) {
+      if (*jobs_list) return jobs_client.list(state_filter, kind_filter);
+      if (*jobs_get) return jobs_client.get(job_id);
+      if (*jobs_watch) return jobs_client.watch(job_id);
+      if (*jobs_cancel) return jobs_client.cancel(job_id);
+      return jobs_client.resume(job_id, watch_job);
+    }
     if (*stream) return run_stream(channel, s);
     if (*generate) return run_generate(channel, g);
     if (*models) {
@@ -331,6 +420,7 @@ int main(int argc, char** argv) {
       }
       v1::ActivateModelRequest req;
       req.set_version(version);
+      if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
       v1::ActivateModelResponse resp;
       if (timeout <= 0) ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::minutes(2));
       auto status = stub->Activate(&ctx, req, &resp);
