@@ -178,6 +178,7 @@ int JobsClient::watch(const std::string& id) const {
   v1::JobState last_state = v1::JOB_STATE_UNSPECIFIED;
   int64_t last_step = -1;
   bool bar_open = false;
+  auto last_line = std::chrono::steady_clock::now() - std::chrono::hours(1);
   for (v1::Job j; reader->Read(&j);) {
     job = j;
     if (j.state() != last_state) {
@@ -189,11 +190,13 @@ int JobsClient::watch(const std::string& id) const {
     if (j.state() == v1::JOB_STATE_RUNNING && j.progress().steps() > 0 &&
         j.progress().step() != last_step) {
       last_step = j.progress().step();
+      const auto now = std::chrono::steady_clock::now();
       if (tty) {
         std::cout << "\r" << bar(j) << "  " << std::flush;
         bar_open = true;
-      } else {
-        std::cout << bar(j) << "\n";
+      } else if (now - last_line >= std::chrono::seconds(2) || last_step == j.progress().steps()) {
+        std::cout << bar(j) << "\n";  // a log, not a terminal: a line every 2 s at most
+        last_line = now;
       }
     }
   }

@@ -429,6 +429,18 @@ std::vector<v1::Job> JobManager::list(v1::JobState state, v1::JobKind kind) cons
   return out;
 }
 
+std::optional<v1::Job> JobManager::latest_evaluation(const std::string& version) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const v1::Job* latest = nullptr;
+  for (const auto& [id, e] : jobs_) {
+    const v1::Job& j = e.record.job;
+    if (j.kind() == v1::JOB_KIND_EVALUATION && j.state() == v1::JOB_STATE_SUCCEEDED &&
+        j.evaluation().version() == version && (!latest || j.ended_unix() > latest->ended_unix()))
+      latest = &j;
+  }
+  return latest ? std::optional<v1::Job>(*latest) : std::nullopt;
+}
+
 v1::Job JobManager::cancel(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
   Entry& e = find_locked(id);

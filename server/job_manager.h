@@ -36,6 +36,8 @@ class JobManager {
   v1::Job start_evaluation(const v1::StartEvaluationRequest& request);
   v1::Job get(const std::string& id) const;
   std::vector<v1::Job> list(v1::JobState state, v1::JobKind kind) const;
+  // The newest SUCCEEDED evaluation of `version`, if any.
+  std::optional<v1::Job> latest_evaluation(const std::string& version) const;
   v1::Job cancel(const std::string& id);
   v1::Job resume(const std::string& id);
 

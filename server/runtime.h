@@ -12,6 +12,8 @@
 
 namespace motion::server {
 
+class JobManager;
+
 struct Runtime {
   const ServerConfig& config;
   Metrics& metrics;
@@ -19,6 +21,7 @@ struct Runtime {
   Scheduler& scheduler;
   SessionManager& sessions;
   const AdminAuth& admin;
+  const JobManager* jobs;  // null when jobs are off
   std::atomic<bool> accepting{false};  // a model is ready and we are not shutting down
 };
 

@@ -32,7 +32,7 @@ MotionServer::MotionServer(ServerConfig config)
       admin_(config_.admin_token_file),
       jobs_(config_.state_dir.empty() ? nullptr
                                       : std::make_unique<JobManager>(config_, *metrics_.registry())),
-      runtime_{config_, metrics_, registry_, scheduler_, sessions_, admin_},
+      runtime_{config_, metrics_, registry_, scheduler_, sessions_, admin_, jobs_.get()},
       motion_service_(runtime_),
       models_service_(runtime_),
       jobs_service_(jobs_.get(), admin_) {}

@@ -5,6 +5,7 @@
 #include "model/data/error.h"
 #include "server/convert.h"
 #include "server/generate_call.h"
+#include "server/job_manager.h"
 #include "server/status.h"
 #include "server/stream_call.h"
 
@@ -22,8 +23,9 @@ void fill_summary(const VersionStatus& s, v1::ModelSummary* out) {
   }
 }
 
-void fill_detail(ModelRegistry& registry, const std::shared_ptr<LoadedModel>& model,
+void fill_detail(const Runtime& rt, const std::shared_ptr<LoadedModel>& model,
                  v1::ModelDetail* out) {
+  ModelRegistry& registry = rt.registry;
   VersionStatus status;
   status.version = model->version;
   status.loaded = model;
@@ -31,6 +33,14 @@ void fill_detail(ModelRegistry& registry, const std::shared_ptr<LoadedModel>& mo
   status.active = active && active->version == model->version;
   fill_summary(status, out->mutable_summary());
   fill_model_detail(model->info(), out);
+  if (!rt.jobs) return;
+  if (const auto job = rt.jobs->latest_evaluation(model->version)) {
+    auto* e = out->mutable_latest_evaluation();
+    e->set_job_id(job->id());
+    e->set_ended_unix(job->ended_unix());
+    e->set_report_markdown(job->report_markdown());
+    e->set_report_dir(job->report_dir());
+  }
 }
 
 }  // namespace
@@ -61,7 +71,7 @@ grpc::ServerUnaryReactor* ModelsService::Get(grpc::CallbackServerContext* ctx,
   auto* reactor = ctx->DefaultReactor();
   grpc::Status status;
   try {
-    fill_detail(rt_.registry, rt_.registry.get(request->version()), response);
+    fill_detail(rt_, rt_.registry.get(request->version()), response);
   } catch (...) {
     status = current_exception_status();
   }
@@ -85,7 +95,7 @@ grpc::ServerUnaryReactor* ModelsService::Activate(grpc::CallbackServerContext* c
     grpc::Status status;
     try {
       response->set_previous_version(rt_.registry.activate(request->version()));
-      fill_detail(rt_.registry, rt_.registry.active(), response->mutable_model());
+      fill_detail(rt_, rt_.registry.active(), response->mutable_model());
     } catch (...) {
       status = current_exception_status();
       if (status.error_code() != grpc::StatusCode::INTERNAL)

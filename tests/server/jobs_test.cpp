@@ -212,6 +212,15 @@ TEST(Jobs, EvaluationReportIsRetrievable) {
   EXPECT_TRUE(report.contains("per_label")) << done.report_json().substr(0, 300);
   EXPECT_FALSE(done.report_markdown().empty());
   EXPECT_TRUE(fs::exists(fs::path(done.report_dir()) / "metrics.png"));
+  {  // Models.Get names the version's latest evaluation
+    grpc::ClientContext ctx;
+    v1::GetModelRequest get_model;
+    get_model.set_version("v1");
+    v1::ModelDetail detail;
+    ASSERT_TRUE(v1::Models::NewStub(t.channel())->Get(&ctx, get_model, &detail).ok());
+    EXPECT_EQ(detail.latest_evaluation().job_id(), job.id());
+    EXPECT_EQ(detail.latest_evaluation().report_markdown(), done.report_markdown());
+  }
 
   grpc::ClientContext ctx;
   v1::ListJobsRequest filter;
