@@ -70,7 +70,9 @@ void print_job(const v1::Job& j) {
   if (j.progress().steps() > 0) std::cout << "progress  " << bar(j) << "\n";
   if (j.progress().checkpoint_step() > 0)
     std::cout << "checkpoint step " << j.progress().checkpoint_step() << "\n";
-  if (!j.result_version().empty()) std::cout << "version   " << j.result_version() << "\n";
+  if (!j.result_version().empty())
+    std::cout << "version   " << j.result_version() << (j.activated() ? " (activated)" : "") << "\n";
+  if (!j.gate().empty()) std::cout << "gate      " << j.gate() << "\n";
   if (!j.report_dir().empty()) std::cout << "report    " << j.report_dir() << "\n";
   if (!j.error().empty()) std::cout << "error     " << j.error() << "\n";
   if (!j.report_markdown().empty()) std::cout << "\n" << j.report_markdown();
@@ -205,6 +207,8 @@ int JobsClient::watch(const std::string& id) const {
   if (!status.ok()) return fail("jobs watch", status);
   if (!terminal(job.state())) return fail("jobs watch", {grpc::StatusCode::UNAVAILABLE, "the stream ended early"});
   if (!job.result_version().empty()) std::cout << "registered version " << job.result_version() << "\n";
+  if (job.training().activate())
+    std::cout << (job.activated() ? "activated after its gate:\n" : "") << job.gate() << "\n";
   return outcome(job);
 }
 

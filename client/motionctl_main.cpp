@@ -321,6 +321,10 @@ int main(int argc, char** argv) {
   train->add_option("--seed", seed, "seed (0: the config's)");
   train->add_option("--threads", threads, "the job's threads (0: 1)");
   train->add_option("--from", *train_req.mutable_from_version(), "fine-tune this model version");
+  bool activate_version = false, quick_gate = false;
+  train->add_flag("--activate", activate_version,
+                  "once registered, activate the version if it passes the server's bars (motion-eval gate)");
+  train->add_flag("--quick-gate", quick_gate, "gate on 4 rollouts of 20 s (smoke runs)");
   train->add_flag("--watch", watch_job, "follow the job with a progress bar until it ends");
 
   v1::StartEvaluationRequest eval_req;
@@ -377,6 +381,8 @@ int main(int argc, char** argv) {
       train_req.set_steps(steps);
       train_req.set_seed(seed);
       train_req.set_threads(threads);
+      train_req.set_activate(activate_version);
+      train_req.set_quick_gate(quick_gate);
       return jobs_client.train(train_req, watch_job);
     }
     if (*evaluate) {

@@ -48,7 +48,7 @@ void load_config_file(const std::string& path, ServerConfig& c) {
       "max_frames_per_session", "max_generate_frames", "max_fps", "max_batch",
       "max_queue_delay_ms", "inference_threads", "grpc_threads", "idle_timeout_seconds",
       "shutdown_deadline_seconds", "tls_cert", "tls_key", "log_level", "admin_token_file",
-      "state_dir", "data_root", "configs_dir", "motion_train", "motion_eval", "max_running_jobs",
+      "state_dir", "data_root", "configs_dir", "bars_file", "motion_train", "motion_eval", "max_running_jobs",
       "max_queued_jobs", "job_threads", "job_nice", "job_cancel_grace_seconds"};
   for (const auto& [key, value] : table)
     if (!known.count(std::string(key.str())))
@@ -74,6 +74,7 @@ void load_config_file(const std::string& path, ServerConfig& c) {
   read(table, path, "state_dir", c.state_dir);
   read(table, path, "data_root", c.data_root);
   read(table, path, "configs_dir", c.configs_dir);
+  read(table, path, "bars_file", c.bars_file);
   read(table, path, "motion_train", c.motion_train);
   read(table, path, "motion_eval", c.motion_eval);
   read(table, path, "max_running_jobs", c.max_running_jobs);
@@ -158,6 +159,8 @@ ConfigFlags::ConfigFlags(CLI::App& app) : app_(app) {
   app.add_option("--data-root", flags_.data_root, "datasets training jobs may name");
   app.add_option("--configs-dir", flags_.configs_dir, "base configs training jobs may name")
       ->capture_default_str();
+  app.add_option("--bars-file", flags_.bars_file, "bars a training job's activation gates on")
+      ->capture_default_str();
   app.add_option("--motion-train", flags_.motion_train, "motion-train binary")
       ->capture_default_str();
   app.add_option("--motion-eval", flags_.motion_eval, "motion-eval binary")->capture_default_str();
@@ -197,6 +200,7 @@ ServerConfig ConfigFlags::resolve() const {
   if (given("--state-dir")) c.state_dir = flags_.state_dir;
   if (given("--data-root")) c.data_root = flags_.data_root;
   if (given("--configs-dir")) c.configs_dir = flags_.configs_dir;
+  if (given("--bars-file")) c.bars_file = flags_.bars_file;
   if (given("--motion-train")) c.motion_train = flags_.motion_train;
   if (given("--motion-eval")) c.motion_eval = flags_.motion_eval;
   if (given("--max-running-jobs")) c.max_running_jobs = flags_.max_running_jobs;

@@ -35,6 +35,7 @@ struct ServerConfig {
   std::string state_dir;                    // job records and their working files
   std::string data_root;                    // datasets a training job may name
   std::string configs_dir = "models";       // base configs a training job may name (NAME.toml)
+  std::string bars_file = "models/bars.toml";  // what a training job's `activate` gates on
   std::string motion_train = "motion-train";  // the tools' paths (PATH is searched)
   std::string motion_eval = "motion-eval";
   int max_running_jobs = 1;                 // children at once; the rest queue in order

@@ -58,21 +58,28 @@ int64_t checkpoint_step(const std::string& work_dir) {
 
 }  // namespace
 
-JobManager::JobManager(const ServerConfig& config, prometheus::Registry& registry)
-    : config_(config), store_(config.state_dir), metrics_(registry) {
+JobManager::JobManager(const ServerConfig& config, prometheus::Registry& registry,
+                       std::function<void(const std::string&)> activate)
+    : config_(config), activate_(std::move(activate)), store_(config.state_dir), metrics_(registry) {
   for (JobRecord& r : store_.load()) {
     const std::string id = r.job.id();
     if (r.job.state() == v1::JOB_STATE_RUNNING) {
       if (r.pid && end_orphan(r.pid, r.pid_start, config_.job_cancel_grace_seconds))
         spdlog::warn("job {}: ended its child {} left by a server that stopped", id, r.pid);
-      r.job.set_state(v1::JOB_STATE_INTERRUPTED);
       r.job.set_ended_unix(now_unix());
-      if (r.job.kind() == v1::JOB_KIND_TRAINING)
-        r.job.mutable_progress()->set_checkpoint_step(checkpoint_step(store_.work_dir(id)));
       r.pid = 0;
       r.pid_start = 0;
+      if (!r.job.result_version().empty()) {  // registered; stopped while gating it
+        r.job.set_state(v1::JOB_STATE_SUCCEEDED);
+        r.job.set_gate("the server stopped during the gate; not activated");
+        spdlog::info("job {} succeeded (its gate was stopped by the restart)", id);
+      } else {
+        r.job.set_state(v1::JOB_STATE_INTERRUPTED);
+        if (r.job.kind() == v1::JOB_KIND_TRAINING)
+          r.job.mutable_progress()->set_checkpoint_step(checkpoint_step(store_.work_dir(id)));
+        spdlog::info("job {} interrupted (the server stopped while it ran); Resume continues it", id);
+      }
       store_.save(r);
-      spdlog::info("job {} interrupted (the server stopped while it ran); Resume continues it", id);
     }
     Entry& e = jobs_[id];
     e.record = std::move(r);
@@ -251,6 +258,11 @@ void JobManager::run(std::string id) {
     finish(id, -1, error);
     return;
   }
+  spdlog::info("job {}: {} started (pid {})", id, spec.program, child.pid);
+  finish(id, follow(id, child, /*progress=*/true), "");
+}
+
+int JobManager::follow(const std::string& id, const Child& child, bool progress) {
   auto kill_when_due = [&] {
     std::lock_guard<std::mutex> lock(mu_);
     Entry& e = jobs_.at(id);
@@ -265,7 +277,6 @@ void JobManager::run(std::string id) {
     Entry& e = jobs_.at(id);
     e.record.pid = child.pid;
     e.record.pid_start = child.start_time;
-    spdlog::info("job {}: {} started (pid {})", id, spec.program, child.pid);
     changed_locked(e, true);
     if (e.cancel_requested || shutting_down_) terminate_locked(e);
   }
@@ -280,6 +291,7 @@ void JobManager::run(std::string id) {
       if (n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN)) break;
       if (n > 0) pending.append(chunk, static_cast<size_t>(n));
       for (size_t nl; (nl = pending.find('\n')) != std::string::npos; pending.erase(0, nl + 1)) {
+        if (!progress) continue;
         std::lock_guard<std::mutex> lock(mu_);
         handle_line(jobs_.at(id), pending.substr(0, nl));
       }
@@ -294,7 +306,46 @@ void JobManager::run(std::string id) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     kill_when_due();
   }
-  finish(id, WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status), "");
+  std::lock_guard<std::mutex> lock(mu_);
+  Entry& e = jobs_.at(id);
+  e.record.pid = 0;
+  e.record.pid_start = 0;
+  e.kill_at.reset();
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+void JobManager::gate_and_activate(const std::string& id) {
+  std::string version, work_dir;
+  ChildSpec spec;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const Entry& e = jobs_.at(id);
+    version = e.record.job.training().version();
+    work_dir = e.work_dir;
+    spec = gate_child(config_, e.record.job.training(), work_dir);
+  }
+  bool activated = false;
+  std::string gate;
+  try {
+    const int code = follow(id, spawn_child(spec), /*progress=*/false);
+    const std::string table = file_tail((fs::path(work_dir) / "gate" / "gate.md").string(), 65536);
+    if (code == 0) {
+      activate_(version);
+      activated = true;
+      gate = table;
+    } else if (code == 1 && !table.empty()) {
+      gate = "a bar failed; not activated\n" + table;
+    } else {
+      gate = "the gate did not run (exit code " + std::to_string(code) + "); not activated\n" +
+             file_tail((fs::path(work_dir) / "stderr.log").string(), kErrorTail);
+    }
+  } catch (const std::exception& ex) {
+    gate = std::string("not activated: ") + ex.what();
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  v1::Job& job = jobs_.at(id).record.job;
+  job.set_activated(activated);
+  job.set_gate(gate);
 }
 
 void JobManager::handle_line(Entry& e, const std::string& line) {
@@ -328,8 +379,6 @@ void JobManager::finish(const std::string& id, int exit_code, const std::string&
   std::unique_lock<std::mutex> lock(mu_);
   Entry& e = jobs_.at(id);
   v1::Job& job = e.record.job;
-  e.record.pid = 0;
-  e.record.pid_start = 0;
   job.set_exit_code(exit_code);
   v1::JobState state = v1::JOB_STATE_SUCCEEDED;
   if (e.cancel_requested) {
@@ -364,6 +413,12 @@ void JobManager::finish(const std::string& id, int exit_code, const std::string&
       job.set_error(result_error);
     } else if (job.kind() == v1::JOB_KIND_TRAINING) {
       job.set_result_version(job.training().version());
+      if (job.training().activate()) {
+        changed_locked(e, true);  // registered: a restart during the gate must not train again
+        lock.unlock();
+        gate_and_activate(id);
+        lock.lock();
+      }
     } else {
       job.set_report_json(report_json);
       job.set_report_markdown(report_md);

@@ -15,6 +15,7 @@
 #include "motion/v1/jobs.pb.h"
 #include "server/config.h"
 #include "server/job_metrics.h"
+#include "server/job_process.h"
 #include "server/job_store.h"
 
 namespace motion::server {
@@ -24,8 +25,10 @@ class JobManager {
   // Loads the records under config.state_dir. A job recorded RUNNING belonged to a server that
   // stopped without ending it: its child, if still alive (same pid and start time), is ended
   // (SIGTERM: motion-train checkpoints; SIGKILL after the grace period), and the job becomes
-  // INTERRUPTED. QUEUED jobs queue again.
-  JobManager(const ServerConfig& config, prometheus::Registry& registry);
+  // INTERRUPTED (or SUCCEEDED when it had registered its version and was gating it). QUEUED jobs
+  // queue again. `activate` makes a version the active one (a training job's `activate`).
+  JobManager(const ServerConfig& config, prometheus::Registry& registry,
+             std::function<void(const std::string&)> activate);
   ~JobManager();
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
@@ -71,6 +74,12 @@ class JobManager {
   void terminate_locked(Entry& entry);
   // The monitor thread of one run.
   void run(std::string id);
+  // Records `child` as the job's process, reads its stdout (progress lines when `progress`),
+  // enforces the SIGKILL deadline and reaps it; returns its exit code (-signal).
+  int follow(const std::string& id, const Child& child, bool progress);
+  // `motion-eval gate` of a registered version, then the activation if it passed; sets the
+  // job's `activated` and `gate`.
+  void gate_and_activate(const std::string& id);
   void handle_line(Entry& entry, const std::string& line);
   // After the child exited (or `error`: could not start): the job's end state, its result
   // installed.
@@ -78,6 +87,7 @@ class JobManager {
   void install_version(const Entry& entry);
 
   const ServerConfig& config_;
+  std::function<void(const std::string&)> activate_;
   JobStore store_;
   JobMetrics metrics_;
   mutable std::mutex mu_;

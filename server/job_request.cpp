@@ -106,6 +106,8 @@ void prepare_training(const ServerConfig& config, const v1::StartTrainingRequest
                           " bytes, at most " + std::to_string(kMaxConfigText));
   for (const auto& label : r.labels())
     if (label.empty()) throw InvalidArgument("labels: an empty label");
+  if (r.activate() && !fs::exists(config.bars_file))
+    throw FailedPrecondition("activate: the server's bars_file " + config.bars_file + " does not exist");
   if (!r.from_version().empty()) {
     version_dir(config, "from_version", r.from_version());
     if (!r.base_config().empty() || !r.config_toml().empty() || !r.release().empty() ||
@@ -187,6 +189,21 @@ ChildSpec training_child(const ServerConfig& config, const v1::StartTrainingRequ
     a.insert(a.end(), {"--config", (fs::absolute(work_dir) / "config.toml").string()});
     if (r.seed() != 0) a.insert(a.end(), {"--seed", std::to_string(r.seed())});
   }
+  return spec;
+}
+
+ChildSpec gate_child(const ServerConfig& config, const v1::StartTrainingRequest& r,
+                     const std::string& work_dir) {
+  ChildSpec spec;
+  spec.program = program(config.motion_eval);
+  spec.stderr_path = (fs::path(work_dir) / "stderr.log").string();
+  spec.threads = job_threads(config, r.threads(), "threads");
+  spec.nice = config.job_nice;
+  spec.args = {"--threads", std::to_string(spec.threads), "--progress", "json", "gate",
+               "--model", version_dir(config, "version", r.version()),
+               "--bars", fs::absolute(config.bars_file).string(),
+               "--out", (fs::absolute(work_dir) / "gate").string()};
+  if (r.quick_gate()) spec.args.push_back("--quick");
   return spec;
 }
 

@@ -31,6 +31,9 @@ void check_evaluation(const ServerConfig& config, const v1::StartEvaluationReque
 // WORK/run.
 ChildSpec training_child(const ServerConfig& config, const v1::StartTrainingRequest& request,
                          const std::string& work_dir, bool resume);
+// `motion-eval gate` of the version a training job registered, into WORK/gate.
+ChildSpec gate_child(const ServerConfig& config, const v1::StartTrainingRequest& request,
+                     const std::string& work_dir);
 ChildSpec evaluation_child(const ServerConfig& config, const v1::StartEvaluationRequest& request,
                            const std::string& work_dir);
 

@@ -190,6 +190,48 @@ TEST(Jobs, TrainingWatchedToCompletionIsRegisteredActivatedAndStreamed) {
   EXPECT_EQ(sample(metrics, "motion_job_starts_total{kind=\"training\"}"), 1);
 }
 
+// `activate`: motion-eval gate of the registered version against the server's bars file; activated
+// only when every bar passes.
+TEST(Jobs, ActivationFollowsTheGate) {
+  TempDir state("jobs-state");
+  const fs::path bars = state.path / "bars.toml";
+  auto write_bars = [&](const std::string& metric, const std::string& test) {
+    std::ofstream(bars) << "[[bar]]\nname = \"b\"\nmetric = \"" << metric << "\"\ntest = \""
+                        << test << "\"\nvalue = 1000000000\n";
+  };
+  TestServer t([&](server::ServerConfig& c) {
+    jobs_on(c, state.path);
+    c.bars_file = bars.string();
+  });
+  auto train = [&](const std::string& version) {
+    v1::StartTrainingRequest r = tiny(version);
+    r.set_activate(true);
+    r.set_quick_gate(true);
+    v1::Job job;
+    EXPECT_TRUE(start(t.channel(), r, &job).ok());
+    return watch(t.channel(), job.id()).last();
+  };
+  auto active = [&] {
+    grpc::ClientContext ctx;
+    v1::ListModelsResponse list;
+    EXPECT_TRUE(v1::Models::NewStub(t.channel())->List(&ctx, {}, &list).ok());
+    return list.active_version();
+  };
+  write_bars("straightness", "min_each");  // no motion is 1e9 times straighter than real
+  const v1::Job failed = train("gated-fail");
+  ASSERT_EQ(failed.state(), v1::JOB_STATE_SUCCEEDED) << failed.error();
+  EXPECT_EQ(failed.result_version(), "gated-fail");
+  EXPECT_FALSE(failed.activated());
+  EXPECT_NE(failed.gate().find("FAIL"), std::string::npos) << failed.gate();
+  EXPECT_EQ(active(), "v1");
+
+  write_bars("non_finite", "max_each");  // fewer than 1e9 non-finite values: passes
+  const v1::Job passed = train("gated-pass");
+  ASSERT_EQ(passed.state(), v1::JOB_STATE_SUCCEEDED) << passed.error();
+  EXPECT_TRUE(passed.activated()) << passed.gate();
+  EXPECT_EQ(active(), "gated-pass");
+}
+
 TEST(Jobs, EvaluationReportIsRetrievable) {
   TempDir state("jobs-state");
   TestServer t([&](server::ServerConfig& c) { jobs_on(c, state.path); });
