@@ -7,4 +7,4 @@ add_dependencies(server_test motion-train)  # use_tiny_model() trains a second v
 motion_test(metrics_http_test SOURCES metrics_http_test.cpp LIBS metrics_http)
 # Jobs: the server runs the real motion-train and motion-eval (and, for kill -9, motion-server).
 motion_test(jobs_test SOURCES test_server.cpp jobs_test.cpp LIBS server client CLI11::CLI11)
-add_dependencies(jobs_test motion-train motion-eval motion-server)
+add_dependencies(jobs_test motion-train motion-eval motion-server motionctl)

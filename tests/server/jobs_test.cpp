@@ -18,6 +18,7 @@
 
 #include "motion/v1/jobs.grpc.pb.h"
 #include "server/job_process.h"
+#include "tests/run_tool.h"
 #include "tests/server/test_server.h"
 #include "tests/temp_path.h"
 
@@ -282,6 +283,19 @@ TEST(Jobs, CancelMidRunKeepsACheckpoint) {
   bool cancelled = false;
   const Watched w = watch(t.channel(), job.id(), [&](const v1::Job& j) {
     if (!cancelled && j.progress().step() >= 10) {
+      // The child runs niced, with its own thread budget.
+      const auto record = nlohmann::json::parse(std::ifstream(state.path / "jobs" / (j.id() + ".json")));
+      const std::string proc = "/proc/" + std::to_string(record.at("pid").get<int>());
+      std::string stat;
+      std::getline(std::ifstream(proc + "/stat"), stat);
+      std::istringstream fields(stat.substr(stat.rfind(')') + 2));
+      std::string field;
+      for (int i = 3; i <= 19 && fields >> field; ++i) {
+      }
+      EXPECT_EQ(field, "10");  // field 19: nice
+      std::ifstream env_file(proc + "/environ");
+      const std::string env((std::istreambuf_iterator<char>(env_file)), std::istreambuf_iterator<char>());
+      EXPECT_NE(env.find(std::string("OMP_NUM_THREADS=1") + '\0'), std::string::npos);
       cancelled = true;
       EXPECT_TRUE(cancel(t.channel(), j.id()).ok());
     }
@@ -291,6 +305,28 @@ TEST(Jobs, CancelMidRunKeepsACheckpoint) {
   EXPECT_GE(w.last().progress().checkpoint_step(), 10);  // SIGTERM: motion-train checkpointed
   EXPECT_TRUE(fs::exists(state.path / "work" / job.id() / "run" / "manifest.json"));
   EXPECT_FALSE(fs::exists(t.root() / "long"));  // not registered
+}
+
+TEST(Jobs, MotionctlVerbs) {
+  TempDir state("jobs-state");
+  TestServer t([&](server::ServerConfig& c) { jobs_on(c, state.path); });
+  const std::string ctl = MOTION_BINARY_DIR "/client/motionctl --server " + t.address();
+  const std::string config = (state.path / "over.toml").string();
+  std::ofstream(config) << "[model]\nlatent = 8\n[train]\nbatch = 4\nrollout = 2\nval_every = 0\nlog_every = 5\n";
+  const std::string train = ctl + " train --dataset cmu --release asfamc --labels walk --steps 20 --threads 1 --config " + config;
+  std::string out;
+  ASSERT_EQ(run_tool(train, "--version ctl --watch", out), 0) << out;
+  EXPECT_NE(out.find("20/20"), std::string::npos) << out;
+  EXPECT_NE(out.find("registered version ctl"), std::string::npos) << out;
+  const std::string id = out.substr(0, out.find('\n'));
+  EXPECT_EQ(run_tool(train, "--version ctl", out), 2) << out;  // ALREADY_EXISTS: a bad request
+  EXPECT_NE(out.find("ALREADY_EXISTS"), std::string::npos) << out;
+  ASSERT_EQ(run_tool(ctl, "jobs list --kind training", out), 0) << out;
+  EXPECT_NE(out.find(id + " "), std::string::npos) << out;
+  ASSERT_EQ(run_tool(ctl, "jobs get " + id, out), 0) << out;
+  EXPECT_NE(out.find("succeeded"), std::string::npos) << out;
+  EXPECT_EQ(run_tool(ctl, "jobs resume " + id, out), 2) << out;  // FAILED_PRECONDITION
+  EXPECT_EQ(run_tool(ctl, "jobs get job-nope", out), 2) << out;  // NOT_FOUND
 }
 
 TEST(Jobs, QueueRunsAtMostKAndRefusesWhenFull) {
