@@ -447,6 +447,7 @@ void JobManager::install_version(const Entry& e) {
   const fs::path target = root / version;
   fs::remove_all(incoming);
   fs::copy(run, incoming, fs::copy_options::recursive);
+  fsync_tree(incoming.string());
   if (renameat2(AT_FDCWD, incoming.c_str(), AT_FDCWD, target.c_str(), RENAME_NOREPLACE) != 0) {
     const int err = errno;
     std::error_code ec;
@@ -457,6 +458,7 @@ void JobManager::install_version(const Entry& e) {
                        : std::string(std::strerror(err))) +
         "; the checkpoint stays in " + run.string());
   }
+  fsync_dir(root.string());
   fs::remove_all(run);
   spdlog::info("job {}: registered version {}", e.record.job.id(), version);
 }

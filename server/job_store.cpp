@@ -30,6 +30,14 @@ void fsync_path(const std::string& path, int flags) {
 
 }  // namespace
 
+void fsync_tree(const std::string& dir) {
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    fsync_path(entry.path().string(), entry.is_directory() ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  fsync_path(dir, O_RDONLY | O_DIRECTORY);
+}
+
+void fsync_dir(const std::string& dir) { fsync_path(dir, O_RDONLY | O_DIRECTORY); }
+
 JobStore::JobStore(std::string state_dir)
     : jobs_dir_((fs::path(state_dir) / "jobs").string()),
       work_root_((fs::path(state_dir) / "work").string()) {

@@ -33,4 +33,10 @@ class JobStore {
   std::string jobs_dir_, work_root_;
 };
 
+// fsyncs every file and directory under `dir`, then `dir`: a tree about to be renamed into place
+// is on disk first. Throws std::runtime_error.
+void fsync_tree(const std::string& dir);
+// fsyncs a directory, so a rename in it is on disk.
+void fsync_dir(const std::string& dir);
+
 }  // namespace motion::server

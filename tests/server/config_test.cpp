@@ -70,6 +70,10 @@ TEST(Config, ErrorsNameTheSetting) {
   fails_with("tls_cert = \"a.pem\"\n", "tls_key");
   fails_with("log_level = \"loud\"\n", "log_level");
   fails_with("listen = \n", "motion-config-bad.toml:1");
+  fails_with("max_running_jobs = 0\n", "max_running_jobs");
+  fails_with("job_nice = 20\n", "job_nice");
+  fails_with("job_threads = 0\n", "job_threads");
+  fails_with("state_dir = 3\n", "state_dir");
   EXPECT_THROW(parse({"--max-batch", "0"}), InvalidArgument);
 }
 
