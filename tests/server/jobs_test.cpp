@@ -565,6 +565,18 @@ TEST(Jobs, KilledServerLeavesTheJobInterruptedAndResumeFinishesIt) {
   EXPECT_EQ(w.last().progress().step(), 300);
   EXPECT_EQ(w.last().attempts(), 2);
   EXPECT_TRUE(fs::exists(t.root() / "resumed" / "manifest.json"));
+
+  // At one thread the resumed run equals an uninterrupted one, weight for weight.
+  v1::Job straight;
+  ASSERT_TRUE(start(t.channel(), tiny("straight", 300), &straight).ok());
+  ASSERT_EQ(watch(t.channel(), straight.id()).last().state(), v1::JOB_STATE_SUCCEEDED);
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string weights = bytes(t.root() / "straight" / "weights.native");
+  EXPECT_FALSE(weights.empty());
+  EXPECT_TRUE(weights == bytes(t.root() / "resumed" / "weights.native"));
 }
 
 }  // namespace
