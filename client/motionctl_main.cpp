@@ -36,6 +36,7 @@ struct StreamArgs {
   std::string style;
   std::string out;
   int reconnect = 0;
+  std::string token;  // the server's stream token, if it has one
 };
 
 struct GenerateArgs {
@@ -46,6 +47,7 @@ struct GenerateArgs {
   uint64_t rng_seed = 0;
   std::string model;
   std::string out_dir = ".";
+  std::string token;
 };
 
 int fail(const std::string& what, const grpc::Status& status) {
@@ -65,10 +67,11 @@ bool write_file(const std::string& path, const std::string& text) {
 // 0 (after a reconnection it repeats the pose we sent as the seed). The first header received is
 // kept in `header`; a later leg must have the same channel count.
 grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1::StreamRequest& open,
-                        bool skip_seed_frame, v1::SessionHeader& header, bool& have_header,
-                        const std::function<void(const v1::Frame&)>& on_frame) {
+                        const std::string& token, bool skip_seed_frame, v1::SessionHeader& header,
+                        bool& have_header, const std::function<void(const v1::Frame&)>& on_frame) {
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   auto stream = stub->Stream(&ctx);
   stream->Write(open);
   v1::StreamResponse msg;
@@ -156,7 +159,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
 
   grpc::Status status;
   for (int attempt = 0;; ++attempt) {
-    status = stream_leg(channel, open, frames > 0, header, have_header, on_frame);
+    status = stream_leg(channel, open, a.token, frames > 0, header, have_header, on_frame);
     if (status.ok() || status.error_code() != grpc::StatusCode::UNAVAILABLE || attempt >= a.reconnect)
       break;
     // Continue on whichever replica the channel picks, from the last pose received.
@@ -207,6 +210,7 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   }
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
+  if (!a.token.empty()) ctx.AddMetadata("authorization", "Bearer " + a.token);
   auto reader = stub->Generate(&ctx, req);
   v1::GenerateResponse msg;
   int written = 0;
@@ -264,6 +268,10 @@ int main(int argc, char** argv) {
   std::string token_file;
   app.add_option("--token-file", token_file,
                  "admin bearer token (jobs, models activate) when the server has one")
+      ->check(CLI::ExistingFile);
+  std::string stream_token_file;
+  app.add_option("--stream-token-file", stream_token_file,
+                 "bearer token of stream and generate when the server has one")
       ->check(CLI::ExistingFile);
 
   StreamArgs s;
@@ -400,6 +408,7 @@ int main(int argc, char** argv) {
       if (*jobs_cancel) return jobs_client.cancel(job_id);
       return jobs_client.resume(job_id, watch_job);
     }
+    if (!stream_token_file.empty()) s.token = g.token = motion::client::read_token_file(stream_token_file);
     if (*stream) return run_stream(channel, s);
     if (*generate) return run_generate(channel, g);
     if (*models) {

@@ -47,7 +47,7 @@ void load_config_file(const std::string& path, ServerConfig& c) {
       "listen", "metrics", "models_root", "default_model", "max_sessions",
       "max_frames_per_session", "max_generate_frames", "max_fps", "max_batch",
       "max_queue_delay_ms", "inference_threads", "grpc_threads", "idle_timeout_seconds",
-      "shutdown_deadline_seconds", "tls_cert", "tls_key", "log_level", "admin_token_file",
+      "shutdown_deadline_seconds", "tls_cert", "tls_key", "log_level", "admin_token_file", "stream_token_file",
       "state_dir", "data_root", "configs_dir", "bars_file", "motion_train", "motion_eval", "max_running_jobs",
       "max_queued_jobs", "job_threads", "job_nice", "job_cancel_grace_seconds"};
   for (const auto& [key, value] : table)
@@ -71,6 +71,7 @@ void load_config_file(const std::string& path, ServerConfig& c) {
   read(table, path, "tls_key", c.tls_key);
   read(table, path, "log_level", c.log_level);
   read(table, path, "admin_token_file", c.admin_token_file);
+  read(table, path, "stream_token_file", c.stream_token_file);
   read(table, path, "state_dir", c.state_dir);
   read(table, path, "data_root", c.data_root);
   read(table, path, "configs_dir", c.configs_dir);
@@ -155,6 +156,8 @@ ConfigFlags::ConfigFlags(CLI::App& app) : app_(app) {
   app.add_option("--log-level", flags_.log_level, "spdlog level")->capture_default_str();
   app.add_option("--admin-token-file", flags_.admin_token_file,
                  "bearer token of admin RPCs (empty: loopback clients only)");
+  app.add_option("--stream-token-file", flags_.stream_token_file,
+                 "bearer token of Stream and Generate (empty: open)");
   app.add_option("--state-dir", flags_.state_dir, "job records (empty: jobs off)");
   app.add_option("--data-root", flags_.data_root, "datasets training jobs may name");
   app.add_option("--configs-dir", flags_.configs_dir, "base configs training jobs may name")
@@ -197,6 +200,7 @@ ServerConfig ConfigFlags::resolve() const {
   if (given("--tls-key")) c.tls_key = flags_.tls_key;
   if (given("--log-level")) c.log_level = flags_.log_level;
   if (given("--admin-token-file")) c.admin_token_file = flags_.admin_token_file;
+  if (given("--stream-token-file")) c.stream_token_file = flags_.stream_token_file;
   if (given("--state-dir")) c.state_dir = flags_.state_dir;
   if (given("--data-root")) c.data_root = flags_.data_root;
   if (given("--configs-dir")) c.configs_dir = flags_.configs_dir;

@@ -31,6 +31,7 @@ struct ServerConfig {
   // Admin RPCs (Jobs, Models.Activate): a file holding the bearer token; empty = only loopback
   // clients may call them.
   std::string admin_token_file;
+  std::string stream_token_file;            // Stream and Generate's own token; empty = open
   // Jobs (training, evaluation): off while state_dir is empty.
   std::string state_dir;                    // job records and their working files
   std::string data_root;                    // datasets a training job may name

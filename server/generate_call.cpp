@@ -32,6 +32,10 @@ GenerateCall* GenerateCall::create(Runtime& rt, grpc::CallbackServerContext* ctx
                                    const v1::GenerateRequest* request) {
   auto call = std::make_shared<GenerateCall>(rt, ctx);
   call->self_ = call;
+  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok()) {
+    call->finish(denied);
+    return call.get();
+  }
   try {
     if (!rt.accepting.load()) throw Unavailable("server is not serving (starting or shutting down)");
     call->start(*request);

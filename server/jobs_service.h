@@ -4,7 +4,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "motion/v1/jobs.grpc.pb.h"
-#include "server/admin_auth.h"
+#include "server/token_auth.h"
 #include "server/job_manager.h"
 
 namespace motion::server {
@@ -12,7 +12,7 @@ namespace motion::server {
 class JobsService : public v1::Jobs::CallbackService {
  public:
   // `jobs` null: jobs are off (no state_dir), every call FAILED_PRECONDITION.
-  JobsService(JobManager* jobs, const AdminAuth& auth) : jobs_(jobs), auth_(auth) {}
+  JobsService(JobManager* jobs, const TokenAuth& auth) : jobs_(jobs), auth_(auth) {}
   grpc::ServerUnaryReactor* StartTraining(grpc::CallbackServerContext* ctx,
                                           const v1::StartTrainingRequest* request,
                                           v1::Job* response) override;
@@ -36,7 +36,7 @@ class JobsService : public v1::Jobs::CallbackService {
   grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* ctx, Body&& body);
 
   JobManager* jobs_;
-  const AdminAuth& auth_;
+  const TokenAuth& auth_;
 };
 
 }  // namespace motion::server

@@ -3,7 +3,7 @@
 // admin check.
 #include <atomic>
 
-#include "server/admin_auth.h"
+#include "server/token_auth.h"
 #include "server/config.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -20,7 +20,8 @@ struct Runtime {
   ModelRegistry& registry;
   Scheduler& scheduler;
   SessionManager& sessions;
-  const AdminAuth& admin;
+  const TokenAuth& admin;      // Jobs, Models.Activate
+  const TokenAuth& streaming;  // Stream, Generate
   const JobManager* jobs;  // null when jobs are off
   std::atomic<bool> accepting{false};  // a model is ready and we are not shutting down
 };

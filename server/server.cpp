@@ -29,14 +29,16 @@ MotionServer::MotionServer(ServerConfig config)
                 std::min(config_.max_batch, 16), &metrics_),
       scheduler_(config_.max_batch, config_.max_queue_delay_ms, &metrics_),
       sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),
-      admin_(config_.admin_token_file),
+      admin_(config_.admin_token_file, "admin_token_file", TokenAuth::WithoutToken::kLoopbackOnly),
+      streaming_auth_(config_.stream_token_file, "stream_token_file", TokenAuth::WithoutToken::kOpen),
       jobs_(config_.state_dir.empty()
                 ? nullptr
                 : std::make_unique<JobManager>(config_, *metrics_.registry(),
                                                [this](const std::string& version) {
                                                  registry_.activate(version);
                                                })),
-      runtime_{config_, metrics_, registry_, scheduler_, sessions_, admin_, jobs_.get()},
+      runtime_{config_,   metrics_, registry_,       scheduler_,
+               sessions_, admin_,   streaming_auth_, jobs_.get()},
       motion_service_(runtime_),
       models_service_(runtime_),
       jobs_service_(jobs_.get(), admin_) {}

@@ -7,7 +7,7 @@
 #include <memory>
 #include <mutex>
 
-#include "server/admin_auth.h"
+#include "server/token_auth.h"
 #include "server/config.h"
 #include "server/health_service.h"
 #include "server/job_manager.h"
@@ -61,7 +61,8 @@ class MotionServer {
   ModelRegistry registry_;
   Scheduler scheduler_;
   SessionManager sessions_;
-  AdminAuth admin_;
+  TokenAuth admin_;
+  TokenAuth streaming_auth_;
   std::unique_ptr<JobManager> jobs_;  // null when jobs are off (no state_dir)
   Runtime runtime_;
   HealthService health_;

@@ -60,7 +60,9 @@ auto with_field(const std::string& field, F&& f) {
 StreamCall* StreamCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
   auto call = std::make_shared<StreamCall>(rt, ctx);
   call->self_ = call;
-  if (!rt.accepting.load())
+  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok())
+    call->finish(denied, "unauthenticated");
+  else if (!rt.accepting.load())
     call->finish({grpc::StatusCode::UNAVAILABLE, "server is not serving (starting or shutting down)"},
                  "unavailable");
   else

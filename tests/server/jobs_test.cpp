@@ -488,6 +488,49 @@ TEST(Jobs, AdminTokenIsRequiredWhenConfigured) {
   EXPECT_TRUE(run_stream(t.channel(), open).status.ok());
 }
 
+// Streaming's own token: required by Stream and Generate when configured, and no admin token.
+TEST(Jobs, StreamTokenIsSeparate) {
+  TempDir state("jobs-state");
+  const fs::path token_file = state.path / "stream-token";
+  std::ofstream(token_file) << "stream-secret\n";
+  TestServer t([&](server::ServerConfig& c) { c.stream_token_file = token_file.string(); });
+  auto stream = [&](const std::string& token) {
+    auto stub = v1::MotionSynthesis::NewStub(t.channel());
+    grpc::ClientContext ctx;
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    v1::OpenSession open;
+    open.set_max_frames(2);
+    auto s = stub->Stream(&ctx);
+    s->Write(open_request(open));
+    for (v1::StreamResponse msg; s->Read(&msg);)
+      if (msg.has_end()) s->WritesDone();
+    return s->Finish();
+  };
+  EXPECT_EQ(stream("").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(stream("wrong").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_TRUE(stream("stream-secret").ok());
+  auto generate = [&](const std::string& token) {
+    auto stub = v1::MotionSynthesis::NewStub(t.channel());
+    grpc::ClientContext ctx;
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    v1::GenerateRequest r;
+    r.set_count(1);
+    r.set_frames(2);
+    auto reader = stub->Generate(&ctx, r);
+    for (v1::GenerateResponse msg; reader->Read(&msg);) {
+    }
+    return reader->Finish();
+  };
+  EXPECT_EQ(generate("").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(generate("stream-secret").ok());
+  // Admin RPCs keep their own rule (no admin token: loopback clients).
+  grpc::ClientContext ctx;
+  v1::ActivateModelRequest r;
+  r.set_version("v2");
+  v1::ActivateModelResponse out;
+  EXPECT_TRUE(v1::Models::NewStub(t.channel())->Activate(&ctx, r, &out).ok());
+}
+
 TEST(Jobs, OffWithoutAStateDir) {
   TestServer t;
   grpc::ClientContext ctx;

@@ -1,4 +1,4 @@
-#include "server/admin_auth.h"
+#include "server/token_auth.h"
 
 #include <fstream>
 #include <sstream>
@@ -7,17 +7,19 @@
 
 namespace motion::server {
 
-AdminAuth::AdminAuth(const std::string& token_file) {
+TokenAuth::TokenAuth(const std::string& token_file, const std::string& setting,
+                     WithoutToken without)
+    : setting_(setting), without_(without) {
   if (token_file.empty()) return;
   std::ifstream in(token_file);
-  if (!in) throw InvalidArgument("admin_token_file: cannot read " + token_file);
+  if (!in) throw InvalidArgument(setting + ": cannot read " + token_file);
   std::ostringstream text;
   text << in.rdbuf();
   token_ = text.str();
   const char* space = " \t\r\n";
   token_.erase(token_.find_last_not_of(space) + 1);
   token_.erase(0, token_.find_first_not_of(space));
-  if (token_.empty()) throw InvalidArgument("admin_token_file: " + token_file + " holds no token");
+  if (token_.empty()) throw InvalidArgument(setting + ": " + token_file + " holds no token");
 }
 
 bool constant_time_equal(const std::string& a, const std::string& b) {
@@ -27,14 +29,15 @@ bool constant_time_equal(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
-grpc::Status AdminAuth::check(const grpc::ServerContextBase& ctx) const {
+grpc::Status TokenAuth::check(const grpc::ServerContextBase& ctx) const {
   if (token_.empty()) {
+    if (without_ == WithoutToken::kOpen) return grpc::Status::OK;
     const std::string peer = ctx.peer();
     const bool loopback = peer.rfind("ipv4:127.", 0) == 0 || peer.rfind("ipv6:[::1]", 0) == 0 ||
                           peer.rfind("ipv6:%5B::1%5D", 0) == 0 || peer.rfind("unix:", 0) == 0;
     if (loopback) return grpc::Status::OK;
     return {grpc::StatusCode::PERMISSION_DENIED,
-            "admin RPCs are open to loopback clients only (the server has no admin_token_file)"};
+            "admin RPCs are open to loopback clients only (the server has no " + setting_ + ")"};
   }
   const auto& metadata = ctx.client_metadata();
   const auto it = metadata.find("authorization");
