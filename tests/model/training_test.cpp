@@ -2,6 +2,7 @@
 // skeleton; same seed + one thread is bit-identical; resume equals an uninterrupted run.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -164,6 +165,29 @@ TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   trainer->run(resumed.string(), nullptr);
   EXPECT_EQ(trainer->step(), 40);
   EXPECT_EQ(fingerprint(whole), fingerprint(resumed));
+}
+
+// A stop request (motion-train's SIGTERM) ends the run after the current step with a checkpoint
+// that resumes to the uninterrupted run.
+TEST(Training, StopRequestCheckpointsAndResumesExactly) {
+  TrainConfig c = testing::tiny_config();
+  c.steps = 30;
+  const Dataset data = Dataset::load(c.data);
+  const fs::path whole = temp_dir("stop_whole"), part = temp_dir("stop_part");
+  Trainer(c, data).run(whole.string(), nullptr);
+  std::atomic<bool> stop{false};
+  Trainer stopped(c, data);
+  int checkpoints = 0;
+  EXPECT_FALSE(stopped.run(part.string(), [&](const nlohmann::json& e) {
+    if (e.at("event") == "progress" && e.at("step") == 10) stop = true;
+    if (e.at("event") == "checkpoint") ++checkpoints;
+  }, &stop));
+  EXPECT_EQ(stopped.step(), 10);
+  EXPECT_EQ(checkpoints, 1);
+  auto resumed = Trainer::resume(part.string());
+  EXPECT_EQ(resumed->step(), 10);
+  EXPECT_TRUE(resumed->run(part.string(), nullptr));
+  EXPECT_EQ(fingerprint(whole), fingerprint(part));
 }
 
 INSTANTIATE_TEST_SUITE_P(TrainerState, ResumeTraining,
