@@ -1,5 +1,6 @@
 // Tiny training runs on real data: the temporal loss falls for every variant and for the daz
-// skeleton; same seed + one thread is bit-identical; resume equals an uninterrupted run.
+// skeleton; same seed + one thread is bit-identical; resume (also after a stop request) equals an
+// uninterrupted run.
 #include <gtest/gtest.h>
 
 #include <atomic>
