@@ -1,7 +1,9 @@
 #pragma once
-// What the service handlers share: config, metrics, registry, scheduler, live sessions.
+// What the service handlers share: config, metrics, registry, scheduler, live sessions, the
+// admin check.
 #include <atomic>
 
+#include "server/token_auth.h"
 #include "server/config.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -10,12 +12,17 @@
 
 namespace motion::server {
 
+class JobManager;
+
 struct Runtime {
   const ServerConfig& config;
   Metrics& metrics;
   ModelRegistry& registry;
   Scheduler& scheduler;
   SessionManager& sessions;
+  const TokenAuth& admin;      // Jobs, Models.Activate
+  const TokenAuth& streaming;  // Stream, Generate
+  const JobManager* jobs;  // null when jobs are off
   std::atomic<bool> accepting{false};  // a model is ready and we are not shutting down
 };
 
