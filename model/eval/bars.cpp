@@ -43,7 +43,7 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
     r.pass = std::isfinite(lo) && std::isfinite(hi);
     r.real = lo, r.threshold = hi;
     std::string worst;
-    double worst_out = -1;
+    double worst_out = -INFINITY;  // the window nearest the range's edge, inside or out
     for (json& w : per["posture_windows"]) {
       const double v = as_number(w[bar.metric]["mean"]);
       const double out = !std::isfinite(v) ? INFINITY : std::max(lo - v, v - hi);

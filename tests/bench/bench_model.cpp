@@ -64,15 +64,17 @@ BENCHMARK(BM_GeneratorStep)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
-// The same step through the native engine (one thread).
+// The same step through the native engine (one thread), with the model's filters (1) or the raw
+// network (0): what the projector and the smoothing cost per frame.
 void BM_NativeStep(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
-  const auto g = motion::load_native_generator(kShippedModel);
+  const auto g = motion::load_native_generator(kShippedModel, true, motion::kDefaultNativeMaxBatch,
+                                               state.range(2) != 0);
   run_steps(state, *g, batch, static_cast<motion::OutputFormat>(state.range(1)));
 }
 BENCHMARK(BM_NativeStep)
-    ->ArgsProduct({{1, 16, 256}, {0, 2}})
-    ->ArgNames({"batch", "format"})
+    ->ArgsProduct({{1, 16, 256}, {0, 2}, {0, 1}})
+    ->ArgNames({"batch", "format", "filters"})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
