@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <thread>
 
 #include "server/stream_call.h"
@@ -44,11 +45,19 @@ TEST(Shutdown, ActiveStreamsEndCleanly) {
 // sequence cannot be written), new calls get UNAVAILABLE; the deadline then ends the Generate.
 TEST(Shutdown, NewCallsAreRefusedWhileItDrains) {
   TestServer t;
-  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  // The client's HTTP/2 window stays at its initial 64 KB (no BDP probing, which otherwise grows
+  // it to megabytes and let the whole reply sit in the transport: the drain then ended at once,
+  // before a refused call was seen, in about 1 of 4 runs).
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(std::numeric_limits<int>::max());
+  args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 64 * 1024);
+  auto stub = v1::MotionSynthesis::NewStub(
+      grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args));
   grpc::ClientContext gctx;
   v1::GenerateRequest req;
   req.set_count(1);
-  req.set_frames(2000);  // ~0.8 MB in one message: more than the transport's window
+  req.set_frames(4000);  // ~1.6 MB in one message: far more than that window
   auto generate = stub->Generate(&gctx, req);
   ASSERT_TRUE(eventually([&] {
     const std::string m = http_get(t.metrics_port(), "/metrics");
