@@ -192,32 +192,33 @@ ChildSpec training_child(const ServerConfig& config, const v1::StartTrainingRequ
   return spec;
 }
 
-ChildSpec gate_child(const ServerConfig& config, const v1::StartTrainingRequest& r,
-                     const std::string& work_dir) {
+// A motion-eval child: `subcommand` (gate or report) of `version`, writing to work_dir/subcommand.
+static ChildSpec motion_eval_child(const ServerConfig& config, int requested_threads,
+                                   const std::string& subcommand, const std::string& version,
+                                   const std::string& work_dir) {
   ChildSpec spec;
   spec.program = program(config.motion_eval);
   spec.stderr_path = (fs::path(work_dir) / "stderr.log").string();
-  spec.threads = job_threads(config, r.threads(), "threads");
+  spec.threads = job_threads(config, requested_threads, "threads");
   spec.nice = config.job_nice;
-  spec.args = {"--threads", std::to_string(spec.threads), "--progress", "json", "gate",
-               "--model", version_dir(config, "version", r.version()),
-               "--bars", fs::absolute(config.bars_file).string(),
-               "--out", (fs::absolute(work_dir) / "gate").string()};
+  spec.args = {"--threads", std::to_string(spec.threads), "--progress", "json", subcommand,
+               "--model", version_dir(config, "version", version),
+               "--out", (fs::absolute(work_dir) / subcommand).string()};
+  return spec;
+}
+
+ChildSpec gate_child(const ServerConfig& config, const v1::StartTrainingRequest& r,
+                     const std::string& work_dir) {
+  ChildSpec spec = motion_eval_child(config, r.threads(), "gate", r.version(), work_dir);
+  spec.args.insert(spec.args.end(), {"--bars", fs::absolute(config.bars_file).string()});
   if (r.quick_gate()) spec.args.push_back("--quick");
   return spec;
 }
 
 ChildSpec evaluation_child(const ServerConfig& config, const v1::StartEvaluationRequest& r,
                            const std::string& work_dir) {
-  ChildSpec spec;
-  spec.program = program(config.motion_eval);
-  spec.stderr_path = (fs::path(work_dir) / "stderr.log").string();
-  spec.threads = job_threads(config, r.threads(), "threads");
-  spec.nice = config.job_nice;
+  ChildSpec spec = motion_eval_child(config, r.threads(), "report", r.version(), work_dir);
   auto& a = spec.args;
-  a = {"--threads", std::to_string(spec.threads), "--progress", "json", "report",
-       "--model", version_dir(config, "version", r.version()), "--out",
-       (fs::absolute(work_dir) / "report").string()};
   if (!r.dataset().empty())
     a.insert(a.end(), {"--data", resolve_inside(config.data_root, r.dataset(), "dataset")});
   if (!r.split().empty()) a.insert(a.end(), {"--split", r.split()});

@@ -52,10 +52,9 @@ PoseDatabase build_pose_database(const Dataset& dataset, const FilterConfig& fil
 
 std::string pose_database_bytes(const PoseDatabase& db) { return encode_native_weights(encode_pose_database(db)); }
 
-void record_pose_database(nlohmann::json& manifest, const std::string& bytes, const PoseDatabase& db) {
-  manifest["pose_database"] = {{"file", kPoseDatabaseFile}, {"crc32", crc32_hex(crc32_of(bytes))},
-                               {"bytes", bytes.size()}, {"frames", db.frames()},
-                               {"channels", db.channels.size()}, {"rank", db.rank()}};
+nlohmann::json pose_database_entry(const std::string& bytes, const PoseDatabase& db) {
+  return {{"file", kPoseDatabaseFile}, {"crc32", crc32_hex(crc32_of(bytes))}, {"bytes", bytes.size()},
+          {"frames", db.frames()},     {"channels", db.channels.size()},      {"rank", db.rank()}};
 }
 
 }  // namespace motion

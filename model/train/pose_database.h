@@ -15,8 +15,8 @@ namespace motion {
 // split's clips at resampling phase 0 (mirrored copies included), with its successor: their
 // non-constant features except the root's path.
 PoseDatabase build_pose_database(const Dataset& dataset, const FilterConfig& filters);
-// The file's bytes (native weights format), and its manifest entry "pose_database".
+// The file's bytes (native weights format), and the manifest's "pose_database" entry for them.
 std::string pose_database_bytes(const PoseDatabase& db);
-void record_pose_database(nlohmann::json& manifest, const std::string& bytes, const PoseDatabase& db);
+nlohmann::json pose_database_entry(const std::string& bytes, const PoseDatabase& db);
 
 }  // namespace motion

@@ -108,7 +108,7 @@ struct Trainer::Impl {
   double seconds = 0;            // training time so far (across resumes)
   nlohmann::json last_validation, last_losses;
   std::string pose_database;     // the projector's file, built at the first checkpoint that needs it
-  nlohmann::json pose_database_entry;
+  nlohmann::json pose_database_record;  // its manifest entry
 
   Impl(const TrainConfig& c, Dataset d) : config(c), dataset(std::move(d)) {
     config.validate();
@@ -380,9 +380,9 @@ struct Trainer::Impl {
     if (config.filters.projection > 0 && pose_database.empty()) {
       const PoseDatabase db = build_pose_database(dataset, config.filters);
       pose_database = pose_database_bytes(db);
-      record_pose_database(pose_database_entry, pose_database, db);
+      pose_database_record = pose_database_entry(pose_database, db);
     }
-    if (!pose_database.empty()) manifest["pose_database"] = pose_database_entry["pose_database"];
+    if (!pose_database.empty()) manifest["pose_database"] = pose_database_record;
     write_checkpoint(dir, manifest, [&](const std::string& tmp) {
       if (!pose_database.empty()) {
         std::ofstream db_out(fs::path(tmp) / kPoseDatabaseFile, std::ios::binary);
@@ -625,7 +625,7 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
       dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
       const PoseDatabase db = build_pose_database(dataset, *filters);
       const std::string bytes = pose_database_bytes(db);
-      record_pose_database(spec.manifest, bytes, db);
+      spec.manifest["pose_database"] = pose_database_entry(bytes, db);
       replace_file(fs::path(dir) / kPoseDatabaseFile, bytes);
     }
   }

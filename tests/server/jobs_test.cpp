@@ -7,7 +7,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,10 +18,10 @@
 #include "motion/v1/jobs.grpc.pb.h"
 #include "server/job_process.h"
 #include "tests/run_tool.h"
+#include "tests/spawn_process.h"
 #include "tests/server/test_server.h"
 #include "tests/temp_path.h"
 
-extern char** environ;
 namespace fs = std::filesystem;
 
 namespace motion::test {
@@ -541,19 +540,6 @@ TEST(Jobs, OffWithoutAStateDir) {
 
 // --- kill -9 of a real motion-server process mid-job ---
 
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  return pid;
-}
 
 int logged_port(const std::string& log_path) {
   std::ifstream in(log_path);
