@@ -10,7 +10,8 @@ set(MODEL_TORCH_FREE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/train/train_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/train/model_spec.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/generator_base.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/generate/motion_filters.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/motion_filters.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/foot_lock.cpp)
 file(GLOB MODEL_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)
 find_package(BLAS REQUIRED)
 find_package(ZLIB REQUIRED)

@@ -113,6 +113,8 @@ Bars read_bars(const std::string& path) {
       b.rollouts.split = r.value("split", b.rollouts.split);
     }
     b.rollouts.validate();
+    // A bar judges held-out motion; train seeds are only for tuning (motion_report.cpp).
+    if (b.rollouts.split == "train") throw InvalidArgument("[rollouts] split must be validation or test, got 'train'");
     int i = 0;
     for (const json& e : j.value("bar", json::array())) {
       const std::string where = fmt::format("{}: bar {}", path, ++i);

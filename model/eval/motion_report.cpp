@@ -121,7 +121,9 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
     for (const std::string& trial : *trials)
       for (const IndexRow& row : ds.rows)
         if (row.trial == trial) r.floor[row.label].push_back(original_track(ds, trial));
-  const std::vector<FeatureClip>& seeds = split == "validation" ? ds.validation : ds.test;
+  // "train": in-sample seeds, for tuning what follows the network of a model that has no
+  // validation split (docs/MODEL.md, "Foot locking"), never for reporting.
+  const std::vector<FeatureClip>& seeds = split == "validation" ? ds.validation : split == "train" ? ds.train : ds.test;
   for (const FeatureClip* c : phase0(seeds)) r.seeds[c->label].push_back(c);
   r.split_clips = position_clips(ds.layout, seeds, data.fps);
   return r;
@@ -312,7 +314,8 @@ json one_step(const std::string& model_dir, const std::string& data_root, const 
 
 void ReportConfig::validate() const {
   auto fail = [](const std::string& m) { throw InvalidArgument("report: " + m); };
-  if (split != "validation" && split != "test") fail("split must be validation or test, got '" + split + "'");
+  if (split != "validation" && split != "test" && split != "train")
+    fail("split must be validation, test or train, got '" + split + "'");
   if (!(seconds >= 2 && seconds <= 3600)) fail("seconds must be in [2, 3600]");
   if (rollouts < 1 || rollouts > 1024) fail("rollouts must be in [1, 1024]");
   if (!(noise >= 0 && noise <= 10)) fail("noise must be in [0, 10]");

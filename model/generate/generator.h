@@ -1,6 +1,7 @@
 #pragma once
 // The generator: the one way anything runs the network. Torch-free on purpose, so the server
 // and the tools compile without torch headers; the implementation lives in generator.cpp.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -45,6 +46,21 @@ struct ModelInfo {
   std::vector<std::string> seed_trial_labels;  // label of each seed trial (walk, run, ...)
 };
 
+// One foot's contact and lock (foot_lock.h), world coordinates in file units.
+struct FootContact {
+  bool started = false, contact = false, locked = false;
+  std::array<double, 3> input{};                  // the animated toe, last frame
+  std::array<double, 3> position{}, velocity{};   // the toe the output shows
+  std::array<double, 3> point{};                  // where a locked toe stays
+  std::array<double, 3> offset{}, offset_velocity{};  // the blend after a switch, decaying
+};
+struct FootState {
+  std::array<FootContact, 2> feet;  // left, right
+  bool started = false;
+  double lowest = 0;  // how high the lowest toe has been of late (a minimum that creeps up)
+  double drop = 0;    // how far the body is lowered, following `lowest`
+};
+
 // One session's state: everything needed to produce its next frame. Small and copyable, so a
 // client reconnecting elsewhere can continue from its last pose.
 struct SessionState {
@@ -54,6 +70,7 @@ struct SessionState {
   double heading = 0;            // integrated root heading, radians about the up axis
   double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)
   std::vector<float> shown;      // the pose the output shows (filters.output_smoothing), else empty
+  FootState feet;                // filters.foot_lock_halflife
   double position[2] = {0, 0};   // integrated root planar position, file units
   std::mt19937_64 rng;           // this session's own noise source
   float noise_scale = 1;         // temperature on the latent sample

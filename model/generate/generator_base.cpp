@@ -18,6 +18,13 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
   if (filters && spec_.train.filters.enabled())
     filters_ = MotionFilters(spec_.train.filters, spec_.pose_database, spec_.train.data.fps);
+  if (filters && spec_.train.filters.foot_lock_halflife > 0) {
+    if (!spec_.foot_ground)
+      throw InvalidArgument("filters: foot_lock_halflife is on but the manifest of " + spec_.dir +
+                            " has no foot_ground (run `motion-train export DIR`)");
+    foot_lock_ = FootLock(spec_.layout.skeleton, spec_.layout.up_axis, *spec_.foot_ground,
+                          spec_.train.filters, spec_.train.data.fps);
+  }
   const Skeleton& sk = spec_.layout.skeleton;
   info_.version = std::filesystem::path(spec_.dir).filename().string();
   if (info_.version.empty() || info_.version == ".")
@@ -122,10 +129,18 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
   s.heading += z.denormalized(h, s.current[h]);
   ++s.frame;
   filters_.show(s.current, s.shown);
-  if (s.format == OutputFormat::kFeatures)
+  if (s.format == OutputFormat::kFeatures) {
     out.assign(shown_pose(s).begin(), shown_pose(s).end());  // reuses out's storage
-  else
-    out = output(s);
+    return;
+  }
+  std::vector<double> channels = channel_values(s);
+  if (foot_lock_.active()) foot_lock_.apply(channels, s.feet);
+  if (s.format == OutputFormat::kChannels) {
+    out.assign(channels.begin(), channels.end());
+    return;
+  }
+  const std::vector<double> p = joint_positions(spec_.layout.skeleton, channels.data());
+  out.assign(p.begin(), p.end());
 }
 
 std::vector<float> GeneratorBase::output(const SessionState& s) const {

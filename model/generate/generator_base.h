@@ -3,6 +3,7 @@
 // a seed, the batch inputs of a step (poses, style, noise in one order), and what follows the
 // network: joint-limit clamp, heading/position integration and the output formats. The torch and
 // native engines differ only in the forward pass between gather() and finish().
+#include "model/generate/foot_lock.h"
 #include "model/generate/generator.h"
 #include "model/generate/motion_filters.h"
 #include "model/train/model_spec.h"
@@ -41,6 +42,7 @@ class GeneratorBase : public Generator {
   int state_size_;
   bool joint_limits_;
   MotionFilters filters_;
+  FootLock foot_lock_;
   ModelInfo info_;
 };
 

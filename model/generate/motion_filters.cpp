@@ -24,6 +24,12 @@ void FilterConfig::validate() const {
     fail(fmt::format("projection_stride {} out of range [1, 64]", projection_stride));
   if (!(heading_seconds >= 0 && heading_seconds <= 3600))
     fail(fmt::format("heading_seconds {} out of range [0, 3600]", heading_seconds));
+  if (!(foot_lock_halflife >= 0 && foot_lock_halflife <= 10))
+    fail(fmt::format("foot_lock_halflife {} out of range [0, 10]", foot_lock_halflife));
+  if (!(contact_height > 0 && contact_height <= 1))
+    fail(fmt::format("contact_height {} out of range (0, 1]", contact_height));
+  if (!(contact_speed > 0 && contact_speed <= 10))
+    fail(fmt::format("contact_speed {} out of range (0, 10]", contact_speed));
 }
 
 void to_json(nlohmann::json& j, const FilterConfig& c) {
@@ -33,7 +39,10 @@ void to_json(nlohmann::json& j, const FilterConfig& c) {
        {"velocity_weight", c.velocity_weight},
        {"projection_rank", c.projection_rank},
        {"projection_stride", c.projection_stride},
-       {"heading_seconds", c.heading_seconds}};
+       {"heading_seconds", c.heading_seconds},
+       {"foot_lock_halflife", c.foot_lock_halflife},
+       {"contact_height", c.contact_height},
+       {"contact_speed", c.contact_speed}};
 }
 
 void from_json(const nlohmann::json& j, FilterConfig& c) {
@@ -47,6 +56,9 @@ void from_json(const nlohmann::json& j, FilterConfig& c) {
   get("projection_rank", c.projection_rank);
   get("projection_stride", c.projection_stride);
   get("heading_seconds", c.heading_seconds);
+  get("foot_lock_halflife", c.foot_lock_halflife);
+  get("contact_height", c.contact_height);
+  get("contact_speed", c.contact_speed);
 }
 
 std::vector<NativeTensor> encode_pose_database(const PoseDatabase& db) {

@@ -38,10 +38,16 @@ struct FilterConfig {
   // predicts, minus its own running mean over this many seconds, so a constant turn fades while
   // turns of a few seconds stay.
   double heading_seconds = 0;
+  // Foot locking with two-bone IK on the shown pose (foot_lock.h; 0: off): the halflife (s) of
+  // the blend after a foot locks or lets go. A toe lower than contact_height (m above its
+  // ground) and slower than contact_speed (m/s, horizontal) starts a contact.
+  double foot_lock_halflife = 0;
+  double contact_height = 0.05;
+  double contact_speed = 0.5;
 
   bool enabled() const {
     return smoothing > 0 || output_smoothing > 0 || projection > 0 ||
-           heading_seconds > 0;
+           heading_seconds > 0 || foot_lock_halflife > 0;
   }
   void validate() const;  // InvalidArgument naming the field
 };

@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
   } v2;
   auto add_v2 = [&](CLI::App* cmd) {
     cmd->add_option("--model", v2.model, "model directory")->required();
-    cmd->add_option("--split", v2.split, "validation | test: where the seeds come from (default test, or the bars')");
+    cmd->add_option("--split", v2.split, "validation | test | train (in-sample, for tuning filters of a model without a validation split): where the seeds come from (default test, or the bars')");
     cmd->add_option("--seconds", v2.seconds, "length of each rollout (default 300)")->check(CLI::Range(2.0, 3600.0));
     cmd->add_option("--rollouts", v2.rollouts, "rollouts, spread evenly over the labels (default 16)")->check(CLI::Range(1, 1024));
     cmd->add_option("--noise", v2.noise, "latent noise scale (default 1)")->check(CLI::Range(0.0, 10.0));

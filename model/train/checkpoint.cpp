@@ -12,6 +12,7 @@
 
 #include "model/data/bvh.h"
 #include "model/data/error.h"
+#include "model/generate/foot_lock.h"
 #include "model/runtime/native_weights.h"
 
 namespace motion {
@@ -60,7 +61,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
       hi[i % D] = std::max(hi[i % D], v[i]);
     }
   }
-  return {
+  nlohmann::json manifest = {
       {"limits", {{"min", lo}, {"max", hi}}},
       {"format", kManifestFormat},
       {"variant", config.model.variant},
@@ -93,6 +94,16 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
       {"chosen_on", dataset.validation.empty() ? "test" : "validation"},
       {"git_commit", git_commit()},
   };
+  return manifest;
+}
+
+nlohmann::json foot_ground_entry(const Dataset& dataset) {
+  std::vector<Motion> trials;
+  for (const std::string& trial : dataset.train_trials)
+    for (const IndexRow& row : dataset.rows)
+      if (row.trial == trial) trials.push_back(resample(read_trial(dataset.config.data_root, row), dataset.config.fps, 0));
+  const auto ground = estimate_foot_ground(dataset.layout.skeleton, trials, dataset.layout.up_axis);
+  return ground ? nlohmann::json(*ground) : nlohmann::json();
 }
 
 void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,

@@ -17,6 +17,10 @@ namespace motion {
 // Builds the manifest for a model trained on `dataset` (metrics are added by the caller).
 nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset);
 
+// The manifest's "foot_ground" entry (foot_lock.h) from the train split's trials as captured;
+// null for a skeleton without feet.
+nlohmann::json foot_ground_entry(const Dataset& dataset);
+
 // Writes `manifest` plus whatever `write_files(tmp_dir)` creates into `dir`, atomically.
 void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,
                       const std::function<void(const std::string& tmp_dir)>& write_files);

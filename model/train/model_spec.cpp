@@ -163,6 +163,13 @@ ModelSpec read_model_spec(const std::string& dir) {
       throw ParseError(file + ": CRC-32 " + crc + " differs from the manifest's (a changed or damaged file)");
     spec.pose_database = decode_pose_database(decode_native_weights(bytes, file), static_cast<int>(D), file);
   }
+  if (m.contains("foot_ground")) {
+    try {
+      spec.foot_ground = m.at("foot_ground").get<FootGround>();
+    } catch (const nlohmann::json::exception& e) {
+      throw ParseError(path + ": foot_ground: " + e.what());
+    }
+  }
   const auto style = field<std::string>(m, "default_style", path);
   if (style != "ones" && style != "current")
     throw ParseError(path + ": default_style '" + style + "' is not ones or current");

@@ -1,11 +1,13 @@
 #pragma once
 // What manifest.json holds, parsed and validated (torch-free: the native engine reads it too).
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "model/data/dataset.h"
+#include "model/generate/foot_lock.h"
 #include "model/net/model_config.h"
 #include "model/train/train_config.h"
 
@@ -31,6 +33,7 @@ struct ModelSpec {
   // the generator keeps every channel within it, widened by kLimitMargin of the range.
   std::vector<float> limit_min, limit_max;
   PoseDatabase pose_database;    // the projector's poses (empty unless train.filters.projection > 0)
+  std::optional<FootGround> foot_ground;  // where the toes are planted (manifest "foot_ground")
   nlohmann::json manifest;       // the whole file (metrics, split, git commit, ...)
 };
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -109,6 +110,7 @@ struct Trainer::Impl {
   nlohmann::json last_validation, last_losses;
   std::string pose_database;     // the projector's file, built at the first checkpoint that needs it
   nlohmann::json pose_database_record;  // its manifest entry
+  std::optional<nlohmann::json> foot_ground;  // the manifest's foot_ground entry, found at the first checkpoint
 
   Impl(const TrainConfig& c, Dataset d) : config(c), dataset(std::move(d)) {
     config.validate();
@@ -336,11 +338,13 @@ struct Trainer::Impl {
     torch::NoGradGuard no_grad;
     // Choices during training (checkpoints, stopping) are made on validation when the run has one.
     if (split.empty()) split = dataset.validation.empty() ? "test" : "validation";
-    if (split != "validation" && split != "test")
-      throw InvalidArgument("validate: split must be validation or test, got '" + split + "'");
+    if (split != "validation" && split != "test" && split != "train")
+      throw InvalidArgument("validate: split must be validation, test or train, got '" + split + "'");
     if (split == "validation" && dataset.validation.empty())
       throw InvalidArgument("validate: this run has no validation split");
-    const Dataset::Pairs pairs = dataset.pairs(split == "validation" ? dataset.validation : dataset.test);
+    const Dataset::Pairs pairs = dataset.pairs(split == "validation" ? dataset.validation
+                                               : split == "train"    ? dataset.train
+                                                                     : dataset.test);
     const int64_t N = static_cast<int64_t>(pairs.count()), D = pairs.dim;
     auto as_tensor = [&](const std::vector<float>& v) {
       return torch::from_blob(const_cast<float*>(v.data()), {N, D}).clone();
@@ -383,6 +387,8 @@ struct Trainer::Impl {
       pose_database_record = pose_database_entry(pose_database, db);
     }
     if (!pose_database.empty()) manifest["pose_database"] = pose_database_record;
+    if (!foot_ground) foot_ground = foot_ground_entry(dataset);
+    if (!foot_ground->is_null()) manifest["foot_ground"] = *foot_ground;
     write_checkpoint(dir, manifest, [&](const std::string& tmp) {
       if (!pose_database.empty()) {
         std::ofstream db_out(fs::path(tmp) / kPoseDatabaseFile, std::ios::binary);
@@ -618,11 +624,13 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
     spec.manifest["config"]["filters"] = *filters;
     spec.manifest.erase("pose_database");
     fs::remove(fs::path(dir) / kPoseDatabaseFile);
+    DatasetConfig data = spec.train.data;
+    if (!data_root.empty()) data.data_root = data_root;
+    Dataset dataset = Dataset::load(data);
+    dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
+    spec.manifest.erase("foot_ground");
+    if (const nlohmann::json ground = foot_ground_entry(dataset); !ground.is_null()) spec.manifest["foot_ground"] = ground;
     if (filters->projection > 0) {
-      DatasetConfig data = spec.train.data;
-      if (!data_root.empty()) data.data_root = data_root;
-      Dataset dataset = Dataset::load(data);
-      dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
       const PoseDatabase db = build_pose_database(dataset, *filters);
       const std::string bytes = pose_database_bytes(db);
       spec.manifest["pose_database"] = pose_database_entry(bytes, db);

@@ -197,8 +197,8 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
                                       MOTION_DATA_DIR "/cmu",
                            log), 2) << log;
   EXPECT_NE(log.find("trained without a validation split"), std::string::npos) << log;
-  EXPECT_EQ(test::run_tool(kTool, "report --quick --split train --model " + kSource + "/models/default", log), 2) << log;
-  EXPECT_NE(log.find("split must be validation or test"), std::string::npos) << log;
+  EXPECT_EQ(test::run_tool(kTool, "report --quick --split training --model " + kSource + "/models/default", log), 2) << log;
+  EXPECT_NE(log.find("split must be validation, test or train"), std::string::npos) << log;
 }
 
 // A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation

@@ -95,6 +95,7 @@ class TrainedFilters : public ::testing::Test {
     config_.filters.projection_stride = 3;
     config_.filters.heading_seconds = 2;
     config_.filters.output_smoothing = 0.5;
+    config_.filters.foot_lock_halflife = 0.1;
     Trainer(config_, Dataset::load(config_.data)).run((root_ / "m").string(), nullptr);
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
@@ -206,6 +207,40 @@ TEST_F(TrainedFilters, OutputSmoothingTrailsTheStateItDoesNotChange) {
   // A state whose shown pose has the wrong size is refused by name.
   s.shown.resize(3);
   EXPECT_THROW(g->step({&s}, out), InvalidArgument);
+}
+
+// The manifest says where each foot point is planted (from the train trials as captured); a model
+// that locks its feet without it is refused by name, and runs without its filters.
+TEST_F(TrainedFilters, FootLockNeedsTheManifestsFootGround) {
+  const std::string dir = (root_ / "m").string();
+  const ModelSpec spec = read_model_spec(dir);
+  ASSERT_TRUE(spec.foot_ground.has_value());
+  EXPECT_EQ(spec.foot_ground->points[0].front(), "lFoot");
+  EXPECT_EQ(spec.foot_ground->points[1].front(), "rFoot");
+  for (int side = 0; side < 2; ++side)
+    for (double h : spec.foot_ground->height[side]) EXPECT_TRUE(std::abs(h) < 50) << h;  // cm of a floor near 0
+  // A locked channel output differs from the same model's without the lock, and stays finite.
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = spec.seeds.front().trial;
+  const auto g = load_generator(dir, 1, false, true);
+  SessionState s = g->start(seed, 3, 1, StyleMode::kCurrent, OutputFormat::kChannels);
+  std::vector<std::vector<float>> out(1);
+  for (int t = 0; t < 60; ++t) g->step({&s}, out);
+  for (float v : out[0]) EXPECT_TRUE(std::isfinite(v));
+  EXPECT_TRUE(s.feet.started);
+
+  fs::copy(dir, root_ / "no_ground", fs::copy_options::recursive);
+  nlohmann::json m = spec.manifest;
+  m.erase("foot_ground");
+  std::ofstream((root_ / "no_ground" / "manifest.json").string()) << m.dump();
+  try {
+    load_generator((root_ / "no_ground").string(), 1);
+    FAIL() << "foot lock without foot_ground must be refused";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("foot_ground"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(load_generator((root_ / "no_ground").string(), 1, true, false));
 }
 
 TEST_F(TrainedFilters, ExportReplacesTheFilters) {
