@@ -3,7 +3,7 @@ add_subdirectory(data)
 
 # The torch-free part of generation: the manifest, the shared Generator logic and the native
 # engine (model/runtime). Built without torch's include paths, so a torch header here fails to
-# compile; the server can later link these objects and model_data without torch.
+# compile. Together with model_data they make `model_inference`, all that motion-server links.
 set(MODEL_TORCH_FREE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/net/model_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/net/pose_shape.cpp
@@ -29,14 +29,19 @@ file(GLOB MODEL_TORCH_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 list(REMOVE_ITEM MODEL_TORCH_SOURCES ${MODEL_TORCH_FREE_SOURCES})
-add_library(model STATIC ${MODEL_TORCH_SOURCES} $<TARGET_OBJECTS:model_data>
-            $<TARGET_OBJECTS:model_runtime>)
+
+# The torch-free half of `model` in one archive (the object libraries' files land here once;
+# their usage requirements pass on to whoever links it).
+add_library(model_inference STATIC)
+target_link_libraries(model_inference PUBLIC model_data model_runtime)
+
+add_library(model STATIC ${MODEL_TORCH_SOURCES})
 target_include_directories(model PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(model PRIVATE ${MOTION_WARNINGS})
-# torch is PRIVATE: users of `model` (server, tools) see only torch-free headers unless they
+# torch is PRIVATE: users of `model` (the tools, tests) see only torch-free headers unless they
 # include a torch header themselves and link torch explicitly.
 target_link_libraries(model
-  PUBLIC nlohmann_json::nlohmann_json Threads::Threads ZLIB::ZLIB ${BLAS_LIBRARIES}
+  PUBLIC model_inference nlohmann_json::nlohmann_json Threads::Threads ZLIB::ZLIB ${BLAS_LIBRARIES}
   PRIVATE ${TORCH_LIBRARIES} PNG::PNG fmt::fmt)
 
 add_subdirectory(tools)

@@ -1,5 +1,6 @@
 #include "server/registry.h"
 
+#include <dlfcn.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 
 #include "model/data/bvh.h"
 #include "model/data/error.h"
+#include "model/runtime/native_generator.h"
 #include "server/metrics.h"
 #include "server/status.h"
 
@@ -17,6 +19,14 @@ namespace fs = std::filesystem;
 
 namespace motion::server {
 namespace {
+
+// libblas.so.3 is whichever BLAS the system's alternatives pick; only OpenBLAS has this call
+// (another BLAS keeps its own default).
+void set_blas_threads(int threads) {
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set(threads);
+}
 
 // Other artifacts share the models root (the evaluator's feature network): a directory is a
 // model version unless its manifest parses and is not a generator checkpoint (no "variant").
@@ -37,12 +47,14 @@ LoadedModel::~LoadedModel() {
   spdlog::info("model {} unloaded", version);
 }
 
-ModelRegistry::ModelRegistry(std::string root, int inference_threads, int warmup_batch,
+ModelRegistry::ModelRegistry(std::string root, int max_batch, int blas_threads, int warmup_batch,
                              Metrics* metrics)
     : root_(std::move(root)),
-      threads_(inference_threads),
+      max_batch_(max_batch),
       warmup_batch_(warmup_batch),
-      metrics_(metrics) {}
+      metrics_(metrics) {
+  set_blas_threads(blas_threads);
+}
 
 std::vector<VersionStatus> ModelRegistry::list() const {
   std::vector<VersionStatus> out;
@@ -104,7 +116,7 @@ std::shared_ptr<LoadedModel> ModelRegistry::load(const std::string& version) {
   model->version = version;
   model->dir = dir.string();
   try {
-    model->generator = load_generator(model->dir, threads_);
+    model->generator = load_native_generator(model->dir, /*joint_limits=*/true, max_batch_);
   } catch (const std::exception& e) {
     throw FailedPrecondition("model version '" + version + "' does not load: " + e.what());
   }

@@ -1,6 +1,7 @@
 #pragma once
 // The model registry: one directory per version under a models root. Versions load on first
-// use and stay loaded while the active pointer or any session holds them.
+// use (on the native engine, model/runtime) and stay loaded while the active pointer or any
+// session holds them.
 #include <atomic>
 #include <map>
 #include <memory>
@@ -36,13 +37,17 @@ struct VersionStatus {
 
 class ModelRegistry {
  public:
+  // `max_batch`: the largest step the engine's buffers are sized for (the scheduler's batch);
+  // `blas_threads`: threads of the engine's matrix products (process-wide, OpenBLAS);
   // `warmup_batch`: states per warm-up step after loading.
-  ModelRegistry(std::string root, int inference_threads, int warmup_batch, Metrics* metrics);
+  ModelRegistry(std::string root, int max_batch, int blas_threads, int warmup_batch,
+                Metrics* metrics);
 
   // Version directories (those holding a manifest.json), sorted, rescanned on each call.
   std::vector<VersionStatus> list() const;
   // "" = the active version. Throws InvalidArgument (not a plain directory name), NotFound
-  // (no such version; no active version yet), std::runtime_error (the directory fails to load).
+  // (no such version; no active version yet), FailedPrecondition (the directory fails to load,
+  // e.g. it has no native weights file).
   std::shared_ptr<LoadedModel> get(const std::string& version);
   // Loads (if needed) and makes `version` the active one; returns the previous active version.
   std::string activate(const std::string& version);
@@ -53,7 +58,7 @@ class ModelRegistry {
   std::shared_ptr<LoadedModel> load(const std::string& version);
 
   std::string root_;
-  int threads_;
+  int max_batch_;
   int warmup_batch_;
   Metrics* metrics_;
   mutable std::mutex mu_;       // guards active_ and loaded_

@@ -25,7 +25,7 @@ std::string read_file(const std::string& path, const char* what) {
 
 MotionServer::MotionServer(ServerConfig config)
     : config_(std::move(config)),
-      registry_(config_.models_root, config_.inference_threads,
+      registry_(config_.models_root, config_.max_batch, config_.inference_threads,
                 std::min(config_.max_batch, 16), &metrics_),
       scheduler_(config_.max_batch, config_.max_queue_delay_ms, &metrics_),
       sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),

@@ -25,6 +25,8 @@ NativeNet load_net(const ModelSpec& spec) {
   if (file.empty() || file.find('/') != std::string::npos || file == "..")
     throw ParseError(manifest + ": native_weights.file '" + file + "' is not a file name in the model directory");
   const std::string path = (std::filesystem::path(spec.dir) / file).string();
+  if (!std::filesystem::exists(path))
+    throw NotFound(path + ": missing (write it with motion-train export " + spec.dir + ")");
   const std::string bytes = read_file_bytes(path);
   const std::string crc = crc32_hex(crc32_of(bytes)), expected = entry.at("crc32").get<std::string>();
   if (crc != expected)

@@ -96,7 +96,7 @@ struct Fixture {
   Fixture() {
     model = std::make_shared<server::LoadedModel>();
     model->version = "counting";
-    auto g = std::make_unique<CountingGenerator>(load_generator(default_model_dir(), 1));
+    auto g = std::make_unique<CountingGenerator>(load_native_generator(default_model_dir()));
     generator = g.get();
     model->generator = std::move(g);
   }

@@ -7,7 +7,7 @@
 #include "client/bvh_text.h"
 #include "client/seed_spec.h"
 #include "model/data/bvh.h"
-#include "model/generate/generator.h"
+#include "model/runtime/native_generator.h"
 #include "tests/server/test_server.h"
 
 namespace motion::client {
@@ -45,7 +45,7 @@ TEST(SeedSpec, FormatAndStyleNames) {
 }
 
 TEST(BvhText, ReadsBackWithTheSameFramesAndValues) {
-  const auto generator = load_generator(test::default_model_dir(), 1);
+  const auto generator = load_native_generator(test::default_model_dir());
   const ModelInfo& info = generator->info();
   const int channels = static_cast<int>(info.channel_names.size());
   std::vector<float> values;

@@ -46,7 +46,7 @@ TEST(Generate, SequencesMatchDirectRunsAndParseAsBvh) {
   EXPECT_EQ(r.header.model_version(), "v1");
   EXPECT_EQ(r.header.rng_seed(), 900u);
   ASSERT_EQ(r.sequences.size(), 3u);
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const size_t width = direct->info().channel_names.size();
   std::set<int> indices;
   for (const auto& s : r.sequences) {
@@ -73,7 +73,7 @@ TEST(Generate, SequencesMatchDirectRunsAndParseAsBvh) {
 // i is the direct run with rng_seed + i.
 TEST(Generate, PositionsAndFeaturesFromADatasetSeed) {
   TestServer t;
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const ModelInfo& info = direct->info();
   Seed seed;
   seed.kind = Seed::Kind::kDataset;

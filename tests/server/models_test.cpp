@@ -95,6 +95,23 @@ TEST(Models, BrokenVersionIsFailedPrecondition) {
   EXPECT_EQ(t.server().registry().active()->version, "v1");
 }
 
+// The server runs the native engine only: a checkpoint without its weights.native (written
+// before motion-train exported one) is refused with the file and the command that writes it.
+TEST(Models, VersionWithoutNativeWeightsNamesTheExport) {
+  TestServer t;
+  const auto dir = t.root() / "torch-only";
+  std::filesystem::create_directory(dir);
+  for (const char* file : {"manifest.json", "weights.pt", "projection.native"})
+    std::filesystem::copy_file(default_model_dir() + "/" + file, dir / file);
+  const auto status = activate(t, "torch-only");
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
+  EXPECT_NE(status.error_message().find((dir / "weights.native").string() + ": missing"),
+            std::string::npos) << status.error_message();
+  EXPECT_NE(status.error_message().find("motion-train export " + dir.string()), std::string::npos)
+      << status.error_message();
+  EXPECT_EQ(t.server().registry().active()->version, "v1");
+}
+
 // The root is rescanned on every List: a version copied in at run time appears; the evaluator
 // (a manifest without "variant") never does.
 TEST(Models, ListSeesNewVersionsAndSkipsTheEvaluator) {
@@ -141,8 +158,8 @@ TEST(Models, ActivateShowsInModelInfoAndRpcCounts) {
 TEST(Models, HotSwapWhileStreamsRun) {
   TestServer t;
   ASSERT_NO_FATAL_FAILURE(use_tiny_model(t.root() / "v2"));
-  auto v1_direct = load_generator(default_model_dir(), 1);
-  auto v2_direct = load_generator((t.root() / "v2").string(), 1);
+  auto v1_direct = load_native_generator(default_model_dir());
+  auto v2_direct = load_native_generator((t.root() / "v2").string());
 
   auto stub = v1::MotionSynthesis::NewStub(t.channel());
   grpc::ClientContext old_ctx;

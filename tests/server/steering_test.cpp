@@ -128,7 +128,7 @@ TEST(Steering, ReseedAndNoiseScaleRestartFromTheNewSeed) {
   ASSERT_TRUE(s.finish(nullptr).ok());
 
   const auto frames = s.copy();
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const auto expected = direct_frames(*direct, seed, 77, 0.25f, from_proto(s.header().style()),
                                       OutputFormat::kChannels, kCompared);
   const int64_t k0 = find_frame(frames, expected[0], 1);
@@ -154,7 +154,7 @@ TEST(Steering, ReseedWithRngSeedZeroKeepsTheNoiseSequence) {
   ASSERT_TRUE(s.wait_frames(3));
   const Seed seed = dataset_seed(info);
   s.send(reseed_request(seed, 0));
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const StyleMode style = from_proto(s.header().style());
   const std::vector<float> seed_pose = direct->output(
       direct->start(seed, 1, 1.0f, style, OutputFormat::kChannels));

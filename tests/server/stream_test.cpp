@@ -51,7 +51,7 @@ TEST(Stream, HeaderThenFramesInOrderThenEnd) {
 TEST(Stream, PositionsAndFeaturesFormats) {
   TestServer t;
   const auto& info = t.server().registry().get("v1")->info();
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   struct Case {
     v1::OutputFormat proto;
     OutputFormat format;
@@ -92,7 +92,7 @@ TEST(Stream, RngSeedZeroIsPickedAndReported) {
   ASSERT_TRUE(a.status.ok() && b.status.ok());
   EXPECT_NE(a.header.rng_seed(), 0u);
   EXPECT_NE(a.header.rng_seed(), b.header.rng_seed());
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const auto expected = direct_frames(*direct, Seed{}, a.header.rng_seed(), 1,
                                       from_proto(a.header.style()), OutputFormat::kChannels, 6);
   ASSERT_EQ(a.frames.size(), 6u);
@@ -131,7 +131,7 @@ TEST(Stream, PoseSeedStartsFromThePose) {
   seed.kind = Seed::Kind::kPose;
   seed.pose.assign(a.frames[4].values().begin(), a.frames[4].values().end());
   seed.previous_pose.assign(a.frames[3].values().begin(), a.frames[3].values().end());
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   const auto expected =
       direct_frames(*direct, seed, 4, 1, from_proto(r.header.style()), OutputFormat::kChannels, 6);
   for (int f = 0; f < 6; ++f)
@@ -155,7 +155,7 @@ TEST(Stream, FiftyConcurrentStreamsMatchDirectGenerator) {
     });
   for (auto& th : threads) th.join();
 
-  auto direct = load_generator(default_model_dir(), 1);
+  auto direct = load_native_generator(default_model_dir());
   double worst = 0;
   std::set<std::string> ids;
   for (int i = 0; i < kSessions; ++i) {

@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "model/generate/generator.h"
+#include "model/runtime/native_generator.h"
 #include "motion/v1/models.grpc.pb.h"
 #include "motion/v1/motion.grpc.pb.h"
 #include "server/server.h"
