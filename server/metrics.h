@@ -11,6 +11,9 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
+
+#include "server/process_metrics.h"
 
 namespace motion::server {
 
@@ -20,6 +23,10 @@ class Metrics {
  public:
   Metrics();
   std::shared_ptr<prometheus::Registry> registry() const { return registry_; }
+  // What /metrics serves: the registry, then the process metrics.
+  std::vector<std::shared_ptr<const prometheus::Collectable>> collectables() const {
+    return {registry_, process_};
+  }
 
   void session_started();
   void session_ended(const std::string& reason);
@@ -41,6 +48,7 @@ class Metrics {
  private:
   void refresh_model_info_locked();
 
+  std::shared_ptr<ProcessMetrics> process_ = std::make_shared<ProcessMetrics>();
   prometheus::Family<prometheus::Counter>& started_;
   prometheus::Family<prometheus::Counter>& ended_;
   prometheus::Family<prometheus::Counter>& rpcs_;

@@ -3,13 +3,15 @@
 #include <arpa/inet.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
-#include <prometheus/registry.h>
+#include <prometheus/collectable.h>
+#include <prometheus/metric_family.h>
 #include <prometheus/text_serializer.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
+#include <iterator>
 
 #include "model/data/error.h"
 
@@ -59,28 +61,36 @@ MHD_Result reply(MHD_Connection* connection, unsigned code, const std::string& t
 MHD_Result answer(void* cls, MHD_Connection* connection, const char* url, const char* method,
                   const char* /*version*/, const char* /*upload_data*/,
                   size_t* upload_data_size, void** /*state*/) {
-  const auto& registry = *static_cast<const prometheus::Registry*>(cls);
+  const auto& collectables =
+      *static_cast<const std::vector<std::shared_ptr<const prometheus::Collectable>>*>(cls);
   if (*upload_data_size != 0) return MHD_NO;  // a body on GET: drop the connection
   if (std::strcmp(url, "/metrics") != 0)
     return reply(connection, MHD_HTTP_NOT_FOUND, "text/plain", "only GET /metrics is served here\n");
   if (std::strcmp(method, MHD_HTTP_METHOD_GET) != 0 && std::strcmp(method, MHD_HTTP_METHOD_HEAD) != 0)
     return reply(connection, MHD_HTTP_METHOD_NOT_ALLOWED, "text/plain", "only GET /metrics is served here\n");
+  std::vector<prometheus::MetricFamily> families;
+  for (const auto& c : collectables) {
+    auto more = c->Collect();
+    families.insert(families.end(), std::make_move_iterator(more.begin()),
+                    std::make_move_iterator(more.end()));
+  }
   return reply(connection, MHD_HTTP_OK, "text/plain; version=0.0.4; charset=utf-8",
-               prometheus::TextSerializer().Serialize(registry.Collect()));
+               prometheus::TextSerializer().Serialize(families));
 }
 
 }  // namespace
 
-MetricsEndpoint::MetricsEndpoint(const std::string& address,
-                                 std::shared_ptr<prometheus::Registry> registry, MetricsLimits limits)
-    : registry_(std::move(registry)) {
+MetricsEndpoint::MetricsEndpoint(
+    const std::string& address,
+    std::vector<std::shared_ptr<const prometheus::Collectable>> collectables, MetricsLimits limits)
+    : collectables_(std::move(collectables)) {
   const int fd = listen_on(address);
   sockaddr_in addr{};
   socklen_t len = sizeof addr;
   getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
   daemon_ = MHD_start_daemon(
-      MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr, &answer, registry_.get(),
+      MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr, &answer, &collectables_,
       MHD_OPTION_LISTEN_SOCKET, fd, MHD_OPTION_CONNECTION_LIMIT, limits.max_connections,
       MHD_OPTION_CONNECTION_TIMEOUT, limits.idle_timeout_seconds, MHD_OPTION_END);
   if (daemon_ == nullptr) {

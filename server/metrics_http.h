@@ -1,18 +1,20 @@
 #pragma once
 // GET /metrics in the Prometheus text format (prometheus-cpp's TextSerializer), served by GNU
-// libmicrohttpd. We do not use prometheus-cpp's Exposer: its civetweb fails to start threads
-// ("Cannot create threads: error 0") in any process that links libtorch, which motion-server
-// does. libmicrohttpd waits on every connection in one epoll thread, so idle or slow clients
-// cost a file descriptor each, not the endpoint: each is closed after `idle_timeout_seconds`
-// without traffic. At `max_connections` the endpoint stops accepting; later connections wait in
-// the listen backlog until a slot frees (at the latest when an idle one times out).
+// libmicrohttpd. Not prometheus-cpp's Exposer: its civetweb gives each connection one of its
+// worker threads until the client closes it, so a few idle connections stop every scrape
+// (measured in docs/OPERATIONS.md). libmicrohttpd waits on every connection in one epoll
+// thread, so idle or slow clients cost a file descriptor each, not the endpoint: each is closed
+// after `idle_timeout_seconds` without traffic. At `max_connections` the endpoint stops
+// accepting; later connections wait in the listen backlog until a slot frees (at the latest
+// when an idle one times out).
 #include <memory>
 #include <string>
+#include <vector>
 
 struct MHD_Daemon;
 
 namespace prometheus {
-class Registry;
+class Collectable;
 }
 
 namespace motion::server {
@@ -25,8 +27,10 @@ struct MetricsLimits {
 class MetricsEndpoint {
  public:
   // `address` is HOST:PORT (IPv4 host, "localhost" or empty for all interfaces; port 0 = any).
-  // Throws InvalidArgument when it cannot listen.
-  MetricsEndpoint(const std::string& address, std::shared_ptr<prometheus::Registry> registry,
+  // Throws InvalidArgument when it cannot listen. A scrape serves what `collectables` hold, in
+  // that order.
+  MetricsEndpoint(const std::string& address,
+                  std::vector<std::shared_ptr<const prometheus::Collectable>> collectables,
                   MetricsLimits limits = {});
   ~MetricsEndpoint();
   MetricsEndpoint(const MetricsEndpoint&) = delete;
@@ -35,7 +39,7 @@ class MetricsEndpoint {
   unsigned open_connections() const;
 
  private:
-  std::shared_ptr<prometheus::Registry> registry_;
+  std::vector<std::shared_ptr<const prometheus::Collectable>> collectables_;
   MHD_Daemon* daemon_ = nullptr;
   int port_ = 0;
 };

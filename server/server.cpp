@@ -82,7 +82,7 @@ void MotionServer::listen() {
     spdlog::warn("no admin_token_file: admin RPCs (Jobs, Models.Activate) are open to any "
                  "loopback client and refused to all others");
   if (!config_.metrics.empty()) {
-    endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.registry());
+    endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.collectables());
     spdlog::info("metrics on http://{}/metrics (port {})", config_.metrics, endpoint_->port());
   }
 }

@@ -64,7 +64,7 @@ struct Fixture {
 
 TEST(MetricsHttp, ServesMetricsAnd404) {
   Fixture f;
-  MetricsEndpoint endpoint("127.0.0.1:0", f.registry);
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry});
   const std::string ok = get(endpoint.port(), "/metrics");
   EXPECT_NE(ok.find("HTTP/1.1 200"), std::string::npos) << ok;
   EXPECT_NE(ok.find("text/plain; version=0.0.4"), std::string::npos) << ok;
@@ -74,7 +74,7 @@ TEST(MetricsHttp, ServesMetricsAnd404) {
 
 TEST(MetricsHttp, FiftyIdleConnectionsDoNotDelayAScrape) {
   Fixture f;
-  MetricsEndpoint endpoint("127.0.0.1:0", f.registry);
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry});
   std::vector<int> idle;
   for (int i = 0; i < 50; ++i) idle.push_back(connect_to(endpoint.port()));
   // Half of them have sent an incomplete request and stalled.
@@ -90,7 +90,7 @@ TEST(MetricsHttp, FiftyIdleConnectionsDoNotDelayAScrape) {
 
 TEST(MetricsHttp, IdleClientIsDisconnectedAfterTheTimeout) {
   Fixture f;
-  MetricsEndpoint endpoint("127.0.0.1:0", f.registry, {16, 1});
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry}, {16, 1});
   const int stalled = connect_to(endpoint.port());
   ASSERT_EQ(write(stalled, "GET /met", 8), 8);
   EXPECT_TRUE(read_all(stalled, 30).second);  // closed by the server, not by our deadline
@@ -99,7 +99,7 @@ TEST(MetricsHttp, IdleClientIsDisconnectedAfterTheTimeout) {
 
 TEST(MetricsHttp, TheCapHoldsAndIdleConnectionsMakeWay) {
   Fixture f;
-  MetricsEndpoint endpoint("127.0.0.1:0", f.registry, {4, 1});
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry}, {4, 1});
   std::vector<int> idle;
   for (int i = 0; i < 6; ++i) idle.push_back(connect_to(endpoint.port()));
   const int scrape = connect_to(endpoint.port());
@@ -126,14 +126,14 @@ TEST(MetricsHttp, TheCapHoldsAndIdleConnectionsMakeWay) {
 TEST(MetricsHttp, BadAddressesNameTheProblem) {
   Fixture f;
   try {
-    MetricsEndpoint("127.0.0.1:http", f.registry);
+    MetricsEndpoint("127.0.0.1:http", {f.registry});
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("is not HOST:PORT"), std::string::npos);
   }
-  MetricsEndpoint taken("127.0.0.1:0", f.registry);
+  MetricsEndpoint taken("127.0.0.1:0", {f.registry});
   try {
-    MetricsEndpoint("127.0.0.1:" + std::to_string(taken.port()), f.registry);
+    MetricsEndpoint("127.0.0.1:" + std::to_string(taken.port()), {f.registry});
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("Address already in use"), std::string::npos) << e.what();

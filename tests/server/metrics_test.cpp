@@ -1,6 +1,8 @@
 // /metrics over real HTTP after streaming: the series exist and their values add up.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <filesystem>
 #include <regex>
 
 #include "tests/server/test_server.h"
@@ -136,6 +138,39 @@ TEST(Metrics, GenerateCallsAreCounted) {
   EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"OK\",method=\"motion.v1.MotionSynthesis/Generate\"}"), 1);
   EXPECT_EQ(sample(m, "motion_rpcs_total{code=\"INVALID_ARGUMENT\",method=\"motion.v1.MotionSynthesis/Generate\"}"), 1);
   EXPECT_EQ(sample(m, "motion_generate_sequences_total"), 2);
+}
+
+// The standard process metrics, of this test process (the server runs in it): plausible values,
+// and CPU time that grows while the server generates 5,000 frames.
+TEST(Metrics, ProcessMetricsArePlausibleAndCpuGrowsWithWork) {
+  TestServer t;
+  const std::string before = http_get(t.metrics_port(), "/metrics");
+  const double cpu_before = sample(before, "process_cpu_seconds_total");
+  EXPECT_GE(cpu_before, 0);
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  v1::GenerateRequest req;
+  req.set_count(1);
+  req.set_frames(5000);
+  auto reader = stub->Generate(&ctx, req);
+  for (v1::GenerateResponse msg; reader->Read(&msg);) {
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+
+  const std::string after = http_get(t.metrics_port(), "/metrics");
+  EXPECT_NE(after.find("# TYPE process_cpu_seconds_total counter"), std::string::npos);
+  EXPECT_GT(sample(after, "process_cpu_seconds_total"), cpu_before);
+  // At least the loaded model's weights are resident.
+  EXPECT_GT(sample(after, "process_resident_memory_bytes"),
+            static_cast<double>(std::filesystem::file_size(default_model_dir() + "/weights.native")));
+  EXPECT_GE(sample(after, "process_virtual_memory_bytes"), sample(after, "process_resident_memory_bytes"));
+  const double fds = sample(after, "process_open_fds");
+  EXPECT_GE(fds, 2);  // the gRPC and the metrics listeners at least
+  EXPECT_LE(fds, sample(after, "process_max_fds"));
+  const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const double started = sample(after, "process_start_time_seconds");
+  EXPECT_LE(started, now);
+  EXPECT_GT(started, now - 24 * 3600);  // this test process started today
 }
 
 TEST(Metrics, EmptyAddressTurnsTheExposerOff) {
