@@ -1,18 +1,22 @@
 // motion-bench: load generator for motion-server. Opens N concurrent Stream sessions (one
 // client thread each), measures delivered frames/s and, for paced sessions, frame lateness
-// (receipt time - the frame's due_time; client and server share this machine's clock).
+// (receipt time - the frame's due_time; client and server share this machine's clock). With
+// --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
+// prints the server's CPU per delivered frame; --ramp searches the largest paced session count
+// that stays on time.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <iostream>
-#include <mutex>
+#include <limits>
+#include <optional>
 #include <thread>
 #include <vector>
 
 #include "client/connection.h"
+#include "client/metrics_scrape.h"
 #include "motion/v1/motion.grpc.pb.h"
 
 namespace v1 = motion::v1;
@@ -20,11 +24,26 @@ using SysClock = std::chrono::system_clock;
 
 namespace {
 
-struct Result {
+struct SessionResult {
   int64_t frames_in_window = 0;
   int64_t gaps = 0;  // missing indices (dropped frames)
   std::vector<double> lateness;  // seconds, frames in the window (paced only)
   grpc::Status status;
+};
+
+struct TrialOptions {
+  int sessions = 100;
+  double fps = 0, seconds = 10, warmup = 2;
+  std::string metrics;  // the server's /metrics HOST:PORT; empty = no CPU figure
+};
+
+// What one run of `sessions` concurrent streams measured over the window.
+struct Trial {
+  int64_t frames = 0, dropped = 0, failed = 0;
+  std::string first_error;
+  std::vector<double> lateness;  // seconds
+  std::optional<double> server_cpu_seconds;  // process_cpu_seconds_total over the window
+  std::string cpu_error;
 };
 
 double seconds_since_epoch(const google::protobuf::Timestamp& t) {
@@ -35,6 +54,10 @@ double now_seconds() {
   return std::chrono::duration<double>(SysClock::now().time_since_epoch()).count();
 }
 
+void sleep_until_seconds(double t) {
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, t - now_seconds())));
+}
+
 double percentile(std::vector<double>& v, double p) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())));
@@ -43,7 +66,7 @@ double percentile(std::vector<double>& v, double p) {
 }
 
 void run_session(const std::shared_ptr<grpc::Channel>& channel, double fps, double window_start,
-                 double window_end, int index, Result& out) {
+                 double window_end, int index, SessionResult& out) {
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
   auto stream = stub->Stream(&ctx);
@@ -78,23 +101,122 @@ void run_session(const std::shared_ptr<grpc::Channel>& channel, double fps, doub
   out.status = stream->Finish();
 }
 
+Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOptions& o) {
+  const double window_start = now_seconds() + o.warmup, window_end = window_start + o.seconds;
+  std::vector<SessionResult> results(static_cast<size_t>(o.sessions));
+  std::vector<std::thread> threads;
+  for (int i = 0; i < o.sessions; ++i)
+    threads.emplace_back(run_session, channel, o.fps, window_start, window_end, i,
+                         std::ref(results[static_cast<size_t>(i)]));
+  Trial t;
+  if (!o.metrics.empty()) {
+    // Read on this thread at the window's two ends, so the CPU and the frames cover one span.
+    try {
+      sleep_until_seconds(window_start);
+      const double before = motion::client::scrape_sample(o.metrics, "process_cpu_seconds_total");
+      sleep_until_seconds(window_end);
+      t.server_cpu_seconds =
+          motion::client::scrape_sample(o.metrics, "process_cpu_seconds_total") - before;
+    } catch (const std::exception& e) {
+      t.cpu_error = e.what();
+    }
+  }
+  for (auto& thread : threads) thread.join();
+  for (auto& r : results) {
+    t.frames += r.frames_in_window;
+    t.dropped += r.gaps;
+    t.lateness.insert(t.lateness.end(), r.lateness.begin(), r.lateness.end());
+    if (!r.status.ok()) {
+      if (t.failed == 0) t.first_error = motion::client::describe(r.status);
+      ++t.failed;
+    }
+  }
+  return t;
+}
+
+// p99 lateness in seconds; infinity when nothing paced arrived (nothing was on time).
+double p99(Trial& t) {
+  return t.lateness.empty() ? std::numeric_limits<double>::infinity() : percentile(t.lateness, 0.99);
+}
+
+void print(Trial& t, const TrialOptions& o) {
+  std::cout << fmt::format("sessions {} fps {} window {:.1f} s: {} frames, {:.0f} frames/s total, "
+                           "{:.1f} frames/s per session, {} dropped, {} failed\n",
+                           o.sessions, o.fps, o.seconds, t.frames, t.frames / o.seconds,
+                           t.frames / o.seconds / o.sessions, t.dropped, t.failed);
+  if (t.failed > 0) std::cerr << "motion-bench: " << t.first_error << "\n";
+  if (!t.lateness.empty()) {
+    const double p50 = percentile(t.lateness, 0.50), late99 = p99(t),
+                 worst = *std::max_element(t.lateness.begin(), t.lateness.end());
+    std::cout << fmt::format("lateness (receipt - due) over {} frames: p50 {:.2f} ms, p99 {:.2f} ms, "
+                             "max {:.2f} ms\n",
+                             t.lateness.size(), p50 * 1e3, late99 * 1e3, worst * 1e3);
+  }
+  if (t.server_cpu_seconds && t.frames > 0)
+    std::cout << fmt::format("server CPU {:.3f} s over the window: {:.1f} us per delivered frame\n",
+                             *t.server_cpu_seconds, *t.server_cpu_seconds / t.frames * 1e6);
+  if (!t.cpu_error.empty()) std::cerr << "motion-bench: no server CPU figure: " << t.cpu_error << "\n";
+}
+
+// Ramp: doubles the paced session count from o.sessions while a trial holds (p99 lateness <=
+// max_p99_ms, no dropped frame, no failed session), then bisects between the largest count that
+// held and the smallest that did not until they are `resolution` apart. Returns the largest
+// count that held (0: not even the first).
+int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double max_p99_ms,
+         int resolution, int max_sessions) {
+  int held = 0, failed_at = 0;  // failed_at 0: no count has failed yet
+  auto step = [&](int sessions) {
+    o.sessions = sessions;
+    Trial t = run_trial(channel, o);
+    const double late99 = p99(t);
+    const bool holds = t.failed == 0 && t.dropped == 0 && late99 * 1e3 <= max_p99_ms;
+    std::cout << fmt::format("ramp: {} sessions at {} fps: p99 {:.2f} ms, {} dropped, {} failed, "
+                             "{:.0f} frames/s{}: {}\n",
+                             sessions, o.fps, late99 * 1e3, t.dropped, t.failed, t.frames / o.seconds,
+                             t.server_cpu_seconds && t.frames > 0
+                                 ? fmt::format(", server {:.1f} us/frame", *t.server_cpu_seconds / t.frames * 1e6)
+                                 : "",
+                             holds ? "holds" : "does not hold")
+              << std::flush;
+    (holds ? held : failed_at) = sessions;
+  };
+  for (int n = std::min(o.sessions, max_sessions); failed_at == 0; n = std::min(2 * n, max_sessions)) {
+    step(n);
+    if (n == max_sessions) break;
+  }
+  while (failed_at != 0 && failed_at - held > resolution) step(held + (failed_at - held) / 2);
+  return held;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"motion-bench: concurrent streaming sessions against motion-server"};
   motion::client::ConnectionOptions conn;
-  int sessions = 100;
-  double fps = 0, seconds = 10, warmup = 2;
+  TrialOptions o;
+  bool ramp_mode = false;
+  double max_p99_ms = 15;
+  int resolution = 10, max_sessions = 4000;
   app.add_option("--server", conn.server, "server address HOST:PORT")->capture_default_str();
   app.add_flag("--tls", conn.tls, "use TLS");
   app.add_option("--ca-cert", conn.ca_cert, "PEM root certificates for TLS");
-  app.add_option("--sessions", sessions, "concurrent streams")->capture_default_str()
-      ->check(CLI::Range(1, 100000));
-  app.add_option("--fps", fps, "pace of each stream (0: unpaced)")->capture_default_str();
-  app.add_option("--seconds", seconds, "measurement window")->capture_default_str()
+  app.add_option("--sessions", o.sessions, "concurrent streams (--ramp: the first step)")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--fps", o.fps, "pace of each stream (0: unpaced; --ramp: 30)")->capture_default_str();
+  app.add_option("--seconds", o.seconds, "measurement window")->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--warmup", warmup, "seconds before the window opens")->capture_default_str()
+  app.add_option("--warmup", o.warmup, "seconds before the window opens")->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--metrics", o.metrics,
+                 "the server's /metrics HOST:PORT: print its CPU per delivered frame");
+  app.add_flag("--ramp", ramp_mode,
+               "find the largest paced session count with p99 lateness <= --max-p99-ms, no "
+               "dropped frame and no failed session (doubling, then bisecting)");
+  app.add_option("--max-p99-ms", max_p99_ms, "--ramp: lateness bound")->capture_default_str();
+  app.add_option("--resolution", resolution, "--ramp: stop bisecting this many sessions apart")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--max-sessions", max_sessions, "--ramp: largest count tried")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
   CLI11_PARSE(app, argc, argv);
 
   std::shared_ptr<grpc::Channel> channel;
@@ -104,36 +226,15 @@ int main(int argc, char** argv) {
     std::cerr << "motion-bench: " << e.what() << "\n";
     return 2;
   }
-  const double start = now_seconds();
-  const double window_start = start + warmup, window_end = window_start + seconds;
-  std::vector<Result> results(static_cast<size_t>(sessions));
-  std::vector<std::thread> threads;
-  for (int i = 0; i < sessions; ++i)
-    threads.emplace_back(run_session, channel, fps, window_start, window_end, i,
-                         std::ref(results[static_cast<size_t>(i)]));
-  for (auto& t : threads) t.join();
-
-  int64_t frames = 0, gaps = 0, failed = 0;
-  std::vector<double> lateness;
-  for (auto& r : results) {
-    frames += r.frames_in_window;
-    gaps += r.gaps;
-    lateness.insert(lateness.end(), r.lateness.begin(), r.lateness.end());
-    if (!r.status.ok()) {
-      if (failed == 0) std::cerr << "motion-bench: " << motion::client::describe(r.status) << "\n";
-      ++failed;
-    }
+  if (ramp_mode) {
+    if (o.fps <= 0) o.fps = 30;
+    const int held = ramp(channel, o, max_p99_ms, resolution, max_sessions);
+    std::cout << fmt::format("ramp result: {} sessions at {} fps hold p99 <= {} ms with no dropped "
+                             "frame and no failed session\n",
+                             held, o.fps, max_p99_ms);
+    return held > 0 ? 0 : 1;
   }
-  std::cout << fmt::format("sessions {} fps {} window {:.1f} s: {} frames, {:.0f} frames/s total, "
-                           "{:.1f} frames/s per session, {} dropped, {} failed\n",
-                           sessions, fps, seconds, frames, frames / seconds,
-                           frames / seconds / sessions, gaps, failed);
-  if (!lateness.empty()) {
-    const double p50 = percentile(lateness, 0.50), p99 = percentile(lateness, 0.99),
-                 worst = *std::max_element(lateness.begin(), lateness.end());
-    std::cout << fmt::format("lateness (receipt - due) over {} frames: p50 {:.2f} ms, p99 {:.2f} ms, "
-                             "max {:.2f} ms\n",
-                             lateness.size(), p50 * 1e3, p99 * 1e3, worst * 1e3);
-  }
-  return failed > 0 ? 1 : 0;
+  Trial t = run_trial(channel, o);
+  print(t, o);
+  return t.failed > 0 ? 1 : 0;
 }
