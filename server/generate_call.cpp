@@ -14,8 +14,8 @@ namespace {
 class SequenceSink : public FrameSink {
  public:
   SequenceSink(std::weak_ptr<GenerateCall> call, int index) : call_(std::move(call)), index_(index) {}
-  void on_frame(GeneratedFrame&& frame) override {
-    if (auto c = call_.lock()) c->on_frame(index_, std::move(frame));
+  void on_frame(const GeneratedFrame& frame) override {
+    if (auto c = call_.lock()) c->on_frame(index_, frame);
   }
   void on_end(bool error, const std::string& message) override {
     if (auto c = call_.lock()) c->on_end(index_, error, message);
@@ -111,7 +111,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   pump();
 }
 
-void GenerateCall::on_frame(int sequence, GeneratedFrame&& frame) {
+void GenerateCall::on_frame(int sequence, const GeneratedFrame& frame) {
   std::vector<float> values;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -21,7 +21,7 @@ class GenerateCall : public grpc::ServerWriteReactor<v1::GenerateResponse>,
                               const v1::GenerateRequest* request);
   GenerateCall(Runtime& rt, grpc::CallbackServerContext* ctx);
 
-  void on_frame(int sequence, GeneratedFrame&& frame);
+  void on_frame(int sequence, const GeneratedFrame& frame);
   void on_end(int sequence, bool error, const std::string& message);
 
  private:

@@ -3,7 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <map>
+#include <utility>
 
 #include "server/metrics.h"
 
@@ -123,8 +123,8 @@ void Scheduler::run() {
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_) {
     Clock::time_point wake = Clock::time_point::max();
-    std::vector<Entry> batch = select_locked(Clock::now(), wake);
-    if (batch.empty()) {
+    select_locked(Clock::now(), wake);
+    if (batch_.empty()) {
       if (wake == Clock::time_point::max())
         cv_.wait(lock);
       else
@@ -132,15 +132,14 @@ void Scheduler::run() {
       continue;
     }
     lock.unlock();
-    execute(batch);
-    batch.clear();  // drop session references outside the lock
+    execute();
+    batch_.clear();  // drop session references outside the lock
     lock.lock();
   }
 }
 
-std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
-                                                       Clock::time_point& wake) {
-  std::vector<Session*> ready;
+void Scheduler::select_locked(Clock::time_point now, Clock::time_point& wake) {
+  ready_.clear();
   Clock::time_point oldest = Clock::time_point::max();
   Clock::time_point next_paced = Clock::time_point::max();
   bool awaiting_writes = false;  // unpaced sessions that will be due once their write completes
@@ -149,7 +148,7 @@ std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
     const bool due = s->options_.fps > 0 ? s->due_ <= now
                                           : (s->writable_ || !s->options_.flow_controlled);
     if (due) {
-      ready.push_back(s.get());
+      ready_.push_back(s.get());
       oldest = std::min(oldest, s->due_);
     } else if (s->options_.fps > 0) {
       next_paced = std::min(next_paced, s->due_);
@@ -157,26 +156,24 @@ std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
       awaiting_writes = true;
     }
   }
-  if (ready.empty()) {
+  if (ready_.empty()) {
     wake = next_paced;
-    return {};
+    return;
   }
   // Wait for the batch to fill while more sessions are about to become due, but never let the
   // oldest due frame wait longer than max_queue_delay.
   const Clock::time_point deadline = oldest + max_delay_;
   const bool more_coming = awaiting_writes || next_paced <= deadline;
-  if (ready.size() < max_batch_ && now < deadline && more_coming) {
+  if (ready_.size() < max_batch_ && now < deadline && more_coming) {
     wake = std::min(deadline, next_paced);
-    return {};
+    return;
   }
-  if (ready.size() > max_batch_) {
-    std::nth_element(ready.begin(), ready.begin() + max_batch_, ready.end(),
+  if (ready_.size() > max_batch_) {
+    std::nth_element(ready_.begin(), ready_.begin() + max_batch_, ready_.end(),
                      [](const Session* a, const Session* b) { return a->due_ < b->due_; });
-    ready.resize(max_batch_);
+    ready_.resize(max_batch_);
   }
-  std::vector<Entry> batch;
-  batch.reserve(ready.size());
-  for (Session* s : ready) {
+  for (Session* s : ready_) {
     if (s->pending_state_) {
       if (s->pending_keep_rng_) s->pending_state_->rng = s->state_.rng;
       s->pending_state_->noise_scale = s->state_.noise_scale;
@@ -201,75 +198,79 @@ std::vector<Scheduler::Entry> Scheduler::select_locked(Clock::time_point now,
     } else {
       s->due_ = now;
     }
-    batch.push_back(std::move(e));
+    batch_.push_back(std::move(e));
   }
-  return batch;
 }
 
-void Scheduler::execute(std::vector<Entry>& batch) {
+void Scheduler::execute() {
   const auto start = Clock::now();
-  std::vector<std::vector<float>> values(batch.size());
-  std::vector<std::string> errors(batch.size());
-  // One step per model version; seed frames (start, reseed) show the current pose.
-  std::map<const LoadedModel*, std::vector<size_t>> by_model;
-  for (size_t i = 0; i < batch.size(); ++i) {
-    Session& s = *batch[i].session;
-    if (batch[i].show_current) {
+  const size_t n = batch_.size();
+  if (values_.size() < n) values_.resize(n);
+  errors_.assign(n, std::string());  // empty strings: no allocation
+  // Seed frames (start, reseed) show the current pose; the rest step, one step per model version
+  // (positions sorted by model, so each version's sessions are one run of stepping_).
+  stepping_.clear();
+  for (size_t i = 0; i < n; ++i) {
+    Session& s = *batch_[i].session;
+    if (batch_[i].show_current) {
       try {
-        values[i] = s.model_->generator->output(s.state_);
+        values_[i] = s.model_->generator->output(s.state_);
       } catch (const std::exception& e) {
-        errors[i] = e.what();
+        errors_[i] = e.what();
       }
     } else {
-      by_model[s.model_.get()].push_back(i);
+      stepping_.push_back(i);
     }
     if (metrics_)
-      metrics_->queue_delay_seconds.Observe(
-          std::chrono::duration<double>(start - batch[i].due).count());
+      metrics_->queue_delay_seconds.Observe(std::chrono::duration<double>(start - batch_[i].due).count());
   }
-  for (auto& [model, indices] : by_model) {
-    std::vector<SessionState*> states;
-    states.reserve(indices.size());
-    for (size_t i : indices) states.push_back(&batch[i].session->state_);
-    std::vector<std::vector<float>> out;
+  const auto model_of = [this](size_t i) { return batch_[i].session->model_.get(); };
+  std::sort(stepping_.begin(), stepping_.end(), [&](size_t a, size_t b) {
+    return std::make_pair(model_of(a), a) < std::make_pair(model_of(b), b);
+  });
+  for (size_t begin = 0, end = 0; begin < stepping_.size(); begin = end) {
+    const LoadedModel* model = model_of(stepping_[begin]);
+    for (end = begin; end < stepping_.size() && model_of(stepping_[end]) == model;) ++end;
+    states_.clear();
+    for (size_t k = begin; k < end; ++k) states_.push_back(&batch_[stepping_[k]].session->state_);
     const auto t0 = Clock::now();
     try {
-      model->generator->step(states, out);
-      if (out.size() != indices.size()) throw std::runtime_error("generator returned a short batch");
-      for (size_t k = 0; k < indices.size(); ++k) values[indices[k]] = std::move(out[k]);
+      model->generator->step(states_, step_out_);
+      if (step_out_.size() != states_.size()) throw std::runtime_error("generator returned a short batch");
+      // Swapped, not moved: both pools keep their buffers for the next tick.
+      for (size_t k = begin; k < end; ++k) values_[stepping_[k]].swap(step_out_[k - begin]);
     } catch (const std::exception& e) {
-      spdlog::error("step of model {} failed for {} sessions: {}", model->version,
-                    indices.size(), e.what());
-      for (size_t i : indices) errors[i] = e.what();
+      spdlog::error("step of model {} failed for {} sessions: {}", model->version, end - begin,
+                    e.what());
+      for (size_t k = begin; k < end; ++k) errors_[stepping_[k]] = e.what();
     }
     if (metrics_) {
       metrics_->step_seconds.Observe(std::chrono::duration<double>(Clock::now() - t0).count());
-      metrics_->batch_size.Observe(static_cast<double>(indices.size()));
+      metrics_->batch_size.Observe(static_cast<double>(end - begin));
     }
   }
   // Counted before the frames are handed on: a client that has seen its session end must find
   // every frame of it in /metrics.
   size_t produced = 0;
-  for (const auto& error : errors) produced += error.empty() ? 1 : 0;
+  for (size_t i = 0; i < n; ++i) produced += errors_[i].empty() ? 1 : 0;
   if (metrics_) metrics_->frames_generated.Increment(static_cast<double>(produced));
-  for (size_t i = 0; i < batch.size(); ++i) {
-    Entry& e = batch[i];
+  for (size_t i = 0; i < n; ++i) {
+    Entry& e = batch_[i];
     auto sink = e.session->sink_.lock();
-    if (!errors[i].empty()) {
+    if (!errors_[i].empty()) {
       {
         std::lock_guard<std::mutex> lock(mu_);
         e.session->ended_ = true;
       }
-      if (sink) sink->on_end(true, errors[i]);
+      if (sink) sink->on_end(true, errors_[i]);
       continue;
     }
     if (!sink) continue;
-    sink->on_frame(GeneratedFrame{e.index, std::move(values[i]), e.due,
-                                  e.session->options_.fps > 0});
+    sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0});
     if (e.last) sink->on_end(false, "");
   }
   std::lock_guard<std::mutex> lock(mu_);
-  for (auto& e : batch)
+  for (auto& e : batch_)
     if (e.session->ended_) sessions_.erase(e.session.get());
 }
 

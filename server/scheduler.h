@@ -20,9 +20,11 @@ namespace motion::server {
 class Metrics;
 using Clock = std::chrono::steady_clock;
 
+// One frame for a sink. `values` is the scheduler's own buffer, reused every tick: valid only
+// during on_frame (a sink copies what it keeps), so handing a frame on allocates nothing.
 struct GeneratedFrame {
   int64_t index = 0;
-  std::vector<float> values;
+  const std::vector<float>& values;
   Clock::time_point due;  // paced: when the frame was due; unpaced: when the session was ready
   bool paced = false;
 };
@@ -32,7 +34,7 @@ struct GeneratedFrame {
 class FrameSink {
  public:
   virtual ~FrameSink() = default;
-  virtual void on_frame(GeneratedFrame&& frame) = 0;
+  virtual void on_frame(const GeneratedFrame& frame) = 0;
   // After the last frame (max_frames reached; error = false) or when the generator failed.
   virtual void on_end(bool error, const std::string& message) = 0;
 };
@@ -101,9 +103,9 @@ class Scheduler {
     bool last;
   };
   void run();
-  // Picks the batch under the lock; empty with `wake` set when nothing should run yet.
-  std::vector<Entry> select_locked(Clock::time_point now, Clock::time_point& wake);
-  void execute(std::vector<Entry>& batch);
+  // Picks batch_ under the lock; leaves it empty with `wake` set when nothing should run yet.
+  void select_locked(Clock::time_point now, Clock::time_point& wake);
+  void execute();
 
   const size_t max_batch_;
   const Clock::duration max_delay_;
@@ -112,6 +114,15 @@ class Scheduler {
   std::condition_variable cv_;
   bool stop_ = false;
   std::unordered_map<const Session*, std::shared_ptr<Session>> sessions_;
+  // The scheduler thread's working set, kept between ticks so that a tick allocates nothing
+  // once they have grown to the largest batch (the frames' values included).
+  std::vector<Session*> ready_;
+  std::vector<Entry> batch_;
+  std::vector<std::vector<float>> values_;     // by batch position: the frame handed on
+  std::vector<std::string> errors_;            // by batch position: empty = no error
+  std::vector<size_t> stepping_;               // batch positions that step, grouped by model
+  std::vector<SessionState*> states_;          // one model's states in one step
+  std::vector<std::vector<float>> step_out_;   // that step's outputs, swapped into values_
   std::thread thread_;
 };
 

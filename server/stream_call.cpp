@@ -269,7 +269,7 @@ void StreamCall::command(const v1::StreamRequest& req) {
   }
 }
 
-void StreamCall::on_frame(GeneratedFrame&& frame) {
+void StreamCall::on_frame(const GeneratedFrame& frame) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (phase_ != Phase::kRunning || finishing_) return;

@@ -40,7 +40,7 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
                       std::chrono::steady_clock::duration timeout);
 
   // FrameSink (scheduler thread).
-  void on_frame(GeneratedFrame&& frame) override;
+  void on_frame(const GeneratedFrame& frame) override;
   void on_end(bool error, const std::string& message) override;
 
   StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx);

@@ -51,9 +51,9 @@ class CountingGenerator : public Generator {
 // Collects one session's frames; the test waits on them.
 class Sink : public server::FrameSink {
  public:
-  void on_frame(GeneratedFrame&& frame) override {
+  void on_frame(const GeneratedFrame& frame) override {
     std::lock_guard<std::mutex> lock(mu_);
-    frames_.push_back(std::move(frame));
+    indices_.push_back(frame.index);
     cv_.notify_all();
   }
   void on_end(bool error, const std::string& message) override {
@@ -64,15 +64,15 @@ class Sink : public server::FrameSink {
   }
   bool wait_frames(size_t n) {
     std::unique_lock<std::mutex> lock(mu_);
-    return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return frames_.size() >= n; });
+    return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return indices_.size() >= n; });
   }
   bool wait_end() {
     std::unique_lock<std::mutex> lock(mu_);
     return cv_.wait_for(lock, std::chrono::seconds(60), [&] { return ended_; });
   }
-  std::vector<GeneratedFrame> frames() {
+  std::vector<int64_t> indices() {
     std::lock_guard<std::mutex> lock(mu_);
-    return frames_;
+    return indices_;
   }
   std::string error() {
     std::lock_guard<std::mutex> lock(mu_);
@@ -82,7 +82,7 @@ class Sink : public server::FrameSink {
  private:
   std::mutex mu_;
   std::condition_variable cv_;
-  std::vector<GeneratedFrame> frames_;
+  std::vector<int64_t> indices_;  // of the frames received
   bool ended_ = false;
   std::string error_;
 };
@@ -148,9 +148,9 @@ TEST(Batching, SessionsDueTogetherShareOneStep) {
   for (auto& sink : f.sinks) ASSERT_TRUE(sink->wait_end());
   check_steps(f.generator->steps());
   for (auto& sink : f.sinks) {
-    const auto frames = sink->frames();
-    ASSERT_EQ(frames.size(), static_cast<size_t>(kFrames));
-    for (int i = 0; i < kFrames; ++i) EXPECT_EQ(frames[i].index, i);
+    const auto indices = sink->indices();
+    ASSERT_EQ(indices.size(), static_cast<size_t>(kFrames));
+    for (int i = 0; i < kFrames; ++i) EXPECT_EQ(indices[i], i);
   }
 }
 
@@ -168,7 +168,7 @@ TEST(Batching, MaxBatchSplitsTheStep) {
   for (auto& sink : f.sinks) {
     ASSERT_TRUE(sink->wait_end());
     EXPECT_EQ(sink->error(), "");
-    EXPECT_EQ(sink->frames().size(), static_cast<size_t>(kFrames));
+    EXPECT_EQ(sink->indices().size(), static_cast<size_t>(kFrames));
   }
   const auto steps = f.generator->steps();
   EXPECT_EQ(check_steps(steps), kMaxBatch);
