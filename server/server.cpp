@@ -25,7 +25,7 @@ std::string read_file(const std::string& path, const char* what) {
 
 MotionServer::MotionServer(ServerConfig config)
     : config_(std::move(config)),
-      registry_(config_.models_root, config_.inference_threads,
+      registry_(config_.models_root, config_.max_batch, config_.inference_threads,
                 std::min(config_.max_batch, 16), &metrics_),
       scheduler_(config_.max_batch, config_.max_queue_delay_ms, &metrics_),
       sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),
@@ -82,7 +82,7 @@ void MotionServer::listen() {
     spdlog::warn("no admin_token_file: admin RPCs (Jobs, Models.Activate) are open to any "
                  "loopback client and refused to all others");
   if (!config_.metrics.empty()) {
-    endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.registry());
+    endpoint_ = std::make_unique<MetricsEndpoint>(config_.metrics, metrics_.collectables());
     spdlog::info("metrics on http://{}/metrics (port {})", config_.metrics, endpoint_->port());
   }
 }
