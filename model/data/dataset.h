@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "model/data/config_knobs.h"
 #include "model/data/features.h"
 
 namespace motion {
@@ -44,6 +45,10 @@ struct DatasetConfig {
   float std_floor = 0.05f;                 // in feature units (radians, file units)
   int window = 60;                         // evaluation window length in frames
 };
+// The [data] table's knobs (config_knobs.h); data_root may change on --resume, the rest may not.
+const std::vector<Knob<DatasetConfig>>& dataset_knobs();
+void to_json(nlohmann::json& j, const DatasetConfig& c);
+void from_json(const nlohmann::json& j, DatasetConfig& c);  // missing keys keep their defaults
 // Trials of test_subjects / validation_subjects (the trial name's part before '_') go to that
 // split whole. Of the rest, per label, round(test_fraction * trials) go to test and then
 // round(validation_fraction * trials) to validation (at least one each when its fraction is

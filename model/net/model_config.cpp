@@ -6,11 +6,46 @@
 
 namespace motion {
 
+const std::vector<Knob<ModelConfig>>& model_knobs() {
+  using C = ModelConfig;
+  static const std::vector<Knob<C>> table = {
+      knob("variant", &C::variant, "adain | none | gru | lstm (paper table 3)")
+          .run_scope().one_of({"adain", "none", "gru", "lstm"}),
+      knob("latent", &C::latent, "latent size").run_scope().range(1, 4096),
+      knob("encoder_channels", &C::encoder_channels, "widths of the 5 downsampling blocks").run_scope(),
+      knob("decoder_channels", &C::decoder_channels, "widths of the 7 adaptive blocks").run_scope(),
+      knob("decoder_length", &C::decoder_length,
+           "positions of the signal z is projected to (instance norm needs >= 2)")
+          .run_scope().range(2, 64),
+      knob("recurrent_hidden", &C::recurrent_hidden, "gru/lstm hidden size").run_scope().range(1, 4096),
+      knob("discriminator_hidden", &C::discriminator_hidden, "widths of the discriminator's layers").run_scope(),
+      knob("previous_pose", &C::previous_pose, "encoder also reads x_t - x_t-1 (true/false)").run_scope(),
+      knob("residual", &C::residual, "x_hat = x_t + decoder output (true/false)").run_scope(),
+      knob("style_stats", &C::style_stats, "style statistics: joint | pose").run_scope().one_of({"joint", "pose"}),
+      knob("style_bound", &C::style_bound, "squash the style input to b * tanh(s / b) (0: off)")
+          .run_scope().range(0, 100),
+      knob("root_path", &C::root_path,
+           "state (the root's heading change and displacement are read and added to, like every "
+           "feature) | output (only predicted); may change on --resume")
+          .one_of({"state", "output"}),
+      knob("root_height", &C::root_height,
+           "state (the root's height is read and added to) | output (only predicted, from the "
+           "body); may change on --resume")
+          .one_of({"state", "output"}),
+  };
+  return table;
+}
+
+// Deleted after they measured worse (docs/MODEL.md, "Removed knobs"); old manifests carry them.
+static const std::vector<RemovedKnob>& removed_model_knobs() {
+  static const std::vector<RemovedKnob> removed = {
+      {"conditional", false}, {"condition_size", 64}, {"discriminator_input", "pose"}};
+  return removed;
+}
+
 void ModelConfig::validate() const {
   auto fail = [](const std::string& m) { throw InvalidArgument("model config: " + m); };
-  if (variant != "adain" && variant != "none" && variant != "gru" && variant != "lstm")
-    fail(fmt::format("variant '{}' is not one of adain, none, gru, lstm", variant));
-  if (latent < 1 || latent > 4096) fail(fmt::format("latent {} out of range [1, 4096]", latent));
+  if (const std::string why = check_knobs(model_knobs(), *this); !why.empty()) fail(why);
   if (encoder_channels.size() != 5)
     fail(fmt::format("encoder_channels needs 5 values (one per downsampling block), got {}",
                      encoder_channels.size()));
@@ -21,66 +56,15 @@ void ModelConfig::validate() const {
     if (c < 1 || c > 4096) fail(fmt::format("encoder channel width {} out of range", c));
   for (int c : decoder_channels)
     if (c < 1 || c > 4096) fail(fmt::format("decoder channel width {} out of range", c));
-  if (decoder_length < 2 || decoder_length > 64)
-    fail(fmt::format("decoder_length {} out of range [2, 64] (instance norm needs >= 2)",
-                     decoder_length));
-  if (recurrent_hidden < 1 || recurrent_hidden > 4096)
-    fail(fmt::format("recurrent_hidden {} out of range", recurrent_hidden));
   if (discriminator_hidden.empty()) fail("discriminator_hidden is empty");
   for (int c : discriminator_hidden)
     if (c < 1 || c > 4096) fail(fmt::format("discriminator width {} out of range", c));
-  if (style_stats != "joint" && style_stats != "pose")
-    fail(fmt::format("style_stats '{}' is not joint or pose", style_stats));
-  if (discriminator_input != "pose" && discriminator_input != "motion")
-    fail(fmt::format("discriminator_input '{}' is not pose or motion", discriminator_input));
-  if (root_path != "state" && root_path != "output")
-    fail(fmt::format("root_path '{}' is not state or output", root_path));
-  if (root_height != "state" && root_height != "output")
-    fail(fmt::format("root_height '{}' is not state or output", root_height));
-  if (!(style_bound >= 0 && style_bound <= 100))
-    fail(fmt::format("style_bound {} out of range [0, 100]", style_bound));
-  if (condition_size < 1 || condition_size > 4096)
-    fail(fmt::format("condition_size {} out of range [1, 4096]", condition_size));
 }
 
-void to_json(nlohmann::json& j, const ModelConfig& c) {
-  j = {{"variant", c.variant},
-       {"latent", c.latent},
-       {"encoder_channels", c.encoder_channels},
-       {"decoder_channels", c.decoder_channels},
-       {"decoder_length", c.decoder_length},
-       {"recurrent_hidden", c.recurrent_hidden},
-       {"discriminator_hidden", c.discriminator_hidden},
-       {"previous_pose", c.previous_pose},
-       {"residual", c.residual},
-       {"style_stats", c.style_stats},
-       {"conditional", c.conditional},
-       {"condition_size", c.condition_size},
-       {"discriminator_input", c.discriminator_input},
-       {"style_bound", c.style_bound},
-       {"root_path", c.root_path}, {"root_height", c.root_height}};
-}
+void to_json(nlohmann::json& j, const ModelConfig& c) { j = knobs_to_json(model_knobs(), c); }
 
 void from_json(const nlohmann::json& j, ModelConfig& c) {
-  auto get = [&](const char* key, auto& field) {
-    if (j.contains(key)) j.at(key).get_to(field);
-  };
-  get("variant", c.variant);
-  get("latent", c.latent);
-  get("encoder_channels", c.encoder_channels);
-  get("decoder_channels", c.decoder_channels);
-  get("decoder_length", c.decoder_length);
-  get("recurrent_hidden", c.recurrent_hidden);
-  get("discriminator_hidden", c.discriminator_hidden);
-  get("previous_pose", c.previous_pose);
-  get("residual", c.residual);
-  get("style_stats", c.style_stats);
-  get("conditional", c.conditional);
-  get("condition_size", c.condition_size);
-  get("discriminator_input", c.discriminator_input);
-  get("style_bound", c.style_bound);
-  get("root_path", c.root_path);
-  get("root_height", c.root_height);
+  knobs_from_json(model_knobs(), j, c, "model", removed_model_knobs());
 }
 
 }  // namespace motion

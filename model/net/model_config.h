@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/data/config_knobs.h"
+
 namespace motion {
 
 struct ModelConfig {
@@ -19,18 +21,10 @@ struct ModelConfig {
   bool previous_pose = true;         // encoder reads x_t and x_t - x_t-1 (session = two poses)
   bool residual = true;              // x_hat_t+1 = x_t + decoder output
   std::string style_stats = "joint";  // joint: per-joint mean/std (eq. 3-4); pose: one mean/std
-  // Conditional VAE (docs/MODEL.md): the encoder also reads x_t+1 - x_t in training, a second
-  // encoder turns x_t (and x_t - x_t-1) into a condition of `condition_size` the decoder reads
-  // beside z, and inference samples z from the prior N(0, I).
-  bool conditional = false;
-  int condition_size = 64;
   // When > 0, the style input is squashed to bound * tanh(s / bound) (normalised units) before its
   // statistics are taken: with style = the current pose, sigma_hat grows with the pose, so an
   // unbounded style path feeds the pose back multiplicatively (docs/MODEL.md, "Measured").
   double style_bound = 0;
-  // What the discriminator judges: "pose" (section 3.4: x_t+1 alone) or "motion" (x_t+1 and
-  // x_t+1 - x_t, so a pose that stops moving is told apart from a real one).
-  std::string discriminator_input = "pose";
   // The root's path (heading change and planar displacement, features 4-6): "state" reads it
   // from x_t and x_t-1 like every feature (and, residual, adds to it); "output" only predicts it:
   // zeroed in the input and the style, predicted absolutely, so a drift of the turn rate is not
@@ -50,6 +44,9 @@ struct ModelConfig {
   void validate() const;
 };
 
+// The [model] table's knobs (config_knobs.h); root_path and root_height may change on --resume
+// (the weights have the same shapes either way), the rest may not.
+const std::vector<Knob<ModelConfig>>& model_knobs();
 void to_json(nlohmann::json& j, const ModelConfig& c);
 void from_json(const nlohmann::json& j, ModelConfig& c);  // missing keys keep their defaults
 

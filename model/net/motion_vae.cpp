@@ -11,8 +11,7 @@ namespace nn = torch::nn;
 
 static int down_length(int length) { return (length - 1) / 2 + 1; }  // k=3 s=2 p=1
 
-EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, int out_size,
-                         bool variational) {
+EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, int out_size) {
   int channels = in_channels, length = positions;
   for (int i = 0; i < 5; ++i) {
     down.push_back(register_module("down" + std::to_string(i),
@@ -23,14 +22,14 @@ EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, i
     lengths.push_back(length);
   }
   mu = register_module("mu", nn::Linear(channels * length, out_size));
-  if (variational) logvar = register_module("logvar", nn::Linear(channels * length, out_size));
+  logvar = register_module("logvar", nn::Linear(channels * length, out_size));
 }
 
 std::pair<torch::Tensor, torch::Tensor> EncoderImpl::forward(const torch::Tensor& x) {
   auto h = x;
   for (size_t i = 0; i < down.size(); ++i) h = features[i](down[i](h));
   h = h.flatten(1);
-  return {mu(h), logvar ? logvar(h) : torch::Tensor()};
+  return {mu(h), logvar(h)};
 }
 
 DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int positions_,
@@ -73,10 +72,9 @@ torch::Tensor DecoderImpl::forward(const torch::Tensor& z, const torch::Tensor& 
   return head(h.narrow(2, 0, positions));
 }
 
-DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim)
-    : motion(c.discriminator_input == "motion") {
+DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim) {
   mlp = nn::Sequential();
-  int in = motion ? 2 * dim : dim;
+  int in = dim;
   for (int width : c.discriminator_hidden) {
     mlp->push_back(nn::Linear(in, width));
     mlp->push_back(nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2)));
@@ -86,9 +84,8 @@ DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim)
   register_module("mlp", mlp);
 }
 
-torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& cur, const torch::Tensor& next) {
-  auto score = mlp->forward(motion ? torch::cat({next, next - cur}, 1) : next);
-  return least_squares ? score : torch::sigmoid(score);
+torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& next) {
+  return torch::sigmoid(mlp->forward(next));
 }
 
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
@@ -98,12 +95,7 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
   if (c.root_path == "output") seen.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
   if (c.root_height == "output") seen[FeatureLayout::kHeight] = 0;
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
-  // The conditional encoder also reads x_t+1 - x_t (W more channels).
-  encoder = register_module("encoder", Encoder(c, in_channels + (c.conditional ? shape.width : 0),
-                                               shape.positions, c.latent));
-  if (c.conditional)
-    condition = register_module(
-        "condition", Encoder(c, in_channels, shape.positions, c.condition_size, false));
+  encoder = register_module("encoder", Encoder(c, in_channels, shape.positions, c.latent));
   const int style_size = c.style_stats == "pose" ? 1 : shape.joints;
   int decoder_input = c.latent;
   if (c.variant == "gru") {
@@ -113,7 +105,6 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     lstm = register_module("lstm", nn::LSTMCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
   }
-  if (c.conditional) decoder_input += c.condition_size;
   decoder = register_module(
       "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size));
 }
@@ -122,17 +113,13 @@ int MotionVaeImpl::state_size() const { return config.state_size(); }
 
 VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& prev,
                                  const torch::Tensor& style, const torch::Tensor& eps,
-                                 const torch::Tensor& hidden, const torch::Tensor& next) {
+                                 const torch::Tensor& hidden) {
   VaeOutput out;
   const auto seen_cur = cur * seen;
   auto input = packer.pack(seen_cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
-  torch::Tensor z = eps;  // the conditional model at inference samples the prior
-  if (!config.conditional || next.defined()) {
-    std::tie(out.mu, out.logvar) =
-        encoder(config.conditional ? torch::cat({input, packer.pack(next - seen_cur)}, 1) : input);
-    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
-  }
+  std::tie(out.mu, out.logvar) = encoder(input);
+  torch::Tensor z = out.mu + torch::exp(0.5 * out.logvar) * eps;
   const int64_t B = cur.size(0);
   if (config.variant == "gru") {
     auto h = hidden.defined() ? hidden : torch::zeros({B, state_size()});
@@ -145,7 +132,6 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
     out.hidden = torch::cat({h, c}, 1);
     z = h;
   }
-  if (config.conditional) z = torch::cat({z, condition(input).first}, 1);
   const auto seen_style = style * seen;
   const auto bounded = config.style_bound > 0
                            ? config.style_bound * torch::tanh(seen_style / config.style_bound)
@@ -162,8 +148,6 @@ double MotionVaeImpl::macs_per_frame() const {
     if (p.key().find("weight") == std::string::npos) continue;
     // Each weight element is used once per output position of its layer.
     const std::string& name = p.key();
-    // The conditional model's generator runs the condition encoder, never the posterior one.
-    if (config.conditional && name.rfind("encoder.", 0) == 0) continue;
     double uses = 1;
     auto position_of = [&](const std::string& prefix, const std::vector<int>& lengths) {
       for (size_t i = 0; i < lengths.size(); ++i)
@@ -172,9 +156,6 @@ double MotionVaeImpl::macs_per_frame() const {
     };
     if (int l = position_of("encoder.down", encoder->lengths)) uses = l;
     if (int l = position_of("encoder.features", encoder->lengths)) uses = l;
-    // The condition encoder reads the same positions, so its lengths are the encoder's.
-    if (int l = position_of("condition.down", encoder->lengths)) uses = l;
-    if (int l = position_of("condition.features", encoder->lengths)) uses = l;
     if (int l = position_of("decoder.adaptive", decoder->lengths)) uses = l;
     for (size_t i = 0; i < decoder->up.size(); ++i)
       if (name.rfind("decoder.up" + std::to_string(i) + ".", 0) == 0)

@@ -12,11 +12,9 @@
 namespace motion {
 
 // Five downsampling blocks alternating with five feature-extraction blocks, then flatten and two
-// Linear heads. Input (B, C_in, P), output mu and log-variance, each (B, out_size); without
-// `variational` only the first head exists (the conditional model's condition encoder).
+// Linear heads. Input (B, C_in, P), output mu and log-variance, each (B, out_size).
 struct EncoderImpl : torch::nn::Module {
-  EncoderImpl(const ModelConfig& config, int in_channels, int positions, int out_size,
-              bool variational = true);
+  EncoderImpl(const ModelConfig& config, int in_channels, int positions, int out_size);
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x);
   std::vector<DownBlock> down;
   std::vector<FeatureBlock> features;
@@ -42,15 +40,11 @@ struct DecoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(Decoder);
 
-// Section 3.4: an MLP ending in a sigmoid, output (B, 1), on the pose x_t+1 or, with
-// discriminator_input "motion", on x_t+1 and its change x_t+1 - x_t.
+// Section 3.4: an MLP on the pose x_t+1 (B, D) ending in a sigmoid: the probability (B, 1) that
+// the pose is real.
 struct DiscriminatorImpl : torch::nn::Module {
   DiscriminatorImpl(const ModelConfig& config, int dim);
-  // cur, next: (B, D); cur is only read for "motion". A probability (sigmoid) unless
-  // `least_squares`, then the raw score a least-squares GAN compares with 1 and 0.
-  torch::Tensor forward(const torch::Tensor& cur, const torch::Tensor& next);
-  bool motion;
-  bool least_squares = false;  // set by the trainer (train.gan); no weights depend on it
+  torch::Tensor forward(const torch::Tensor& next);
   torch::nn::Sequential mlp{nullptr};
 };
 TORCH_MODULE(Discriminator);
@@ -65,12 +59,10 @@ struct MotionVaeImpl : torch::nn::Module {
   MotionVaeImpl(const ModelConfig& config, const PoseShape& shape);
   // cur, prev, style: (B, D) normalised poses (style: x_t+1 in training, ones or x_t at
   // inference); eps: (B, latent) standard normal noise already scaled by the temperature;
-  // hidden: (B, state_size) or undefined (zeros) for gru/lstm, ignored otherwise. next: x_t+1
-  // in training; the conditional model encodes it into z, and without it (inference) z = eps and
-  // mu/logvar are undefined. The unconditional model ignores next.
+  // hidden: (B, state_size) or undefined (zeros) for gru/lstm, ignored otherwise.
   VaeOutput forward(const torch::Tensor& cur, const torch::Tensor& prev,
                     const torch::Tensor& style, const torch::Tensor& eps,
-                    const torch::Tensor& hidden = {}, const torch::Tensor& next = {});
+                    const torch::Tensor& hidden = {});
   int state_size() const;  // floats of recurrent state per session (0 for adain/none)
   double macs_per_frame() const;  // multiply-accumulates of one generator step (batch 1)
 
@@ -78,7 +70,6 @@ struct MotionVaeImpl : torch::nn::Module {
   PosePacker packer;
   torch::Tensor seen;  // (D) 1 for the features the network reads (root_path "output": not 4-6; root_height: not 0)
   Encoder encoder{nullptr};
-  Encoder condition{nullptr};  // conditional model only
   Decoder decoder{nullptr};
   torch::nn::GRUCell gru{nullptr};
   torch::nn::LSTMCell lstm{nullptr};

@@ -64,8 +64,8 @@ class TensorSource {
   std::set<std::string> used_;
 };
 
-NativeEncoder make_encoder(TensorSource& src, const std::string& prefix, const ModelConfig& c,
-                           int in_channels, int positions, int out_size, bool variational) {
+NativeEncoder make_encoder(TensorSource& src, const ModelConfig& c, int in_channels, int positions) {
+  const std::string prefix = "encoder";
   NativeEncoder e;
   int channels = in_channels, length = positions;
   for (int i = 0; i < 5; ++i) {
@@ -82,8 +82,8 @@ NativeEncoder make_encoder(TensorSource& src, const std::string& prefix, const M
     e.channels[i] = channels;
     e.lengths[i] = length;
   }
-  e.mu = src.dense(prefix + ".mu", out_size, channels * length);
-  if (variational) e.logvar = src.dense(prefix + ".logvar", out_size, channels * length);
+  e.mu = src.dense(prefix + ".mu", c.latent, channels * length);
+  e.logvar = src.dense(prefix + ".logvar", c.latent, channels * length);
   return e;
 }
 
@@ -147,11 +147,11 @@ NativeDecoder make_decoder(TensorSource& src, const ModelConfig& c, int input_si
 std::pair<size_t, size_t> buffer_sizes(const NativeNet& net) {
   const PoseShape& s = net.shape;
   size_t signal = static_cast<size_t>(3) * s.width * s.positions, col = 3 * signal;
-  for (const NativeEncoder* e : {&net.encoder, &net.condition})
-    for (int i = 0; i < 5 && e->mu.out; ++i) {
-      signal = std::max(signal, static_cast<size_t>(e->channels[i]) * e->lengths[i]);
-      col = std::max(col, static_cast<size_t>(e->down[i].in) * e->lengths[i]);
-    }
+  const NativeEncoder& e = net.encoder;
+  for (int i = 0; i < 5; ++i) {
+    signal = std::max(signal, static_cast<size_t>(e.channels[i]) * e.lengths[i]);
+    col = std::max(col, static_cast<size_t>(e.down[i].in) * e.lengths[i]);
+  }
   const NativeDecoder& d = net.decoder;
   for (int i = 0; i < 7; ++i) {
     signal = std::max(signal, static_cast<size_t>(d.channels[i]) * d.lengths[i]);
@@ -166,7 +166,7 @@ std::pair<size_t, size_t> buffer_sizes(const NativeNet& net) {
   return {signal, col};
 }
 
-// The encoder on x (C_in, B*P) into mu (out, B) and, if variational, logvar (out, B).
+// The encoder on x (C_in, B*P) into mu and logvar (latent, B).
 void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, int positions,
             float* mu, float* logvar) {
   float *a = ws.a.data(), *t1 = ws.b.data(), *t2 = ws.c.data();
@@ -194,7 +194,7 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
     for (int b = 0; b < B; ++b)
       for (int l = 0; l < length; ++l) flat[(c * length + l) * B + b] = x[(c * B + b) * length + l];
   dense(e.mu, flat, B, mu);
-  if (logvar) dense(e.logvar, flat, B, logvar);
+  dense(e.logvar, flat, B, logvar);
 }
 
 // Equations 3-4 of the (bounded) style input into style_mu, style_sigma (S, B). The per-joint
@@ -301,11 +301,7 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
       net.mean_matrix[static_cast<size_t>(d) * shape.joints + j] = 1.0f / static_cast<float>(net.slots.features[j].size());
   TensorSource src(tensors, where);
   const int in_channels = shape.width * (config.previous_pose ? 2 : 1);
-  net.encoder = make_encoder(src, "encoder", config, in_channels + (config.conditional ? shape.width : 0),
-                             shape.positions, config.latent, true);
-  if (config.conditional)
-    net.condition = make_encoder(src, "condition", config, in_channels, shape.positions,
-                                 config.condition_size, false);
+  net.encoder = make_encoder(src, config, in_channels, shape.positions);
   int decoder_input = config.latent;
   if (config.recurrent()) {
     const int gates = (config.variant == "gru" ? 3 : 4) * config.recurrent_hidden;
@@ -321,7 +317,6 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     prepare_dense(net.rnn_hh);
     decoder_input = config.recurrent_hidden;
   }
-  if (config.conditional) decoder_input += config.condition_size;
   net.decoder = make_decoder(src, config, decoder_input, shape.width, shape.positions,
                              config.style_stats == "pose" ? 1 : shape.joints);
   src.check_all_used();
@@ -339,7 +334,7 @@ NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_) : max_bat
   const ModelConfig& cfg = net.config;
   const size_t H = cfg.recurrent_hidden, D = net.shape.dim;
   input.assign(static_cast<size_t>(3) * net.shape.width * net.shape.positions * B, 0.0f);
-  z.assign((std::max<size_t>(cfg.latent, H) + cfg.condition_size) * B, 0.0f);
+  z.assign(std::max<size_t>(cfg.latent, H) * B, 0.0f);
   eps.assign(cfg.latent * B, 0.0f);
   logvar.assign(cfg.latent * B, 0.0f);
   hidden.assign(H * B, 0.0f);
@@ -374,17 +369,12 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
           }
           ws.input[((plane * W + w) * B + b) * P + p] = v;
         }
-  // The latent sample z (L, B): the posterior's mu + sigma * eps, or the prior's eps.
+  // The latent sample z (L, B): the posterior's mu + sigma * eps.
   float* z = ws.eps.data();
-  if (!cfg.conditional) {
-    encode(net.encoder, ws, B, ws.input.data(), P, z, ws.logvar.data());
-    for (int i = 0; i < L; ++i)
-      for (int b = 0; b < B; ++b)
-        z[i * B + b] += std::exp(0.5f * ws.logvar[i * B + b]) * eps[b * L + i];
-  } else {
-    for (int i = 0; i < L; ++i)
-      for (int b = 0; b < B; ++b) z[i * B + b] = eps[b * L + i];
-  }
+  encode(net.encoder, ws, B, ws.input.data(), P, z, ws.logvar.data());
+  for (int i = 0; i < L; ++i)
+    for (int b = 0; b < B; ++b)
+      z[i * B + b] += std::exp(0.5f * ws.logvar[i * B + b]) * eps[b * L + i];
   // The recurrent cell turns z into the decoder input (its hidden state); state (B, S) is [h, c].
   int rows = L;
   if (cfg.recurrent()) {
@@ -409,8 +399,6 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
     rows = H;
   }
   std::copy_n(z, rows * B, ws.z.data());
-  if (cfg.conditional)
-    encode(net.condition, ws, B, ws.input.data(), P, ws.z.data() + rows * B, nullptr);
   style_stats(net, ws, B, style);
   float* delta = ws.c.data();  // decode() uses a, b and col
   decode(net, ws, B, delta);

@@ -18,7 +18,7 @@ struct NativeEncoder {
   std::array<std::vector<float>, 5> gamma, beta;  // their layer norms
   std::array<std::array<Dense, 3>, 5> features;   // k=1 convolutions
   std::array<int, 5> channels{}, lengths{};
-  Dense mu, logvar;                         // logvar empty for the condition encoder
+  Dense mu, logvar;
 };
 
 struct NativeDecoder {
@@ -43,7 +43,7 @@ struct NativeNet {
   std::vector<float> seen;   // D: 1 for the features the network reads
   std::vector<float> mask;   // D: 1 for modelled features
   std::vector<float> mean_matrix;  // (D, J): 1/n for the n features of each joint
-  NativeEncoder encoder, condition;
+  NativeEncoder encoder;
   Dense rnn_ih, rnn_hh;      // gru (3H) / lstm (4H)
   NativeDecoder decoder;
 };

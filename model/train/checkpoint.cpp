@@ -87,7 +87,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
         {"validation_trials", dataset.validation_trials},
         {"test_trials", dataset.test_trials}}},
       {"seeds", seeds},
-      {"default_style", config.style_mode},
+      {"default_style", choice_name(config.style_mode)},
       // The split this run's validation losses were measured on, so its choices were made on;
       // whoever ships a model chosen otherwise records that instead (models/README.md).
       {"chosen_on", dataset.validation.empty() ? "test" : "validation"},

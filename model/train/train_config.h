@@ -1,18 +1,49 @@
 #pragma once
 // Everything a training run depends on: data selection, network sizes and the optimisation
-// settings. Read from a TOML file ([data], [model], [train] tables), overridden by CLI flags, and
-// stored in manifest.json so a run can be resumed or repeated exactly.
+// settings. Read from a TOML file ([data], [model], [train] and [filters] tables), overridden by
+// CLI flags, and stored in manifest.json so a run can be resumed or repeated exactly. Each knob
+// is declared once, in its table (train_knobs(), model_knobs(), dataset_knobs()), which gives its
+// name, help, allowed values and flag; docs/MODEL.md says what each measured.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "model/data/config_knobs.h"
 #include "model/data/dataset.h"
 #include "model/generate/motion_filters.h"
 #include "model/net/model_config.h"
 
 namespace motion {
+
+// How training windows are drawn: uniformly; each label equally often; each label, then each of
+// its source trials (with its mirrored copy and resampling phases) equally often.
+enum class Sampling { kFrames, kLabels, kTrials };
+// The style input at inference, which style_dropout trains with: ones, or the current pose.
+enum class InferenceStyle { kOnes, kCurrent };
+// Input noise on x_t and x_t-1: independent draws, or one shared draw (the velocity stays real).
+enum class NoiseMode { kIndependent, kShared };
+// Features that find the real clip nearest to a pooled state: all, or without the root's path.
+enum class RecoveryMatch { kAll, kBody };
+
+template <>
+struct Choices<Sampling> {
+  static constexpr std::array<const char*, 3> names{"frames", "labels", "trials"};
+};
+template <>
+struct Choices<InferenceStyle> {
+  static constexpr std::array<const char*, 2> names{"ones", "current"};
+};
+template <>
+struct Choices<NoiseMode> {
+  static constexpr std::array<const char*, 2> names{"independent", "shared"};
+};
+template <>
+struct Choices<RecoveryMatch> {
+  static constexpr std::array<const char*, 2> names{"all", "body"};
+};
 
 struct TrainConfig {
   DatasetConfig data;
@@ -31,24 +62,16 @@ struct TrainConfig {
   // of a rollout step and of the real step (normalised units); counters the damping an MSE
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
   double w_speed = 0;
-  double w_accel = 0;             // the same for the change of the step (acceleration)
   // Least-squares adversarial weight of a discriminator on the rollout's whole window of
   // generated poses against the real clip's (not in the paper; 0: off; docs/MODEL.md, session 5).
   double w_window = 0;
-  // "probability": the discriminator ends in a sigmoid (the paper: d is a probability);
-  // "least_squares": its raw score meets the same MSEs (Mao et al. 2017), which do not saturate.
-  std::string gan = "probability";
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
-  double clip_grad = 1.0;         // gradient-norm clipping of both optimisers (0: off)
+  double clip_grad = 1.0;         // gradient-norm clipping of every optimiser (0: off)
   double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
-  std::string style_mode = "current";  // inference style input: ones | current
+  InferenceStyle style_mode = InferenceStyle::kCurrent;
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
-  // "frames": training windows uniformly (labels as often as they have frames); "labels": each
-  // label equally often, then uniformly within it (not in the paper; docs/MODEL.md, session 5);
-  // "trials": each label equally often, then each of its source trials (with its mirrored copy
-  // and resampling phases), then uniformly within it (docs/MODEL.md, session 6).
-  std::string sampling = "frames";
+  Sampling sampling = Sampling::kFrames;  // docs/MODEL.md, sessions 5 and 6
   // Recovery training (not in the paper): this fraction of each batch starts from states the
   // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is
   // taught the real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and
@@ -58,32 +81,31 @@ struct TrainConfig {
   // true: once the pool is full only the pooled rows' ends go back into it, so its rollouts chain
   // to any length; false: every row's end does (mean depth rollout / (1 - recovery)).
   bool recovery_chain = true;
-  // Which features find the nearest real clip: "all" (x_t and x_t-1 whole) or "body" (without the
-  // root's heading change and planar displacement, so the path the clip teaches follows from the
-  // body's pose, not from the path the model drifted into; docs/MODEL.md, session 6).
-  std::string recovery_match = "all";
-  // Joints left out of that match, with everything below them (names of the data's skeleton):
-  // a clip is then found by the rest of the body, and its own values of these joints are taught
-  // (a rollout with raised arms meets a clip found by its legs and trunk, with that clip's arms).
-  // Measured worse for the arms than the whole match (docs/MODEL.md, session 8); empty by default.
-  std::vector<std::string> recovery_ignore;
+  // "body" leaves the root's heading change and planar displacement out of the match, so the
+  // path the clip teaches follows from the body's pose, not from the path the model drifted into
+  // (docs/MODEL.md, session 6).
+  RecoveryMatch recovery_match = RecoveryMatch::kAll;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
-  // "independent": x_t and x_t-1 get their own noise (the velocity x_t - x_t-1 gets sqrt(2) x
-  // input_noise); "shared": both get the same draw, so the velocity the model reads stays real.
-  std::string input_noise_mode = "independent";
+  NoiseMode input_noise_mode = NoiseMode::kIndependent;
   uint64_t seed = 1;
   int threads = 1;                // intra-op threads
-  int val_every = 500;            // steps between test-split validations (0: only at the end)
+  int val_every = 500;            // steps between validations (0: only at the end)
   int checkpoint_every = 0;       // steps between checkpoints (0: only at the end)
   int log_every = 50;             // steps between progress reports
 
   void validate() const;          // throws InvalidArgument naming the bad field
 };
 
+// The [train] table's knobs; seed may not change on --resume, the rest may.
+const std::vector<Knob<TrainConfig>>& train_knobs();
+// Every knob of a training config, [data], [model] and [train] (not [filters], which
+// FilterConfig reads itself), in the order of the command line's help.
+const std::vector<Knob<TrainConfig>>& all_train_config_knobs();
+
 void to_json(nlohmann::json& j, const TrainConfig& c);
-void from_json(const nlohmann::json& j, TrainConfig& c);  // missing keys keep their defaults
-void to_json(nlohmann::json& j, const DatasetConfig& c);
-void from_json(const nlohmann::json& j, DatasetConfig& c);
+// Missing keys keep their defaults; unknown keys, and removed knobs set to anything but their
+// old default, are InvalidArgument naming the key.
+void from_json(const nlohmann::json& j, TrainConfig& c);
 
 // Reads a TOML config file; unknown keys are an error (typos must not pass silently).
 TrainConfig read_train_config(const std::string& path);

@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <torch/torch.h>
 
 #include "model/data/error.h"
@@ -19,8 +21,8 @@
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
 #include "model/train/pose_database.h"
+#include "model/train/recovery_pool.h"
 #include "model/runtime/native_weights.h"
-#include "model/train/recovery_key.h"
 
 namespace motion {
 
@@ -89,6 +91,24 @@ static double vae_learning_rate(const TrainConfig& c, int step) {
   return c.lr_vae_final + 0.5 * (c.lr_vae - c.lr_vae_final) * (1 + std::cos(M_PI * progress));
 }
 
+// One batch of training windows: row b starts at frame start[b] of train.x, x_t-1 at previous[b].
+// The first `pooled.cur.size(0)` rows start from states of the model's own instead (recovery),
+// and their windows are the real clips nearest to those states.
+struct Batch {
+  std::vector<int64_t> start, previous;
+  PooledStates pooled;
+  int recovery_rows() const { return pooled.cur.defined() ? static_cast<int>(pooled.cur.size(0)) : 0; }
+};
+
+// What a rollout of a batch produced: the VAE's loss terms summed over its steps, each step's
+// generated and real x_t+k+1 for the discriminators, and its end state for the recovery pool.
+struct Rollout {
+  torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
+                loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
+  std::vector<torch::Tensor> generated, real;
+  torch::Tensor end_cur, end_prev;  // the last prediction and the clean pose it was made from
+};
+
 struct Trainer::Impl {
   TrainConfig config;
   Dataset dataset;
@@ -100,10 +120,7 @@ struct Trainer::Impl {
   at::Generator gen;             // all of training's torch randomness
   std::mt19937_64 sampler;       // batch sampling
   Frames train;
-  // Recovery training: rollout end states (x_t, x_t-1), a ring of config.recovery_pool, and the
-  // masked (x_t, x_t-1) of every training start, to find the real clip nearest to a state.
-  torch::Tensor pool_cur, pool_prev, key_mask, start_keys, start_key_norms;
-  int64_t pool_size = 0, pool_next = 0;
+  std::optional<RecoveryPool> pool;  // only with train.recovery > 0
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
   nlohmann::json last_validation, last_losses;
@@ -123,7 +140,6 @@ struct Trainer::Impl {
     shape = PoseShape::make(dataset.layout.joint_of, dataset.normalizer.constant);
     vae = MotionVae(config.model, shape);
     disc = Discriminator(config.model, shape.dim);
-    disc->least_squares = config.gan == "least_squares";
     vae_opt = std::make_unique<torch::optim::Adam>(
         vae->parameters(),
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
@@ -138,46 +154,14 @@ struct Trainer::Impl {
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
-    // Checked even without recovery: a misspelt joint must not pass silently.
-    const std::vector<bool> key = recovery_key(dataset.layout, shape.modelled, config.recovery_match,
-                                               config.recovery_ignore);
-    if (config.recovery > 0) {
-      std::vector<float> key_values(key.begin(), key.end());
-      const auto mask = torch::tensor(key_values);
-      key_mask = torch::cat({mask, mask});
-      start_keys = torch::cat({train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
-                               train.x.index_select(0, torch::tensor(train.previous, torch::kLong))},
-                              1) * key_mask;
-      start_key_norms = start_keys.pow(2).sum(1);
-      pool_cur = torch::zeros({config.recovery_pool, shape.dim});
-      pool_prev = torch::zeros_like(pool_cur);
-    }
-  }
-
-  // Index into train.starts of the training start nearest to each state (x_t, x_t-1) (masked
-  // squared distance), and that distance per feature.
-  std::pair<std::vector<int64_t>, double> nearest_starts(const torch::Tensor& cur,
-                                                         const torch::Tensor& prev) const {
-    const auto query = torch::cat({cur, prev}, 1) * key_mask;
-    // |q - k|^2 = |q|^2 - 2 q.k + |k|^2; |q|^2 does not change the argmin.
-    const auto [best, where] = (start_key_norms - 2 * torch::mm(query, start_keys.t())).min(1);
-    const double distance =
-        ((best + query.pow(2).sum(1)).mean() / key_mask.sum()).item<double>();
-    std::vector<int64_t> nearest(where.data_ptr<int64_t>(), where.data_ptr<int64_t>() + where.size(0));
-    return {nearest, distance};
-  }
-
-  void remember(const torch::Tensor& cur, const torch::Tensor& prev) {
-    const int64_t n = cur.size(0), capacity = pool_cur.size(0);
-    auto slots = (torch::arange(n, torch::kLong) + pool_next) % capacity;
-    pool_cur.index_copy_(0, slots, cur);
-    pool_prev.index_copy_(0, slots, prev);
-    pool_next = (pool_next + n) % capacity;
-    pool_size = std::min(capacity, pool_size + n);
+    if (config.recovery > 0)
+      pool.emplace(config.recovery_pool, recovery_key(shape.modelled, config.recovery_match),
+                   train.x.index_select(0, torch::tensor(train.starts, torch::kLong)),
+                   train.x.index_select(0, torch::tensor(train.previous, torch::kLong)));
   }
 
   torch::Tensor inference_style(const torch::Tensor& cur) const {
-    return config.style_mode == "ones" ? torch::ones_like(cur) : cur;
+    return config.style_mode == InferenceStyle::kOnes ? torch::ones_like(cur) : cur;
   }
 
   template <class T>
@@ -185,70 +169,70 @@ struct Trainer::Impl {
     return items[std::uniform_int_distribution<size_t>(0, items.size() - 1)(sampler)];
   }
 
-  nlohmann::json train_step() {
-    const int B = config.batch, K = config.rollout;
-    if (config.lr_vae_final > 0) set_options(*vae_opt, vae_learning_rate(config, step), config.weight_decay);
-    std::uniform_int_distribution<size_t> pick(0, train.starts.size() - 1);
-    std::vector<int64_t> start(B), prev_index(B);
-    for (int b = 0; b < B; ++b) {
-      size_t i;
-      if (config.sampling == "labels") {
-        i = pick_one(pick_one(train.by_label));
-      } else if (config.sampling == "trials") {
-        i = pick_one(pick_one(pick_one(train.by_trial)));
-      } else {
-        i = pick(sampler);
-      }
-      start[b] = train.starts[i];
-      prev_index[b] = train.previous[i];
+  // An index into train.starts, drawn as config.sampling says.
+  size_t pick_start() {
+    switch (config.sampling) {
+      case Sampling::kLabels: return pick_one(pick_one(train.by_label));
+      case Sampling::kTrials: return pick_one(pick_one(pick_one(train.by_trial)));
+      case Sampling::kFrames: break;
     }
-    // The first R rows start from pooled states of the model's own, taught the nearest real clip.
-    const int R = config.recovery > 0 && pool_size >= B ? static_cast<int>(std::lround(B * config.recovery)) : 0;
-    torch::Tensor pooled_cur, pooled_prev;
-    double pool_distance = 0;
-    if (R > 0) {
-      std::uniform_int_distribution<int64_t> from_pool(0, pool_size - 1);
-      std::vector<int64_t> rows(R);
-      for (auto& r : rows) r = from_pool(sampler);
-      const auto row_index = torch::tensor(rows, torch::kLong);
-      pooled_cur = pool_cur.index_select(0, row_index);
-      pooled_prev = pool_prev.index_select(0, row_index);
-      auto [nearest, distance] = nearest_starts(pooled_cur, pooled_prev);
-      pool_distance = distance;
-      for (int r = 0; r < R; ++r) {
-        start[r] = train.starts[nearest[r]];
-        prev_index[r] = train.previous[nearest[r]];
-      }
+    return std::uniform_int_distribution<size_t>(0, train.starts.size() - 1)(sampler);
+  }
+
+  Batch sample_batch() {
+    Batch batch;
+    for (int b = 0; b < config.batch; ++b) {
+      const size_t i = pick_start();
+      batch.start.push_back(train.starts[i]);
+      batch.previous.push_back(train.previous[i]);
     }
-    auto index = torch::tensor(start, torch::kLong);
+    return batch;
+  }
+
+  // Once the pool holds a batch, its first round(recovery x batch) rows restart from pooled
+  // states and are taught the real clip nearest to each.
+  void restart_from_pool(Batch& batch) {
+    if (!pool || pool->size() < config.batch) return;
+    const int rows = static_cast<int>(std::lround(config.batch * config.recovery));
+    if (rows == 0) return;
+    batch.pooled = pool->draw(rows, sampler);
+    for (int r = 0; r < rows; ++r) {
+      batch.start[r] = train.starts[batch.pooled.nearest[r]];
+      batch.previous[r] = train.previous[batch.pooled.nearest[r]];
+    }
+  }
+
+  // x_t and x_t-1 as the model reads them at the first step: the clean poses plus input noise.
+  std::pair<torch::Tensor, torch::Tensor> add_input_noise(const torch::Tensor& cur,
+                                                          const torch::Tensor& prev) {
+    if (config.input_noise <= 0) return {cur, prev};
+    const auto mask = vae->packer.mask();
+    auto noise = config.input_noise * torch::randn(cur.sizes(), gen) * mask;
+    auto prev_noise = config.input_noise_mode == NoiseMode::kShared
+                          ? noise
+                          : config.input_noise * torch::randn(prev.sizes(), gen) * mask;
+    return {cur + noise, prev + prev_noise};
+  }
+
+  // The batch's windows, config.rollout steps, each step reading the previous prediction; every
+  // step is scored against the real next frame of the window.
+  Rollout roll_out(const Batch& batch) {
+    const int B = config.batch, K = config.rollout, R = batch.recovery_rows();
+    const auto index = torch::tensor(batch.start, torch::kLong);
     // The real x_t and x_t-1 the targets continue, and the clean ones the model starts from (the
     // same but for pooled rows); the model reads them with input noise, the losses without.
     const auto clip_cur = train.x.index_select(0, index);
-    const auto clip_prev = train.x.index_select(0, torch::tensor(prev_index, torch::kLong));
+    const auto clip_prev = train.x.index_select(0, torch::tensor(batch.previous, torch::kLong));
     auto clean_cur = clip_cur, clean_prev = clip_prev;
     if (R > 0) {
-      clean_cur = torch::cat({pooled_cur, clip_cur.narrow(0, R, B - R)});
-      clean_prev = torch::cat({pooled_prev, clip_prev.narrow(0, R, B - R)});
+      clean_cur = torch::cat({batch.pooled.cur, clip_cur.narrow(0, R, B - R)});
+      clean_prev = torch::cat({batch.pooled.prev, clip_prev.narrow(0, R, B - R)});
     }
-    auto cur = clean_cur, prev = clean_prev;
+    auto [cur, prev] = add_input_noise(clean_cur, clean_prev);
     const auto mask = vae->packer.mask();
-    if (config.input_noise > 0) {
-      auto noise = config.input_noise * torch::randn(cur.sizes(), gen) * mask;
-      cur = cur + noise;
-      prev = prev + (config.input_noise_mode == "shared"
-                         ? noise
-                         : config.input_noise * torch::randn(prev.sizes(), gen) * mask);
-    }
-    torch::Tensor hidden, loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
-                          loss_adv = torch::zeros({}), loss_speed = torch::zeros({}),
-                          loss_accel = torch::zeros({}), loss_window = torch::zeros({});
-    // The discriminator's real and generated (x_t, x_t+1) pairs.
-    std::vector<torch::Tensor> fake_cur, fake_next, real_cur, real_next;
+    Rollout r;
+    torch::Tensor hidden;
     auto real = clip_cur, from = clean_cur;
-    // The last generated and real step (x_t - x_t-1), for the acceleration term; clean at k = 0.
-    auto real_step = clip_cur - clip_prev;
-    auto generated_step = clean_cur - clean_prev;
-    const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
       auto style = target;
@@ -257,77 +241,87 @@ struct Trainer::Impl {
         style = torch::where(drop, inference_style(cur), target);
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
-      auto out = vae->forward(cur, prev, style, eps, hidden, target);
-      loss_t = loss_t + temporal_loss(out.next, target, mask);
-      loss_kl = loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
+      auto out = vae->forward(cur, prev, style, eps, hidden);
+      r.loss_t = r.loss_t + temporal_loss(out.next, target, mask);
+      r.loss_kl = r.loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       if (k > 0) from = cur;
-      if (config.w_d > 0) loss_adv = loss_adv + adversarial_loss(disc->forward(from, out.next));
-      const auto step_generated = out.next - from, step_real = target - real;
+      if (config.w_d > 0) r.loss_adv = r.loss_adv + adversarial_loss(disc->forward(out.next));
       if (config.w_speed > 0)
-        loss_speed = loss_speed + speed_loss(vae->packer.rms(step_generated), vae->packer.rms(step_real));
-      if (config.w_accel > 0)
-        loss_accel = loss_accel + speed_loss(vae->packer.rms(step_generated - generated_step),
-                                             vae->packer.rms(step_real - real_step));
-      generated_step = step_generated;
-      real_step = step_real;
-      fake_cur.push_back(from.detach());
-      fake_next.push_back(out.next);
-      real_cur.push_back(real);
-      real_next.push_back(target);
+        r.loss_speed = r.loss_speed + speed_loss(vae->packer.rms(out.next - from),
+                                                 vae->packer.rms(target - real));
+      r.generated.push_back(out.next);
+      r.real.push_back(target);
       real = target;
       prev = cur;
       cur = out.next;
       hidden = out.hidden;
     }
-    // Until the pool is full every row's end state enters it; then, chained, only the pooled
-    // rows', so over steps the pool holds the states of ever longer generations.
-    if (config.recovery > 0) {
-      const int64_t n = config.recovery_chain && R > 0 && pool_size == pool_cur.size(0) ? R : B;
-      remember(cur.detach().narrow(0, 0, n), from.detach().narrow(0, 0, n));
-    }
-    loss_t = loss_t / K;
-    loss_kl = loss_kl / K;
-    loss_adv = loss_adv / K;
-    loss_speed = loss_speed / K;
-    loss_accel = loss_accel / K;
+    r.end_cur = cur.detach();
+    r.end_prev = from.detach();
+    return r;
+  }
+
+  // Until the pool is full every row's end state enters it; then, chained, only the pooled
+  // rows', so over steps the pool holds the states of ever longer generations.
+  void refill_pool(const Rollout& r, const Batch& batch) {
+    if (!pool) return;
+    const int R = batch.recovery_rows();
+    const int64_t n = config.recovery_chain && R > 0 && pool->full() ? R : config.batch;
+    pool->add(r.end_cur.narrow(0, 0, n), r.end_prev.narrow(0, 0, n));
+  }
+
+  void optimise(torch::optim::Adam& optimizer, const torch::Tensor& loss,
+                const std::vector<torch::Tensor>& parameters) {
+    optimizer.zero_grad();
+    loss.backward();
+    if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(parameters, config.clip_grad);
+    optimizer.step();
+  }
+
+  // Eq. 8 and the terms not in the paper, averaged over the rollout's steps, then one VAE step and
+  // one step of each discriminator on the rollout's real and (detached) generated poses.
+  nlohmann::json optimise_losses(Rollout& r) {
+    const int K = config.rollout;
+    const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
+               loss_speed = r.loss_speed / K;
+    const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     // The rollout's generated window against the real clip it should have followed, (B, K, D).
-    torch::Tensor fake_window, real_window;
+    torch::Tensor fake_window, real_window, loss_window = torch::zeros({});
     if (window_disc) {
-      fake_window = torch::stack(fake_next, 1);
-      real_window = torch::stack(real_next, 1);
+      fake_window = torch::stack(r.generated, 1);
+      real_window = torch::stack(r.real, 1);
       loss_window = adversarial_loss(window_disc->forward(fake_window));
     }
-    auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
-                config.w_speed * loss_speed + config.w_accel * loss_accel +
-                config.w_window * loss_window;
-    vae_opt->zero_grad();
-    loss.backward();
-    if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(vae->parameters(), config.clip_grad);
-    vae_opt->step();
-
-    auto d_loss = discriminator_loss(disc->forward(torch::cat(real_cur), torch::cat(real_next)),
-                                     disc->forward(torch::cat(fake_cur), torch::cat(fake_next).detach()));
-    disc_opt->zero_grad();
-    d_loss.backward();
-    if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(disc->parameters(), config.clip_grad);
-    disc_opt->step();
+    const auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
+                      config.w_speed * loss_speed + config.w_window * loss_window;
+    optimise(*vae_opt, loss, vae->parameters());
+    const auto d_loss = discriminator_loss(disc->forward(torch::cat(r.real)),
+                                           disc->forward(torch::cat(r.generated).detach()));
+    optimise(*disc_opt, d_loss, disc->parameters());
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
-                             {"loss_speed", loss_speed.item<double>()}, {"loss_accel", loss_accel.item<double>()}};
+                             {"loss_speed", loss_speed.item<double>()}};
     if (window_disc) {
-      auto window_d_loss = discriminator_loss(window_disc->forward(real_window),
-                                              window_disc->forward(fake_window.detach()));
-      window_opt->zero_grad();
-      window_d_loss.backward();
-      if (config.clip_grad > 0) torch::nn::utils::clip_grad_norm_(window_disc->parameters(), config.clip_grad);
-      window_opt->step();
+      const auto window_d_loss = discriminator_loss(window_disc->forward(real_window),
+                                                    window_disc->forward(fake_window.detach()));
+      optimise(*window_opt, window_d_loss, window_disc->parameters());
       losses["loss_window"] = loss_window.item<double>();
       losses["loss_window_d"] = window_d_loss.item<double>();
     }
+    return losses;
+  }
+
+  nlohmann::json train_step() {
+    if (config.lr_vae_final > 0) set_options(*vae_opt, vae_learning_rate(config, step), config.weight_decay);
+    Batch batch = sample_batch();
+    restart_from_pool(batch);
+    Rollout rollout = roll_out(batch);
+    refill_pool(rollout, batch);
+    nlohmann::json losses = optimise_losses(rollout);
     ++step;
     // How far the pooled states are from the data (per-feature squared distance): the drift.
-    if (config.recovery > 0) losses["pool_distance"] = pool_distance;
+    if (pool) losses["pool_distance"] = batch.pooled.distance;
     if (config.lr_vae_final > 0) losses["lr_vae"] = vae_learning_rate(config, step);
     return losses;
   }
@@ -402,9 +396,9 @@ struct Trainer::Impl {
       state.write("vae_opt", vae_state);
       state.write("disc_opt", disc_state);
       state.write("generator", gen.get_state());
-      if (pool_cur.defined()) {
-        state.write("pool_cur", pool_cur);
-        state.write("pool_prev", pool_prev);
+      if (pool) {
+        state.write("pool_cur", pool->cur());
+        state.write("pool_prev", pool->prev());
       }
       if (window_disc) {
         torch::serialize::OutputArchive window_weights, window_state;
@@ -416,7 +410,7 @@ struct Trainer::Impl {
       state.save_to((fs::path(tmp) / "trainer.pt").string());
       std::ofstream(fs::path(tmp) / "trainer.json")
           << nlohmann::json{{"step", step},          {"seconds", seconds}, {"sampler", rng.str()},
-                            {"pool_size", pool_size}, {"pool_next", pool_next}}
+                            {"pool_size", pool ? pool->size() : 0}, {"pool_next", pool ? pool->next() : 0}}
                  .dump();
     });
   }
@@ -433,21 +427,15 @@ std::unique_ptr<Trainer::Impl> Trainer::load_run(const std::string& dir,
   if (adjust) {
     const TrainConfig saved = spec.train;
     adjust(spec.train);
-    // root_path and root_height change what the network reads, not its weights' shapes: a stage
-    // may switch them.
-    auto model_json = [](ModelConfig m) {
-      m.root_path.clear();
-      m.root_height.clear();
-      return nlohmann::json(m);
-    };
-    // data_root is where the data are, not which: a run may move (the normaliser check below).
-    auto data_json = [](DatasetConfig d) {
-      d.data_root.clear();
-      return nlohmann::json(d);
-    };
-    if (data_json(spec.train.data) != data_json(saved.data) ||
-        model_json(spec.train.model) != model_json(saved.model) || spec.train.seed != saved.seed)
-      throw InvalidArgument(dir + ": a resumed run keeps its data, model and seed");
+    // The weights and the normaliser belong to the run-scope knobs (data_root, root_path and
+    // root_height are not: where the data are, and what the same weights read).
+    std::vector<std::string> changed;
+    for (const Knob<TrainConfig>& k : all_train_config_knobs())
+      if (k.scope == KnobScope::kRun && k.get(spec.train) != k.get(saved))
+        changed.push_back(k.section + "." + k.name);
+    if (!changed.empty())
+      throw InvalidArgument(fmt::format("{}: a resumed run keeps its data, model and seed ({} changed)",
+                                        dir, fmt::join(changed, ", ")));
     spec.train.validate();
   }
   auto impl = std::make_unique<Impl>(spec.train, Dataset::load(spec.train.data));
@@ -513,14 +501,9 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
     impl->gen.set_state(generator);
     // A run saved without recovery (or with another pool size) starts with an empty pool.
     torch::Tensor pool_cur, pool_prev;
-    if (impl->pool_cur.defined() && archive.try_read("pool_cur", pool_cur) &&
-        archive.try_read("pool_prev", pool_prev) && pool_cur.sizes() == impl->pool_cur.sizes() &&
-        pool_prev.sizes() == impl->pool_prev.sizes()) {
-      impl->pool_cur = pool_cur;
-      impl->pool_prev = pool_prev;
-      impl->pool_size = state.value("pool_size", int64_t{0});
-      impl->pool_next = state.value("pool_next", int64_t{0});
-    }
+    if (impl->pool && archive.try_read("pool_cur", pool_cur) && archive.try_read("pool_prev", pool_prev))
+      impl->pool->restore(pool_cur, pool_prev, state.value("pool_size", int64_t{0}),
+                          state.value("pool_next", int64_t{0}));
     // Likewise a run saved without the window discriminator starts with a new one.
     torch::serialize::InputArchive window_weights, window_state;
     if (impl->window_disc && archive.try_read("window_disc", window_weights) &&

@@ -76,7 +76,6 @@ void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<i
   // Encoder block by block.
   auto h = vae->packer.pack(x);
   if (c.previous_pose) h = torch::cat({h, vae->packer.pack(x)}, 1);
-  if (c.conditional) h = torch::cat({h, vae->packer.pack(x)}, 1);
   for (int i = 0; i < 5; ++i) {
     h = vae->encoder->down[i](h);
     ASSERT_EQ(h.sizes(), (std::vector<int64_t>{B, c.encoder_channels[i], enc_lengths[i]})) << "down " << i;
@@ -96,7 +95,7 @@ void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<i
       ASSERT_EQ(d.sizes(), (std::vector<int64_t>{B, c.decoder_channels[i + 1], dec_lengths[i + 1]})) << "up " << i;
     }
   }
-  auto out = vae->forward(x, x, x, torch::zeros({B, c.latent}), {}, x);
+  auto out = vae->forward(x, x, x, torch::zeros({B, c.latent}));
   EXPECT_EQ(out.next.sizes(), (std::vector<int64_t>{B, s.dim}));
   EXPECT_EQ(out.mu.sizes(), (std::vector<int64_t>{B, c.latent}));
   EXPECT_EQ(out.logvar.sizes(), (std::vector<int64_t>{B, c.latent}));
@@ -111,7 +110,7 @@ void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<i
       EXPECT_EQ(out.next.select(1, dd).abs().max().item<float>(), 0);
     }
   Discriminator disc(c, s.dim);
-  auto p = disc(x, out.next);
+  auto p = disc(out.next);
   EXPECT_EQ(p.sizes(), (std::vector<int64_t>{B, 1}));
   EXPECT_TRUE((p > 0).all().item<bool>() && (p < 1).all().item<bool>());
 }
@@ -151,60 +150,16 @@ TEST(MotionVae, RecurrentVariantShapes) {
   }
 }
 
-TEST(MotionVae, ConditionalShapesAndPriorAtInference) {
-  ModelConfig c;
-  c.conditional = true;
-  c.condition_size = 24;
-  const PoseShape s = mb_shape();
-  expect_shapes(c, s, {17, 9, 5, 3, 2}, {3, 3, 3, 5, 9, 17, 33});
-  MotionVae vae(c, s);
-  torch::NoGradGuard no_grad;
-  const int B = 4;
-  auto cur = torch::randn({B, s.dim}), prev = torch::randn({B, s.dim}),
-       next = torch::randn({B, s.dim}), eps = torch::randn({B, c.latent});
-  // The posterior encoder reads x_t, x_t - x_t-1 and x_t+1 - x_t; the condition encoder two of them.
-  EXPECT_EQ(vae->encoder->down[0]->conv->weight.size(1), 3 * s.width);
-  EXPECT_EQ(vae->condition->down[0]->conv->weight.size(1), 2 * s.width);
-  EXPECT_EQ(vae->condition->mu->weight.size(0), 24);
-  EXPECT_EQ(vae->decoder->project->weight.size(1), c.latent + 24);
-  // Inference (no x_t+1): z is the noise itself, nothing is encoded.
-  auto prior = vae->forward(cur, prev, cur, eps);
-  EXPECT_FALSE(prior.mu.defined());
-  // With x_t+1, z = mu + sigma * eps depends on the target.
-  auto a = vae->forward(cur, prev, cur, eps, {}, next);
-  auto b = vae->forward(cur, prev, cur, eps, {}, next + 1);
-  EXPECT_FALSE(torch::allclose(a.mu, b.mu));
-  EXPECT_FALSE(torch::allclose(a.next, b.next));
-  EXPECT_FALSE(torch::allclose(a.next, prior.next));
-}
-
-TEST(Discriminator, MotionInputJudgesTheChangeToo) {
-  ModelConfig c;
-  const PoseShape s = mb_shape();
-  auto cur = torch::randn({3, s.dim}), next = torch::randn({3, s.dim});
-  Discriminator pose(c, s.dim);
-  c.discriminator_input = "motion";
-  Discriminator motion(c, s.dim);
-  torch::NoGradGuard no_grad;
-  // Section 3.4's discriminator reads x_t+1 only; "motion" also reads x_t+1 - x_t.
-  EXPECT_EQ(pose->mlp->ptr<torch::nn::LinearImpl>(0)->weight.size(1), s.dim);
-  EXPECT_EQ(motion->mlp->ptr<torch::nn::LinearImpl>(0)->weight.size(1), 2 * s.dim);
-  EXPECT_TRUE(torch::equal(pose(cur, next), pose(cur + 1, next)));
-  EXPECT_FALSE(torch::equal(motion(cur, next), motion(cur + 1, next)));
-  // A frozen pose (no change) is seen as such: same pose, different verdict than while moving.
-  EXPECT_FALSE(torch::equal(motion(next, next), motion(cur, next)));
-}
-
-TEST(Discriminator, LeastSquaresReturnsTheScoreBeforeTheSigmoid) {
+// Section 3.4: a probability that the pose x_t+1 is real, from that pose alone.
+TEST(Discriminator, JudgesThePoseAsAProbability) {
   const PoseShape s = mb_shape();
   Discriminator d(ModelConfig{}, s.dim);
-  auto cur = torch::randn({4, s.dim}), next = 30 * torch::randn({4, s.dim});
   torch::NoGradGuard no_grad;
-  const auto probability = d(cur, next);
-  d->least_squares = true;
-  const auto score = d(cur, next);
-  EXPECT_TRUE(torch::allclose(torch::sigmoid(score), probability, 1e-5, 1e-6));
-  EXPECT_GT(score.abs().max().item<float>(), 1);  // not squashed into (0, 1)
+  EXPECT_EQ(d->mlp->ptr<torch::nn::LinearImpl>(0)->weight.size(1), s.dim);
+  const auto p = d(30 * torch::randn({4, s.dim}));
+  EXPECT_EQ(p.sizes(), (std::vector<int64_t>{4, 1}));
+  EXPECT_GE(p.min().item<float>(), 0);
+  EXPECT_LE(p.max().item<float>(), 1);
 }
 
 // One score per window whatever its length, and it depends on the order of the poses (a shuffled

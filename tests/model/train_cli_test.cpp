@@ -46,10 +46,10 @@ TEST(TrainCli, FineTunesTheShippedModel) {
   std::ifstream manifest(shipped + "/manifest.json");
   const int steps = nlohmann::json::parse(manifest).at("training").at("step").get<int>() + 2;
   const std::string stage = "--from " + shipped + " --out " + dir + " --steps " + std::to_string(steps);
-  // A misspelt joint is named before anything trains.
-  EXPECT_EQ(run(stage + " --recovery-ignore LeftSholder" + data, out), 2);
-  EXPECT_NE(out.find("no joint 'LeftSholder'"), std::string::npos) << out;
-  ASSERT_EQ(run(stage + " --threads 1 --progress json --recovery-ignore LeftShoulder,RightShoulder" + data, out), 0)
+  // A misspelt choice is named, with the allowed ones, before anything trains.
+  EXPECT_EQ(run(stage + " --recovery-match bdy" + data, out), 2);
+  EXPECT_NE(out.find("--recovery-match: recovery_match 'bdy' is not one of all, body"), std::string::npos) << out;
+  ASSERT_EQ(run(stage + " --threads 1 --progress json --recovery-match body --recovery-chain false" + data, out), 0)
       << out;
   EXPECT_NE(out.find("\"event\":\"done\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"step\":" + std::to_string(steps)), std::string::npos) << out;

@@ -13,7 +13,8 @@
 #include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/train/checkpoint.h"
-#include "model/train/recovery_key.h"
+#include "model/train/recovery_pool.h"
+#include "model/train/train_config.h"
 #include "model/train/trainer.h"
 #include "tests/temp_path.h"
 #include "tiny_config.h"
@@ -256,9 +257,11 @@ std::string invalid_argument_message(F&& f) {
   return "";
 }
 
-// The message of validating `c`, which must throw InvalidArgument.
-std::string validation_error(const TrainConfig& c) {
-  return invalid_argument_message([&] { c.validate(); });
+// The message of reading `c`'s JSON with [train] `key` set to `value`, which must be refused.
+std::string train_key_error(const TrainConfig& c, const std::string& key, const nlohmann::json& value) {
+  nlohmann::json j = c;
+  j["train"][key] = value;
+  return invalid_argument_message([&] { j.get<TrainConfig>(); });
 }
 
 // Label-balanced and trial-balanced sampling (runs are 8% of the mb walk + run frames, the two
@@ -271,21 +274,20 @@ TEST(Training, BalancedSamplingTrainsAndBadModesAreRejected) {
   c.steps = 10;
   const Dataset data = Dataset::load(c.data);
   std::vector<std::vector<std::vector<float>>> prints;
-  for (const char* mode : {"frames", "labels", "trials"}) {
+  for (Sampling mode : {Sampling::kFrames, Sampling::kLabels, Sampling::kTrials}) {
     c.sampling = mode;
-    const fs::path out = temp_dir(std::string("sampling_") + mode);
+    const fs::path out = temp_dir(std::string("sampling_") + choice_name(mode));
     Trainer trainer(c, data);
     trainer.run(out.string(), nullptr);
     EXPECT_EQ(read_model_spec(out.string()).train.sampling, mode);
-    EXPECT_TRUE(std::isfinite(trainer.validate().at("val_t").get<double>())) << mode;
+    EXPECT_TRUE(std::isfinite(trainer.validate().at("val_t").get<double>())) << choice_name(mode);
     prints.push_back(fingerprint(out));
   }
   EXPECT_NE(prints[0], prints[1]);
   EXPECT_NE(prints[0], prints[2]);
   EXPECT_NE(prints[1], prints[2]);
-  c.sampling = "clips";
-  const std::string error = validation_error(c);
-  EXPECT_NE(error.find("sampling 'clips'"), std::string::npos) << error;
+  const std::string error = train_key_error(c, "sampling", "clips");
+  EXPECT_NE(error.find("train.sampling 'clips' is not one of frames, labels, trials"), std::string::npos) << error;
 }
 
 // Recovery matched on the body alone (not the root's path) finds other clips, so trains
@@ -298,59 +300,30 @@ TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
   c.steps = 12;
   const Dataset data = Dataset::load(c.data);
   std::vector<std::vector<std::vector<float>>> prints;
-  for (const char* match : {"all", "body"}) {
+  for (RecoveryMatch match : {RecoveryMatch::kAll, RecoveryMatch::kBody}) {
     c.recovery_match = match;
-    const fs::path out = temp_dir(std::string("match_") + match);
+    const fs::path out = temp_dir(std::string("match_") + choice_name(match));
     Trainer(c, data).run(out.string(), nullptr);
     EXPECT_EQ(read_model_spec(out.string()).train.recovery_match, match);
     prints.push_back(fingerprint(out));
   }
   EXPECT_NE(prints[0], prints[1]);
-  c.recovery_match = "root";
-  const std::string error = validation_error(c);
-  EXPECT_NE(error.find("recovery_match 'root'"), std::string::npos) << error;
+  const std::string error = train_key_error(c, "recovery_match", "root");
+  EXPECT_NE(error.find("recovery_match 'root' is not one of all, body"), std::string::npos) << error;
 }
 
-// Joints named in recovery_ignore leave the match with every joint below them, and nothing
-// else does; the run then trains differently; an unknown joint or the root is rejected by name.
-TEST(Training, RecoveryIgnoreLeavesOutTheJointsBelowTheNamedOnes) {
-  TrainConfig c = testing::tiny_config();
-  const Dataset data = Dataset::load(c.data);
-  const FeatureLayout& layout = data.layout;
-  const std::vector<bool> all(layout.dim(), true);
-  std::set<std::string> left_out;
-  const std::vector<bool> key = recovery_key(layout, all, "all", {"LeftShoulder"});
-  for (int f = 0; f < layout.dim(); ++f)
-    if (!key[f]) left_out.insert(layout.skeleton.joints[layout.joint_of[f]].name);
-  EXPECT_EQ(left_out, (std::set<std::string>{"LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand",
-                                              "LeftFingerBase", "LeftHandIndex1", "LThumb"}));
-  // "body" also leaves out the root's path (heading change, displacement), and only that of the root.
-  const std::vector<bool> body = recovery_key(layout, all, "body", {"LeftShoulder"});
-  for (int f = 0; f < layout.dim(); ++f) {
+// "body" leaves exactly the root's path (heading change, displacement) out of the match, and
+// constant features are never matched.
+TEST(Training, RecoveryKeyOnTheBodyLeavesOutOnlyTheRootsPath) {
+  const int D = 20;
+  std::vector<bool> modelled(D, true);
+  modelled[12] = false;
+  EXPECT_EQ(recovery_key(modelled, RecoveryMatch::kAll), modelled);
+  const std::vector<bool> body = recovery_key(modelled, RecoveryMatch::kBody);
+  for (int f = 0; f < D; ++f) {
     const bool path = f >= FeatureLayout::kPathBegin && f < FeatureLayout::kPathBegin + FeatureLayout::kPathSize;
-    EXPECT_EQ(body[f], key[f] && !path) << layout.names[f];
+    EXPECT_EQ(body[f], modelled[f] && !path) << f;
   }
-  for (const auto& [bad, named] : {std::pair<std::string, std::string>{"LeftWing", "no joint 'LeftWing'"},
-                                   {"Hips", "'Hips' is the root"}}) {
-    const std::string error = invalid_argument_message([&, bad = bad] { recovery_key(layout, all, "all", {bad}); });
-    EXPECT_NE(error.find(named), std::string::npos) << bad << ": " << error;
-  }
-  c.rollout = 3;
-  c.recovery = 0.5;
-  c.recovery_pool = 2 * c.batch;
-  c.steps = 12;
-  std::vector<std::vector<std::vector<float>>> prints;
-  for (const std::vector<std::string>& ignore :
-       {std::vector<std::string>{}, std::vector<std::string>{"LeftShoulder", "RightShoulder"}}) {
-    c.recovery_ignore = ignore;
-    const fs::path out = temp_dir("ignore_" + std::to_string(ignore.size()));
-    Trainer(c, data).run(out.string(), nullptr);
-    EXPECT_EQ(read_model_spec(out.string()).train.recovery_ignore, ignore);
-    prints.push_back(fingerprint(out));
-  }
-  EXPECT_NE(prints[0], prints[1]);
-  c.recovery_ignore = {"LeftWing"};
-  EXPECT_THROW(Trainer(c, data), InvalidArgument);
 }
 
 // A fine-tuning run starts from weights alone (a shipped model has no trainer state, so
@@ -402,7 +375,6 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
     t.steps = 30;
     t.rollout = 4;
     t.w_speed = 1;
-    t.w_accel = 1;
     t.lr_vae = 1e-4;
   });
   EXPECT_EQ(stage->step(), 20);
@@ -412,9 +384,10 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   EXPECT_EQ(spec.train.rollout, 4);
   EXPECT_EQ(spec.train.w_speed, 1);
   EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_speed").get<double>(), 0);
-  EXPECT_GT(spec.manifest.at("training").at("losses").at("loss_accel").get<double>(), 0);
   EXPECT_NE(fingerprint(plain), fingerprint(tuned));
-  EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }), InvalidArgument);
+  const std::string refused = invalid_argument_message(
+      [&] { Trainer::resume(part.string(), [](TrainConfig& t) { t.model.latent = 8; }); });
+  EXPECT_NE(refused.find("keeps its data, model and seed (model.latent changed)"), std::string::npos) << refused;
   // The model settings a stage may switch: the weights keep their shapes.
   const fs::path switched = temp_dir("stage2_root_path");
   Trainer::resume(part.string(), [](TrainConfig& t) {
@@ -427,17 +400,24 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.batch = 0; }), InvalidArgument);
 }
 
-TEST(Training, LeastSquaresGanTrainsAndBadNamesAreRejected) {
-  TrainConfig c = testing::tiny_config();
-  c.gan = "least_squares";
-  c.rollout = 2;
-  c.steps = 20;
-  const fs::path dir = temp_dir("least_squares");
-  Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
-  const auto losses = read_model_spec(dir.string()).manifest.at("training").at("losses");
-  EXPECT_TRUE(std::isfinite(losses.at("loss_d").get<double>()));
-  c.gan = "wasserstein";
-  EXPECT_THROW(c.validate(), InvalidArgument);
+// Knobs deleted after they measured worse (docs/MODEL.md, "Removed knobs") are accepted at their
+// old default, as old manifests and configs carry them, and refused by name at any other value.
+TEST(Training, RemovedKnobsAreAcceptedOnlyAtTheirOldDefault) {
+  const TrainConfig c = testing::tiny_config();
+  nlohmann::json j = c;
+  j["train"]["w_accel"] = 0.0;
+  j["train"]["gan"] = "probability";
+  j["train"]["recovery_ignore"] = nlohmann::json::array();
+  j["model"]["conditional"] = false;
+  j["model"]["condition_size"] = 64;
+  j["model"]["discriminator_input"] = "pose";
+  EXPECT_EQ(nlohmann::json(j.get<TrainConfig>()), nlohmann::json(c));
+  const std::string error = train_key_error(c, "w_accel", 30);
+  EXPECT_NE(error.find("train.w_accel was removed"), std::string::npos) << error;
+  j["model"]["conditional"] = true;
+  const std::string model_error = invalid_argument_message([&] { j.get<TrainConfig>(); });
+  EXPECT_NE(model_error.find("model.conditional was removed"), std::string::npos) << model_error;
+  EXPECT_NE(train_key_error(c, "w_acel", 0).find("unknown key 'train.w_acel'"), std::string::npos);
 }
 
 // The generator's step is the trainer's forward pass: one step from every test frame, without
@@ -486,15 +466,18 @@ TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
   expect_generator_matches_validation(testing::tiny_config(), "generator_step");
 }
 
-// The measured alternatives (docs/MODEL.md, session 2) train, save, load and generate too.
-TEST(Training, ConditionalModelWithEveryOptionMatchesItsValidation) {
+// The shipped model's options (docs/MODEL.md) train, save, load and generate too.
+TEST(Training, ShippedOptionsMatchTheirValidation) {
   TrainConfig c = testing::tiny_config();
-  c.model.conditional = true;
-  c.model.condition_size = 8;
   c.model.style_bound = 3;
-  c.model.discriminator_input = "motion";
-  c.input_noise_mode = "shared";
-  expect_generator_matches_validation(c, "generator_step_conditional");
+  c.model.root_path = "output";
+  c.model.root_height = "output";
+  c.input_noise_mode = NoiseMode::kShared;
+  c.sampling = Sampling::kTrials;
+  c.recovery = 0.5;
+  c.recovery_match = RecoveryMatch::kBody;
+  c.w_speed = 10;
+  expect_generator_matches_validation(c, "generator_step_shipped_options");
 }
 
 // 6-D rotation features (docs/MODEL.md, session 3) take the same path end to end.

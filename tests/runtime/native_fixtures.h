@@ -12,12 +12,10 @@ namespace motion::testing {
 inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
 // A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this test's temp dir.
-inline std::string tiny_model(const std::string& variant, bool conditional = false) {
-  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
-                                    ("native_" + variant + (conditional ? "_cvae" : ""));
+inline std::string tiny_model(const std::string& variant) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("native_" + variant);
   TrainConfig c = tiny_config();
   c.model.variant = variant;
-  c.model.conditional = conditional;
   c.model.style_bound = 3;  // as the shipped model: the bounded style path runs too
   c.steps = 3;
   Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
