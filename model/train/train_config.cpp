@@ -101,6 +101,11 @@ void from_json(const nlohmann::json& j, TrainConfig& c) {
     } else if (it.key() == "model") {
       it->get_to(c.model);
     } else if (it.key() == "filters") {
+      // FilterConfig reads its own table; its keys are those of a default one.
+      if (!it->is_object()) throw InvalidArgument("filters: not a table");
+      const nlohmann::json known = FilterConfig{};
+      for (auto f = it->begin(); f != it->end(); ++f)
+        if (!known.contains(f.key())) throw InvalidArgument("unknown key 'filters." + f.key() + "'");
       it->get_to(c.filters);
     } else if (it.key() == "train") {
       knobs_from_json(train_knobs(), *it, c, "train", removed_train_knobs());

@@ -418,6 +418,10 @@ TEST(Training, RemovedKnobsAreAcceptedOnlyAtTheirOldDefault) {
   const std::string model_error = invalid_argument_message([&] { j.get<TrainConfig>(); });
   EXPECT_NE(model_error.find("model.conditional was removed"), std::string::npos) << model_error;
   EXPECT_NE(train_key_error(c, "w_acel", 0).find("unknown key 'train.w_acel'"), std::string::npos);
+  nlohmann::json typo = c;
+  typo["filters"]["smoothnig"] = 0.5;
+  EXPECT_NE(invalid_argument_message([&] { typo.get<TrainConfig>(); }).find("unknown key 'filters.smoothnig'"),
+            std::string::npos);
 }
 
 // The generator's step is the trainer's forward pass: one step from every test frame, without
