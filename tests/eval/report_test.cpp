@@ -191,7 +191,7 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   // The shipped model's regression gate (CI notices a model that got clearly worse).
   EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --model models/default --report " + out + "/report.json --bars " +
                                       kSource + "/tests/eval/quick_gate.toml", log), 0) << log;
-  EXPECT_NE(log.find("17 of 17 bars pass"), std::string::npos) << log;
+  EXPECT_NE(log.find("21 of 21 bars pass"), std::string::npos) << log;
 
   EXPECT_EQ(test::run_tool(kTool, "report --quick --split validation --model " + kSource + "/models/default --data " +
                                       MOTION_DATA_DIR "/cmu",

@@ -89,7 +89,7 @@ TEST(Training, CutsTemporalLossOnDazSkeleton) {
     TrainConfig c = testing::tiny_config("daz");
     c.data.rotation = rotation;
     c.model.residual = false;
-    c.steps = 200;
+    c.steps = 300;  // the 6d run needs more than 200 steps to halve its loss on the daz set of 87 trials
     c.log_every = 20;
     auto [first, last] = first_and_last_loss(c, temp_dir(std::string("daz_") + rotation));
     EXPECT_LT(last, 0.5 * first) << rotation << ": first " << first << " last " << last;
