@@ -17,44 +17,61 @@ void prepare_dense(Dense& layer) {
 
 namespace {
 
-// kDenseBlock floats as one vector (AVX-512: one register; AVX2: two; SSE: four), unaligned.
-typedef float Block __attribute__((vector_size(kDenseBlock * sizeof(float)), aligned(4)));
+// Vectors of W floats, unaligned: a block of kDenseBlock outputs is kDenseBlock / W of them.
+typedef float V16 __attribute__((vector_size(64), aligned(4)));
+typedef float V8 __attribute__((vector_size(32), aligned(4)));
+typedef float V4 __attribute__((vector_size(16), aligned(4)));
 
-// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in C registers while the
-// inputs stream past.
-template <int C>
-__attribute__((always_inline)) inline void dense_block(const Dense& layer, int padded, const float* x,
-                                                       int n, int o0, int j0, float* y) {
-  Block acc[C] = {};
+// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in C x H registers while
+// the inputs stream past.
+template <class V, int C>
+__attribute__((always_inline)) inline void dense_block(const Dense& layer, int padded, const float* x, int n,
+                                                       int o0, int j0, float* y) {
+  constexpr int W = sizeof(V) / sizeof(float), H = kDenseBlock / W;
+  V acc[C][H] = {};
   for (int i = 0; i < layer.in; ++i) {
-    const Block w = *reinterpret_cast<const Block*>(layer.weight_t.data() + static_cast<size_t>(i) * padded + o0);
+    const float* wi = layer.weight_t.data() + static_cast<size_t>(i) * padded + o0;
+    V w[H];
+    // memcpy: a template's V is the bare vector type, which loses the typedef's 4-byte alignment.
+    for (int h = 0; h < H; ++h) __builtin_memcpy(&w[h], wi + h * W, sizeof(V));
     const float* xi = x + static_cast<size_t>(i) * n + j0;
-    for (int j = 0; j < C; ++j) acc[j] += xi[j] * w;
+    for (int j = 0; j < C; ++j)
+      for (int h = 0; h < H; ++h) acc[j][h] += xi[j] * w[h];
   }
   const int outs = std::min(kDenseBlock, layer.out - o0);
   for (int o = 0; o < outs; ++o)
-    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[j][o] + layer.bias[o0 + o];
+    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[j][o / W][o % W] + layer.bias[o0 + o];
 }
 
-// Small n: SGEMM's packing of W costs more than the product itself.
-__attribute__((target_clones("avx512f", "avx2", "default")))
-void dense_small(const Dense& layer, const float* x, int n, float* y) {
+// Small n: SGEMM's packing of W costs more than the product itself. Each instruction set gets
+// its own vector width and column count, so accumulators and weights fit its registers (a
+// 16-float vector on AVX2 was lowered piecewise, mostly to xmm: 655 us per batch-1 step, 5x the
+// AVX2 kernel below; docs/PERFORMANCE.md).
+template <class V, int C>
+__attribute__((always_inline)) inline void dense_small_with(const Dense& layer, const float* x, int n, float* y) {
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
   for (int o0 = 0; o0 < layer.out; o0 += kDenseBlock) {
     int j0 = 0;
-    for (; j0 + 8 <= n; j0 += 8) dense_block<8>(layer, padded, x, n, o0, j0, y);
-    switch (n - j0) {
-      case 7: dense_block<7>(layer, padded, x, n, o0, j0, y); break;
-      case 6: dense_block<6>(layer, padded, x, n, o0, j0, y); break;
-      case 5: dense_block<5>(layer, padded, x, n, o0, j0, y); break;
-      case 4: dense_block<4>(layer, padded, x, n, o0, j0, y); break;
-      case 3: dense_block<3>(layer, padded, x, n, o0, j0, y); break;
-      case 2: dense_block<2>(layer, padded, x, n, o0, j0, y); break;
-      case 1: dense_block<1>(layer, padded, x, n, o0, j0, y); break;
-      default: break;
-    }
+    for (; j0 + C <= n; j0 += C) dense_block<V, C>(layer, padded, x, n, o0, j0, y);
+    for (; j0 < n; ++j0) dense_block<V, 1>(layer, padded, x, n, o0, j0, y);
   }
 }
+__attribute__((target("avx512f"))) void dense_small_avx512(const Dense& l, const float* x, int n, float* y) {
+  dense_small_with<V16, 8>(l, x, n, y);
+}
+__attribute__((target("avx2,fma"))) void dense_small_avx2(const Dense& l, const float* x, int n, float* y) {
+  dense_small_with<V8, 4>(l, x, n, y);
+}
+void dense_small_sse(const Dense& l, const float* x, int n, float* y) { dense_small_with<V4, 2>(l, x, n, y); }
+
+using DenseSmall = void (*)(const Dense&, const float*, int, float*);
+DenseSmall pick_dense_small() {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return dense_small_avx512;
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return dense_small_avx2;
+  return dense_small_sse;
+}
+const DenseSmall dense_small = pick_dense_small();
 
 }  // namespace
 
