@@ -7,6 +7,7 @@
 
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
+#include "model/generate/foot_lock.h"
 
 namespace motion::eval {
 namespace {
@@ -280,18 +281,15 @@ BodyPoints body_points_for(const Skeleton& sk) {
   bp.right_shoulder = find_any(sk, {"RightArm", "rShldr", "rhumerus"}, "right shoulder");
   bp.left_hand = find_any(sk, {"LeftHand", "lHand", "lhand", "lwrist"}, "left hand");
   bp.right_hand = find_any(sk, {"RightHand", "rHand", "rhand", "rwrist"}, "right hand");
-  const int ankle[2] = {find_any(sk, {"LeftFoot", "lFoot", "lfoot"}, "left foot"),
-                        find_any(sk, {"RightFoot", "rFoot", "rfoot"}, "right foot")};
-  for (int side = 0; side < 2; ++side) {
-    auto& foot = bp.foot[side];
-    foot.push_back(ankle[side]);
-    if (end_of[ankle[side]] >= 0) foot.push_back(end_of[ankle[side]]);
-    for (size_t j = 0; j < sk.joints.size(); ++j)
-      if (sk.joints[j].parent == ankle[side]) {
-        foot.push_back(static_cast<int>(j));
-        if (end_of[j] >= 0) foot.push_back(end_of[j]);
-      }
+  // The points the generator's foot lock holds to the ground (foot_lock.h), as track indices.
+  std::array<std::vector<FootPoint>, 2> feet;
+  try {
+    feet = foot_points(sk);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("evaluation: ") + e.what());
   }
+  for (int side = 0; side < 2; ++side)
+    for (const FootPoint& p : feet[side]) bp.foot[side].push_back(p.end ? end_of[p.joint] : p.joint);
   return bp;
 }
 

@@ -71,7 +71,7 @@ int find_ankle(const Skeleton& sk, int side) {
   static const char* names[2][3] = {{"LeftFoot", "lFoot", "lfoot"}, {"RightFoot", "rFoot", "rfoot"}};
   for (const char* n : names[side])
     if (int j = sk.find(n); j >= 0) return j;
-  throw InvalidArgument(fmt::format("foot lock: the skeleton has no {} ankle (looked for {}, {}, {})",
+  throw InvalidArgument(fmt::format("the skeleton has no {} foot joint (looked for {}, {}, {})",
                                     side ? "right" : "left", names[side][0], names[side][1], names[side][2]));
 }
 
@@ -101,8 +101,6 @@ std::array<std::vector<FootPoint>, 2> foot_points(const Skeleton& sk) {
         f.push_back({static_cast<int>(j), false});
         if (sk.joints[j].has_end_site) f.push_back({static_cast<int>(j), true});
       }
-    if (f.size() < 2)
-      throw InvalidArgument("foot lock: ankle " + sk.joints[ankle].name + " has no toe joint or End Site below it");
   }
   return feet;
 }
@@ -173,6 +171,9 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
   for (int side = 0; side < 2; ++side) {
     Leg& leg = legs_[side];
     leg.points = feet[side];
+    if (leg.points.size() < 2)
+      throw InvalidArgument("foot lock: ankle " + skeleton_.joints[feet[side][0].joint].name +
+                            " has no toe joint or End Site below it");
     for (const FootPoint& p : leg.points)
       if (leg.toe.joint < 0 && !p.end && p.joint != feet[side][0].joint) leg.toe = p;
     if (leg.toe.joint < 0) leg.toe = feet[side][1];  // no toe joint (daz): the ankle's End Site

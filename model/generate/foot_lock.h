@@ -41,14 +41,14 @@ struct FootGround {
 void to_json(nlohmann::json& j, const FootGround& g);
 void from_json(const nlohmann::json& j, FootGround& g);
 
-// Each foot's points (the ankle found by the evaluation's names: LeftFoot, lFoot, lfoot) with
-// their names. Throws InvalidArgument naming what is missing (no ankle, no toe below it).
+// Each foot's points, the ankle first (found by name: LeftFoot, lFoot, lfoot); evaluation v2
+// measures feet at the same points. Throws InvalidArgument naming the names it looked for.
 std::array<std::vector<FootPoint>, 2> foot_points(const Skeleton& skeleton);
 std::string point_name(const Skeleton& skeleton, const FootPoint& point);
 // From the training trials as captured (each on its subject's own skeleton and the capture's
 // floor, as evaluation v2 finds the ground): on a model skeleton whose legs differ from a
 // subject's, feet planted at the model's own 5th percentile would stand centimetres off the
-// floor (measured, docs/MODEL.md). nullopt for a model skeleton without ankles and toes; throws
+// floor (measured, docs/MODEL.md). nullopt for a model skeleton without ankles; throws
 // InvalidArgument when a trial lacks one of the model's foot points or there are no frames.
 std::optional<FootGround> estimate_foot_ground(const Skeleton& model, const std::vector<Motion>& trials, int up_axis);
 

@@ -135,21 +135,25 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
   }
   std::vector<double> channels = channel_values(s);
   if (foot_lock_.active()) foot_lock_.apply(channels, s.feet);
+  write_channels(s, channels, out);
+}
+
+std::vector<float> GeneratorBase::output(const SessionState& s) const {
+  check_state(s);
+  if (s.format == OutputFormat::kFeatures) return shown_pose(s);
+  std::vector<float> out;
+  write_channels(s, channel_values(s), out);
+  return out;
+}
+
+void GeneratorBase::write_channels(const SessionState& s, const std::vector<double>& channels,
+                                   std::vector<float>& out) const {
   if (s.format == OutputFormat::kChannels) {
     out.assign(channels.begin(), channels.end());
     return;
   }
   const std::vector<double> p = joint_positions(spec_.layout.skeleton, channels.data());
   out.assign(p.begin(), p.end());
-}
-
-std::vector<float> GeneratorBase::output(const SessionState& s) const {
-  check_state(s);
-  if (s.format == OutputFormat::kFeatures) return shown_pose(s);
-  const std::vector<double> channels = channel_values(s);
-  if (s.format == OutputFormat::kChannels) return {channels.begin(), channels.end()};
-  const std::vector<double> p = joint_positions(spec_.layout.skeleton, channels.data());
-  return {p.begin(), p.end()};
 }
 
 // Joint limits: every channel stays within the training range widened by kLimitMargin. Without
