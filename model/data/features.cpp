@@ -71,9 +71,10 @@ RotationFormat parse_rotation_format(const std::string& name) {
 }
 
 bool euler_axes(const Joint& joint, std::array<int, 3>& axes) {
-  const std::vector<int> rc = rotation_channels(joint);
-  if (rc.size() != 3) return false;
-  for (int n = 0; n < 3; ++n) axes[n] = channel_axis(joint.channels[rc[n]]);
+  int n = 0;  // counted without a vector: from_features calls this per frame
+  for (Channel c : joint.channels)
+    if (is_rotation(c) && n++ < 3) axes[n - 1] = channel_axis(c);
+  if (n != 3) return false;
   return axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
 }
 
@@ -170,6 +171,43 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
   return clip;
 }
 
+void frame_channels(const FeatureLayout& layout, const float* x, double heading, double px, double pz,
+                    std::vector<Vec3>& euler, double* v) {
+  const Skeleton& sk = layout.skeleton;
+  const Joint& root = sk.joints[0];
+  std::array<int, 3> axes;
+  euler_axes(root, axes);
+  const Mat3 r = mul(axis_rotation(1, heading), euler_to_matrix(axes, {x[1], x[2], x[3]}));
+  euler[0] = matrix_to_euler(axes, r, euler[0]);
+  int rot = 0;
+  for (size_t ch = 0; ch < root.channels.size(); ++ch) {
+    switch (root.channels[ch]) {
+      case Channel::kXposition: v[ch] = px; break;
+      case Channel::kYposition: v[ch] = x[0]; break;
+      case Channel::kZposition: v[ch] = pz; break;
+      default: v[ch] = euler[0][rot++] / kDegToRad;
+    }
+  }
+  v += root.channels.size();
+  int d = FeatureLayout::kJointsBegin;
+  for (size_t j = 1; j < sk.joints.size(); ++j) {
+    const Joint& joint = sk.joints[j];
+    if (const auto& joint_axes = layout.six_d_axes[j]) {
+      euler[j] = matrix_to_euler(*joint_axes, matrix_from_6d(x + d), euler[j]);
+      d += 6;
+      int rot = 0;
+      for (size_t ch = 0; ch < joint.channels.size(); ++ch)
+        v[ch] = is_rotation(joint.channels[ch]) ? euler[j][rot++] / kDegToRad
+                                                : joint.offset[channel_axis(joint.channels[ch])];
+      v += joint.channels.size();
+      continue;
+    }
+    for (size_t ch = 0; ch < joint.channels.size(); ++ch)
+      v[ch] = is_rotation(joint.channels[ch]) ? x[d++] / kDegToRad : joint.offset[channel_axis(joint.channels[ch])];
+    v += joint.channels.size();
+  }
+}
+
 Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, double frame_time, double start_heading,
                      double start_x, double start_z) {
   if (clip.dim != layout.dim())
@@ -185,12 +223,8 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
   const Skeleton& sk = m.skeleton;
   const int channels = sk.channel_count();
   m.values.assign(static_cast<size_t>(channels) * clip.frames, 0.0);
-  const Joint& root = sk.joints[0];
-  std::array<int, 3> axes;
-  euler_axes(root, axes);
   double h = start_heading, px = start_x, pz = start_z;
-  Vec3 prev_euler{};
-  std::vector<Vec3> joint_euler(sk.joints.size(), Vec3{});  // 6d joints: last frame's angles
+  std::vector<Vec3> euler(sk.joints.size(), Vec3{});
   for (int f = 0; f < clip.frames; ++f) {
     const float* x = clip.frame(f);
     if (f > 0) {  // frame 0 stands at the start; its heading change and displacement are frame 1's
@@ -199,36 +233,7 @@ Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, doubl
       pz += -s * x[5] + c * x[6];
       h += x[4];
     }
-    const Mat3 r = mul(axis_rotation(1, h), euler_to_matrix(axes, {x[1], x[2], x[3]}));
-    prev_euler = matrix_to_euler(axes, r, prev_euler);
-    double* v = m.frame(f);
-    int rot = 0;
-    for (size_t ch = 0; ch < root.channels.size(); ++ch) {
-      switch (root.channels[ch]) {
-        case Channel::kXposition: v[ch] = px; break;
-        case Channel::kYposition: v[ch] = x[0]; break;
-        case Channel::kZposition: v[ch] = pz; break;
-        default: v[ch] = prev_euler[rot++] / kDegToRad;
-      }
-    }
-    v += root.channels.size();
-    int d = FeatureLayout::kJointsBegin;
-    for (size_t j = 1; j < sk.joints.size(); ++j) {
-      const Joint& joint = sk.joints[j];
-      if (const auto& joint_axes = layout.six_d_axes[j]) {
-        joint_euler[j] = matrix_to_euler(*joint_axes, matrix_from_6d(x + d), joint_euler[j]);
-        d += 6;
-        int rot = 0;
-        for (size_t ch = 0; ch < joint.channels.size(); ++ch)
-          v[ch] = is_rotation(joint.channels[ch]) ? joint_euler[j][rot++] / kDegToRad
-                                                  : joint.offset[channel_axis(joint.channels[ch])];
-        v += joint.channels.size();
-        continue;
-      }
-      for (size_t ch = 0; ch < joint.channels.size(); ++ch)
-        v[ch] = is_rotation(joint.channels[ch]) ? x[d++] / kDegToRad : joint.offset[channel_axis(joint.channels[ch])];
-      v += joint.channels.size();
-    }
+    frame_channels(layout, x, h, px, pz, euler, m.frame(f));
   }
   return m;
 }

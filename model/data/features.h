@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "model/data/rotation.h"
 #include "model/data/skeleton.h"
 
 namespace motion {
@@ -64,6 +65,12 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion);
 // 6d columns are orthonormalised (Gram-Schmidt), so any finite values give a rotation.
 Motion from_features(const FeatureLayout& layout, const FeatureClip& clip, double frame_time,
                      double start_heading = 0, double start_x = 0, double start_z = 0);
+// One frame of from_features into `out` (the skeleton's channel_count() values), standing at
+// `heading` and planar position (x, z); `euler` (one per joint) holds the Euler angles each joint
+// had the frame before (each new set is the one nearest to them) and is updated. Allocation-free:
+// the generator runs it per frame of every session.
+void frame_channels(const FeatureLayout& layout, const float* features, double heading, double x,
+                    double z, std::vector<Vec3>& euler, double* out);
 
 // Resamples a motion to `fps` (rotations by quaternion slerp, translations linearly). With
 // 120 -> 30 fps, `phase` in [0, 4) picks which source frame the output starts at.

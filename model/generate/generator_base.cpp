@@ -133,7 +133,7 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
     out.assign(shown_pose(s).begin(), shown_pose(s).end());  // reuses out's storage
     return;
   }
-  std::vector<double> channels = channel_values(s);
+  std::vector<double>& channels = channel_values(s);
   if (foot_lock_.active()) foot_lock_.apply(channels, s.feet);
   write_channels(s, channels, out);
 }
@@ -152,8 +152,13 @@ void GeneratorBase::write_channels(const SessionState& s, const std::vector<doub
     out.assign(channels.begin(), channels.end());
     return;
   }
-  const std::vector<double> p = joint_positions(spec_.layout.skeleton, channels.data());
-  out.assign(p.begin(), p.end());
+  thread_local std::vector<Mat3> rot;
+  thread_local std::vector<Vec3> pos;
+  forward_kinematics(spec_.layout.skeleton, channels.data(), rot, pos);
+  out.resize(3 * pos.size());
+  const double unit = spec_.layout.skeleton.unit_metres;
+  for (size_t j = 0; j < pos.size(); ++j)
+    for (int a = 0; a < 3; ++a) out[3 * j + a] = static_cast<float>(pos[j][a] * unit);
 }
 
 // Joint limits: every channel stays within the training range widened by kLimitMargin. Without
@@ -167,19 +172,19 @@ void GeneratorBase::clamp_to_limits(std::vector<float>& features) const {
   }
 }
 
-// BVH channel values of the state's current pose at its integrated heading and position.
-std::vector<double> GeneratorBase::channel_values(const SessionState& s) const {
-  FeatureClip clip;
-  clip.dim = spec_.layout.dim();
-  clip.frames = 1;
-  clip.values = shown_pose(s);
-  spec_.normalizer.denormalize(clip.values);
-  clip.values[FeatureLayout::kHeadingChange] = 0;  // already integrated into the state
-  clip.values[FeatureLayout::kDisplacement] = 0;
-  clip.values[FeatureLayout::kDisplacement + 1] = 0;
-  const Motion m = from_features(spec_.layout, clip, 1.0 / info_.fps, s.heading, s.position[0],
-                                 s.position[1]);
-  return m.values;
+// BVH channel values of the state's shown pose at its integrated heading and position, in a
+// buffer of the calling thread (valid until its next call): nothing is allocated per frame.
+std::vector<double>& GeneratorBase::channel_values(const SessionState& s) const {
+  thread_local std::vector<float> features;
+  thread_local std::vector<double> channels;
+  thread_local std::vector<Vec3> euler;
+  features = shown_pose(s);  // reuses the buffer's storage
+  spec_.normalizer.denormalize(features);
+  channels.resize(spec_.layout.skeleton.channel_count());
+  euler.assign(spec_.layout.skeleton.joints.size(), Vec3{});  // each frame's angles nearest zero
+  frame_channels(spec_.layout, features.data(), s.heading, s.position[0], s.position[1], euler,
+                 channels.data());
+  return channels;
 }
 
 void GeneratorBase::check_state(const SessionState& s) const {

@@ -34,7 +34,7 @@ class GeneratorBase : public Generator {
   static const std::vector<float>& shown_pose(const SessionState& s) {
     return s.shown.empty() ? s.current : s.shown;
   }
-  std::vector<double> channel_values(const SessionState& s) const;
+  std::vector<double>& channel_values(const SessionState& s) const;
   // A pose's BVH channel values as the state's format says (channels or positions), into out.
   void write_channels(const SessionState& s, const std::vector<double>& channels, std::vector<float>& out) const;
   void pose_features(const Seed& seed, std::vector<float>& cur, std::vector<float>& prev,

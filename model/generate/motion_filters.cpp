@@ -1,7 +1,7 @@
 #include "model/generate/motion_filters.h"
 
+#include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <fmt/format.h>
 
@@ -115,6 +115,10 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
     throw InvalidArgument("filters: projection is on but the model has no pose database (" +
                           std::string(kPoseDatabaseFile) + ")");
   if (config_.heading_seconds > 0) turn_rate_ = 1.0 / std::max(1.0, config_.heading_seconds * fps);
+  const size_t K = db_.rank(), N = db_.frames();
+  keys_by_dimension_.resize(K * N);
+  for (size_t n = 0; n < N; ++n)
+    for (size_t k = 0; k < K; ++k) keys_by_dimension_[k * N + n] = db_.keys[n * K + k];
 }
 
 size_t MotionFilters::nearest(const float* pose, const float* previous) const {
@@ -134,18 +138,19 @@ size_t MotionFilters::nearest(const float* pose, const float* previous) const {
     for (size_t i = 0; i < 2 * M; ++i) sum += b[i] * key[i];
     projected[k] = sum;
   }
-  size_t best = 0;
-  float best_distance = std::numeric_limits<float>::infinity();
-  for (size_t n = 0; n < N; ++n) {
-    const float* row = db_.keys.data() + n * K;
-    float d = 0;
-    for (size_t k = 0; k < K; ++k) {
-      const float e = row[k] - projected[k];
-      d += e * e;
+  // Dimension by dimension over all frames: the inner loop runs over contiguous frames and
+  // vectorises (each frame's sum still adds its dimensions in order, so the match is the same).
+  thread_local std::vector<float> distance;
+  distance.assign(N, 0.0f);
+  for (size_t k = 0; k < K; ++k) {
+    const float* column = keys_by_dimension_.data() + k * N;
+    const float q = projected[k];
+    for (size_t n = 0; n < N; ++n) {
+      const float e = column[n] - q;
+      distance[n] += e * e;
     }
-    if (d < best_distance) best_distance = d, best = n;
   }
-  return best;
+  return std::min_element(distance.begin(), distance.end()) - distance.begin();
 }
 
 void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {

@@ -96,6 +96,7 @@ class MotionFilters {
  private:
   FilterConfig config_;
   PoseDatabase db_;
+  std::vector<float> keys_by_dimension_;  // db_.keys transposed, K x N: the search's layout
   double turn_rate_ = 0;  // weight of the newest heading change in the running mean
 };
 

@@ -1,5 +1,5 @@
-// A native generator step allocates nothing once its sessions and outputs exist: the global
-// operator new is replaced by one that counts while `counting` is set.
+// A native generator step allocates nothing once its sessions and outputs exist, in every output
+// format: the global operator new is replaced by one that counts while `counting` is set.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -42,21 +42,22 @@ TEST(NativeAllocation, CounterSeesAllocations) {
   EXPECT_GT(allocations_during([] { delete new std::vector<float>(100); }), 0);
 }
 
+// In every output format, with the shipped model's filters and foot lock on.
 TEST(NativeAllocation, StepAllocatesNothingAfterWarmUp) {
-  for (int batch : {1, 16, 256}) {
-    const auto g = load_native_generator(kModel);
-    std::vector<SessionState> states;
-    for (int i = 0; i < batch; ++i)
-      states.push_back(g->start(Seed{}, i, 1.0f, i % 2 ? StyleMode::kOnes : StyleMode::kCurrent,
-                                OutputFormat::kFeatures));
-    std::vector<SessionState*> pointers;
-    for (auto& s : states) pointers.push_back(&s);
-    std::vector<std::vector<float>> out;
-    g->step(pointers, out);  // warm-up: sizes the caller's output vectors
-    EXPECT_EQ(allocations_during([&] {
-                for (int i = 0; i < 10; ++i) g->step(pointers, out);
-              }), 0) << "batch " << batch;
-  }
+  const auto g = load_native_generator(kModel);
+  for (OutputFormat format : {OutputFormat::kFeatures, OutputFormat::kChannels, OutputFormat::kPositions})
+    for (int batch : {1, 16, 256}) {
+      std::vector<SessionState> states;
+      for (int i = 0; i < batch; ++i)
+        states.push_back(g->start(Seed{}, i, 1.0f, i % 2 ? StyleMode::kOnes : StyleMode::kCurrent, format));
+      std::vector<SessionState*> pointers;
+      for (auto& s : states) pointers.push_back(&s);
+      std::vector<std::vector<float>> out;
+      g->step(pointers, out);  // warm-up: sizes the caller's output vectors and the thread's buffers
+      EXPECT_EQ(allocations_during([&] {
+                  for (int i = 0; i < 10; ++i) g->step(pointers, out);
+                }), 0) << "batch " << batch << ", format " << static_cast<int>(format);
+    }
 }
 
 }  // namespace
