@@ -20,7 +20,7 @@
 #include "model/data/error.h"
 #include "server/job_process.h"
 #include "server/job_request.h"
-#include "server/status.h"
+#include "server/errors.h"
 
 namespace fs = std::filesystem;
 

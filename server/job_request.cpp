@@ -7,7 +7,7 @@
 
 #include "model/data/error.h"
 #include "model/train/train_config.h"
-#include "server/status.h"
+#include "server/errors.h"
 
 namespace fs = std::filesystem;
 

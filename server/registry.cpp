@@ -13,7 +13,7 @@
 #include "model/data/error.h"
 #include "model/runtime/native_generator.h"
 #include "server/metrics.h"
-#include "server/status.h"
+#include "server/errors.h"
 
 namespace fs = std::filesystem;
 

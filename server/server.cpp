@@ -8,7 +8,6 @@
 
 #include "model/data/error.h"
 #include "server/rpc_metrics.h"
-#include "server/stream_call.h"
 
 namespace motion::server {
 namespace {

@@ -4,8 +4,6 @@
 
 #include <random>
 
-#include "server/stream_call.h"
-
 namespace motion::server {
 
 SessionManager::SessionManager(size_t max_sessions, double idle_timeout_seconds)
@@ -29,7 +27,7 @@ std::string SessionManager::next_id() {
   return fmt::format("{}-{}", prefix_, ++counter_);
 }
 
-bool SessionManager::add(const std::string& id, std::shared_ptr<StreamCall> call) {
+bool SessionManager::add(const std::string& id, std::shared_ptr<LiveSession> call) {
   std::lock_guard<std::mutex> lock(mu_);
   if (calls_.size() >= max_sessions_) return false;
   calls_[id] = std::move(call);
@@ -37,7 +35,7 @@ bool SessionManager::add(const std::string& id, std::shared_ptr<StreamCall> call
 }
 
 void SessionManager::remove(const std::string& id) {
-  std::shared_ptr<StreamCall> call;  // released outside the lock
+  std::shared_ptr<LiveSession> call;  // released outside the lock
   std::lock_guard<std::mutex> lock(mu_);
   auto it = calls_.find(id);
   if (it == calls_.end()) return;
@@ -50,15 +48,15 @@ size_t SessionManager::size() const {
   return calls_.size();
 }
 
-std::shared_ptr<StreamCall> SessionManager::find(const std::string& id) const {
+std::shared_ptr<LiveSession> SessionManager::find(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = calls_.find(id);
   return it == calls_.end() ? nullptr : it->second;
 }
 
-std::vector<std::shared_ptr<StreamCall>> SessionManager::all() const {
+std::vector<std::shared_ptr<LiveSession>> SessionManager::all() const {
   std::lock_guard<std::mutex> lock(mu_);
-  std::vector<std::shared_ptr<StreamCall>> out;
+  std::vector<std::shared_ptr<LiveSession>> out;
   for (const auto& [id, call] : calls_) out.push_back(call);
   return out;
 }
@@ -68,7 +66,7 @@ void SessionManager::sweep() {
   const auto period = std::min<std::chrono::steady_clock::duration>(
       std::chrono::seconds(1), idle_timeout_ / 4 + std::chrono::milliseconds(1));
   while (!cv_.wait_for(lock, period, [this] { return stop_; })) {
-    std::vector<std::shared_ptr<StreamCall>> calls;
+    std::vector<std::shared_ptr<LiveSession>> calls;
     for (const auto& [id, call] : calls_) calls.push_back(call);
     lock.unlock();
     const auto now = std::chrono::steady_clock::now();

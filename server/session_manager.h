@@ -9,9 +9,9 @@
 #include <thread>
 #include <vector>
 
-namespace motion::server {
+#include "server/live_session.h"
 
-class StreamCall;
+namespace motion::server {
 
 class SessionManager {
  public:
@@ -23,11 +23,11 @@ class SessionManager {
   // A fresh id, unique within this process and (by its random prefix) across replicas.
   std::string next_id();
   // False at the session cap.
-  bool add(const std::string& id, std::shared_ptr<StreamCall> call);
+  bool add(const std::string& id, std::shared_ptr<LiveSession> call);
   void remove(const std::string& id);
   size_t size() const;
-  std::shared_ptr<StreamCall> find(const std::string& id) const;
-  std::vector<std::shared_ptr<StreamCall>> all() const;
+  std::shared_ptr<LiveSession> find(const std::string& id) const;
+  std::vector<std::shared_ptr<LiveSession>> all() const;
 
  private:
   void sweep();
@@ -39,7 +39,7 @@ class SessionManager {
   std::condition_variable cv_;
   bool stop_ = false;
   uint64_t counter_ = 0;
-  std::map<std::string, std::shared_ptr<StreamCall>> calls_;
+  std::map<std::string, std::shared_ptr<LiveSession>> calls_;
   std::thread sweeper_;
 };
 

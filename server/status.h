@@ -1,25 +1,13 @@
 #pragma once
-// Server-side error types and their mapping to gRPC status codes. Library errors
-// (InvalidArgument, NotFound, ParseError) come from model/data/error.h.
+// The mapping of errors to gRPC status codes: the library's (model/data/error.h) and the
+// server's own (errors.h).
 #include <grpcpp/support/status.h>
 
-#include <stdexcept>
 #include <string>
 
-namespace motion::server {
+#include "server/errors.h"
 
-struct ResourceExhausted : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-struct FailedPrecondition : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-struct AlreadyExists : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-struct Unavailable : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+namespace motion::server {
 
 // The status for the exception being handled (call inside a catch block).
 grpc::Status current_exception_status();

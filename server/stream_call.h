@@ -12,32 +12,25 @@
 #include <string>
 
 #include "motion/v1/motion.grpc.pb.h"
+#include "server/live_session.h"
 #include "server/runtime.h"
 #include "server/scheduler.h"
 
 namespace motion::server {
 
 class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>,
+                   public LiveSession,
                    public FrameSink,
                    public std::enable_shared_from_this<StreamCall> {
  public:
   // Creates the reactor and starts reading the open message; gRPC owns it until OnDone.
   static StreamCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
 
-  struct Stats {
-    std::string model_version;
-    int64_t frames_sent = 0;
-    int64_t frames_dropped = 0;
-    int buffered_frames = 0;  // frames produced but not yet handed to the transport
-    bool paused = false;      // a pause has reached the scheduler (no resume since)
-  };
-  Stats stats() const;
-
-  // Server shutdown: SessionEnd(SHUTDOWN), then UNAVAILABLE.
-  void shutdown();
-  // Cancels the call when neither side made progress for `timeout`.
+  // LiveSession.
+  Stats stats() const override;
+  void shutdown() override;
   void cancel_if_idle(std::chrono::steady_clock::time_point now,
-                      std::chrono::steady_clock::duration timeout);
+                      std::chrono::steady_clock::duration timeout) override;
 
   // FrameSink (scheduler thread).
   void on_frame(const GeneratedFrame& frame) override;

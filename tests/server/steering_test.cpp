@@ -23,7 +23,7 @@ v1::StreamRequest stop() {
   return r;
 }
 
-std::shared_ptr<server::StreamCall> call_of(TestServer& t, LiveStream& s) {
+std::shared_ptr<server::LiveSession> call_of(TestServer& t, LiveStream& s) {
   const auto call = t.server().sessions().find(s.header().session_id());
   EXPECT_TRUE(call) << "no live session " << s.header().session_id();
   return call;
