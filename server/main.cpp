@@ -5,7 +5,7 @@
 #include <csignal>
 #include <thread>
 
-#include "server/config.h"
+#include "server/operations/config.h"
 #include "server/server.h"
 
 int main(int argc, char** argv) {

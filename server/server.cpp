@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "model/data/error.h"
-#include "server/rpc_metrics.h"
+#include "server/transport/rpc_metrics.h"
 
 namespace motion::server {
 namespace {

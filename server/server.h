@@ -7,18 +7,18 @@
 #include <memory>
 #include <mutex>
 
-#include "server/token_auth.h"
-#include "server/config.h"
-#include "server/health_service.h"
-#include "server/job_manager.h"
-#include "server/jobs_service.h"
-#include "server/metrics.h"
-#include "server/metrics_http.h"
-#include "server/registry.h"
-#include "server/runtime.h"
-#include "server/scheduler.h"
-#include "server/services.h"
-#include "server/session_manager.h"
+#include "server/engine/registry.h"
+#include "server/engine/scheduler.h"
+#include "server/engine/session_manager.h"
+#include "server/jobs/job_manager.h"
+#include "server/operations/config.h"
+#include "server/operations/metrics.h"
+#include "server/operations/metrics_http.h"
+#include "server/transport/health_service.h"
+#include "server/transport/jobs_service.h"
+#include "server/transport/runtime.h"
+#include "server/transport/services.h"
+#include "server/transport/token_auth.h"
 
 namespace motion::server {
 

@@ -8,3 +8,6 @@ motion_test(metrics_http_test SOURCES metrics_http_test.cpp LIBS metrics_http)
 # Jobs: the server runs the real motion-train and motion-eval (and, for kill -9, motion-server).
 motion_test(jobs_test SOURCES test_server.cpp jobs_test.cpp LIBS server client CLI11::CLI11)
 add_dependencies(jobs_test motion-train motion-eval motion-server motionctl)
+# The server's dependency direction (engine and operations without gRPC or protobuf).
+add_test(NAME server.layering COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SOURCE_DIR}/server
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)

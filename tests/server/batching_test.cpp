@@ -8,7 +8,7 @@
 #include <mutex>
 #include <set>
 
-#include "server/scheduler.h"
+#include "server/engine/scheduler.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {

@@ -7,7 +7,7 @@
 #include <unistd.h>
 
 #include "model/data/error.h"
-#include "server/config.h"
+#include "server/operations/config.h"
 
 namespace motion::server {
 namespace {

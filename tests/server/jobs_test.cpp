@@ -16,7 +16,7 @@
 #include <sstream>
 
 #include "motion/v1/jobs.grpc.pb.h"
-#include "server/job_process.h"
+#include "server/jobs/job_process.h"
 #include "tests/run_tool.h"
 #include "tests/spawn_process.h"
 #include "tests/server/test_server.h"

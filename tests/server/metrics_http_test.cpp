@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "model/data/error.h"
-#include "server/metrics_http.h"
+#include "server/operations/metrics_http.h"
 
 namespace motion::server {
 namespace {

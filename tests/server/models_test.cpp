@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "server/stream_call.h"
+#include "server/transport/stream_call.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {

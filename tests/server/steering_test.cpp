@@ -1,7 +1,7 @@
 // Steering a live session: pause, resume, reseed, noise scale, stop; and steering after the end.
 #include <gtest/gtest.h>
 
-#include "server/stream_call.h"
+#include "server/transport/stream_call.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {

@@ -1,0 +1,277 @@
+#include "server/engine/scheduler.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <utility>
+
+#include "server/operations/metrics.h"
+
+namespace motion::server {
+namespace {
+
+Clock::duration period_of(double fps) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / fps));
+}
+
+// Paced sessions of the same fps are put on one shared grid of due times (multiples of the
+// period since the clock's epoch), so they fall due together and share one batched step per
+// tick instead of one small step each. Costs a new session at most one period of start delay.
+Clock::time_point next_on_grid(Clock::time_point now, double fps) {
+  const auto period = period_of(fps);
+  const auto since = now.time_since_epoch();
+  return Clock::time_point((since + period - Clock::duration(1)) / period * period);
+}
+
+}  // namespace
+
+Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
+                 std::weak_ptr<FrameSink> sink)
+    : model_(std::move(model)), options_(options), sink_(std::move(sink)),
+      state_(std::move(state)) {}
+
+Scheduler::Scheduler(int max_batch, double max_queue_delay_ms, Metrics* metrics)
+    : max_batch_(static_cast<size_t>(std::max(1, max_batch))),
+      max_delay_(std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(max_queue_delay_ms))),
+      metrics_(metrics),
+      thread_([this] { run(); }) {}
+
+Scheduler::~Scheduler() { stop(); }
+
+void Scheduler::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }
+
+void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto now = Clock::now();
+    for (const auto& s : sessions) {
+      s->due_ = s->options_.fps > 0 ? next_on_grid(now, s->options_.fps) : now;
+      sessions_[s.get()] = s;
+    }
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::remove(const Session* s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sessions_.erase(s);
+}
+
+void Scheduler::writable(const Session* s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end() || it->second->writable_) return;
+    it->second->writable_ = true;
+    it->second->due_ = Clock::now();
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::pause(const Session* s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = sessions_.find(s);
+  if (it != sessions_.end()) it->second->paused_ = true;
+}
+
+void Scheduler::resume(const Session* s) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end() || !it->second->paused_) return;
+    it->second->paused_ = false;
+    // A paced timeline restarts now rather than bursting out the frames missed while paused.
+    if (it->second->options_.fps > 0)
+      it->second->due_ = next_on_grid(Clock::now(), it->second->options_.fps);
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::reseed(const Session* s, SessionState state, bool keep_rng) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = sessions_.find(s);
+    if (it == sessions_.end()) return;
+    it->second->pending_state_ = std::move(state);
+    it->second->pending_keep_rng_ = keep_rng;
+  }
+  cv_.notify_all();
+}
+
+void Scheduler::set_noise(const Session* s, float noise_scale) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = sessions_.find(s);
+  if (it != sessions_.end()) it->second->pending_noise_ = noise_scale;
+}
+
+size_t Scheduler::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sessions_.size();
+}
+
+void Scheduler::run() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    Clock::time_point wake = Clock::time_point::max();
+    select_locked(Clock::now(), wake);
+    if (batch_.empty()) {
+      if (wake == Clock::time_point::max())
+        cv_.wait(lock);
+      else
+        cv_.wait_until(lock, wake);
+      continue;
+    }
+    lock.unlock();
+    execute();
+    batch_.clear();  // drop session references outside the lock
+    lock.lock();
+  }
+}
+
+void Scheduler::select_locked(Clock::time_point now, Clock::time_point& wake) {
+  ready_.clear();
+  Clock::time_point oldest = Clock::time_point::max();
+  Clock::time_point next_paced = Clock::time_point::max();
+  bool awaiting_writes = false;  // unpaced sessions that will be due once their write completes
+  for (auto& [key, s] : sessions_) {
+    if (s->paused_ || s->ended_) continue;
+    const bool due = s->options_.fps > 0 ? s->due_ <= now
+                                          : (s->writable_ || !s->options_.flow_controlled);
+    if (due) {
+      ready_.push_back(s.get());
+      oldest = std::min(oldest, s->due_);
+    } else if (s->options_.fps > 0) {
+      next_paced = std::min(next_paced, s->due_);
+    } else {
+      awaiting_writes = true;
+    }
+  }
+  if (ready_.empty()) {
+    wake = next_paced;
+    return;
+  }
+  // Wait for the batch to fill while more sessions are about to become due, but never let the
+  // oldest due frame wait longer than max_queue_delay.
+  const Clock::time_point deadline = oldest + max_delay_;
+  const bool more_coming = awaiting_writes || next_paced <= deadline;
+  if (ready_.size() < max_batch_ && now < deadline && more_coming) {
+    wake = std::min(deadline, next_paced);
+    return;
+  }
+  if (ready_.size() > max_batch_) {
+    std::nth_element(ready_.begin(), ready_.begin() + max_batch_, ready_.end(),
+                     [](const Session* a, const Session* b) { return a->due_ < b->due_; });
+    ready_.resize(max_batch_);
+  }
+  for (Session* s : ready_) {
+    if (s->pending_state_) {
+      if (s->pending_keep_rng_) s->pending_state_->rng = s->state_.rng;
+      s->pending_state_->noise_scale = s->state_.noise_scale;
+      s->state_ = std::move(*s->pending_state_);
+      s->pending_state_.reset();
+      s->show_current_ = true;
+    }
+    if (s->pending_noise_) {
+      s->state_.noise_scale = *s->pending_noise_;
+      s->pending_noise_.reset();
+    }
+    Entry e{sessions_.at(s), s->next_index_++, s->due_, s->show_current_, false};
+    s->show_current_ = false;
+    e.last = s->options_.max_frames > 0 && e.index + 1 >= s->options_.max_frames;
+    if (e.last) s->ended_ = true;
+    if (s->options_.fps > 0) {
+      s->due_ += period_of(s->options_.fps);
+      // Far behind (overload, a stall): restart the timeline instead of bursting to catch up.
+      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = next_on_grid(now, s->options_.fps);
+    } else if (s->options_.flow_controlled) {
+      s->writable_ = false;
+    } else {
+      s->due_ = now;
+    }
+    batch_.push_back(std::move(e));
+  }
+}
+
+void Scheduler::execute() {
+  const auto start = Clock::now();
+  const size_t n = batch_.size();
+  if (values_.size() < n) values_.resize(n);
+  errors_.assign(n, std::string());  // empty strings: no allocation
+  // Seed frames (start, reseed) show the current pose; the rest step, one step per model version
+  // (positions sorted by model, so each version's sessions are one run of stepping_).
+  stepping_.clear();
+  for (size_t i = 0; i < n; ++i) {
+    Session& s = *batch_[i].session;
+    if (batch_[i].show_current) {
+      try {
+        values_[i] = s.model_->generator->output(s.state_);
+      } catch (const std::exception& e) {
+        errors_[i] = e.what();
+      }
+    } else {
+      stepping_.push_back(i);
+    }
+    if (metrics_)
+      metrics_->queue_delay_seconds.Observe(std::chrono::duration<double>(start - batch_[i].due).count());
+  }
+  const auto model_of = [this](size_t i) { return batch_[i].session->model_.get(); };
+  std::sort(stepping_.begin(), stepping_.end(), [&](size_t a, size_t b) {
+    return std::make_pair(model_of(a), a) < std::make_pair(model_of(b), b);
+  });
+  for (size_t begin = 0, end = 0; begin < stepping_.size(); begin = end) {
+    const LoadedModel* model = model_of(stepping_[begin]);
+    for (end = begin; end < stepping_.size() && model_of(stepping_[end]) == model;) ++end;
+    states_.clear();
+    for (size_t k = begin; k < end; ++k) states_.push_back(&batch_[stepping_[k]].session->state_);
+    const auto t0 = Clock::now();
+    try {
+      model->generator->step(states_, step_out_);
+      if (step_out_.size() != states_.size()) throw std::runtime_error("generator returned a short batch");
+      // Swapped, not moved: both pools keep their buffers for the next tick.
+      for (size_t k = begin; k < end; ++k) values_[stepping_[k]].swap(step_out_[k - begin]);
+    } catch (const std::exception& e) {
+      spdlog::error("step of model {} failed for {} sessions: {}", model->version, end - begin,
+                    e.what());
+      for (size_t k = begin; k < end; ++k) errors_[stepping_[k]] = e.what();
+    }
+    if (metrics_) {
+      metrics_->step_seconds.Observe(std::chrono::duration<double>(Clock::now() - t0).count());
+      metrics_->batch_size.Observe(static_cast<double>(end - begin));
+    }
+  }
+  // Counted before the frames are handed on: a client that has seen its session end must find
+  // every frame of it in /metrics.
+  size_t produced = 0;
+  for (size_t i = 0; i < n; ++i) produced += errors_[i].empty() ? 1 : 0;
+  if (metrics_) metrics_->frames_generated.Increment(static_cast<double>(produced));
+  for (size_t i = 0; i < n; ++i) {
+    Entry& e = batch_[i];
+    auto sink = e.session->sink_.lock();
+    if (!errors_[i].empty()) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        e.session->ended_ = true;
+      }
+      if (sink) sink->on_end(true, errors_[i]);
+      continue;
+    }
+    if (!sink) continue;
+    sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0});
+    if (e.last) sink->on_end(false, "");
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& e : batch_)
+    if (e.session->ended_) sessions_.erase(e.session.get());
+}
+
+}  // namespace motion::server

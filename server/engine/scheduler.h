@@ -1,0 +1,129 @@
+#pragma once
+// The step scheduler: one thread gathers every session due for a frame into one batched
+// generator step per tick (per model version), so N sessions cost one forward pass, not N.
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "model/generate/generator.h"
+#include "server/engine/registry.h"
+
+namespace motion::server {
+
+class Metrics;
+using Clock = std::chrono::steady_clock;
+
+// One frame for a sink. `values` is the scheduler's own buffer, reused every tick: valid only
+// during on_frame (a sink copies what it keeps), so handing a frame on allocates nothing.
+struct GeneratedFrame {
+  int64_t index = 0;
+  const std::vector<float>& values;
+  Clock::time_point due;  // paced: when the frame was due; unpaced: when the session was ready
+  bool paced = false;
+};
+
+// Where a session's frames go (a Stream call, a Generate call). Called on the scheduler thread
+// without scheduler locks held; implementations must not block.
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;
+  virtual void on_frame(const GeneratedFrame& frame) = 0;
+  // After the last frame (max_frames reached; error = false) or when the generator failed.
+  virtual void on_end(bool error, const std::string& message) = 0;
+};
+
+struct SessionOptions {
+  double fps = 0;               // > 0: paced, a frame due every 1/fps s; 0: unpaced
+  int64_t max_frames = 0;       // 0 = unbounded
+  bool flow_controlled = true;  // unpaced: next frame only after writable(); false: always due
+};
+
+// The scheduler's record of one session. All mutable fields belong to the scheduler: they are
+// changed only under its lock, and `state` only on its thread.
+class Session {
+ public:
+  Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
+          std::weak_ptr<FrameSink> sink);
+  const std::shared_ptr<LoadedModel>& model() const { return model_; }
+  const SessionOptions& options() const { return options_; }
+
+ private:
+  friend class Scheduler;
+  const std::shared_ptr<LoadedModel> model_;
+  const SessionOptions options_;
+  const std::weak_ptr<FrameSink> sink_;
+  SessionState state_;
+  // Scheduling, under Scheduler::mu_:
+  bool paused_ = false;
+  bool ended_ = false;
+  bool writable_ = true;        // unpaced: previous frame written
+  bool show_current_ = true;    // next frame is the current pose (start, reseed), not a step
+  Clock::time_point due_;       // paced: next due; unpaced: ready since
+  int64_t next_index_ = 0;
+  std::optional<SessionState> pending_state_;  // reseed, applied on the scheduler thread
+  bool pending_keep_rng_ = false;
+  std::optional<float> pending_noise_;
+};
+
+class Scheduler {
+ public:
+  Scheduler(int max_batch, double max_queue_delay_ms, Metrics* metrics);
+  ~Scheduler();
+  Scheduler(const Scheduler&) = delete;
+  Scheduler& operator=(const Scheduler&) = delete;
+
+  void add(const std::shared_ptr<Session>& session);
+  // Adds all under one lock, so they fall due together (a Generate's sequences).
+  void add(const std::vector<std::shared_ptr<Session>>& sessions);
+  // No frames are produced for the session after the batch in progress (if any).
+  void remove(const Session* session);
+  // Flow control: the session's previous frame has been written; it is due again.
+  void writable(const Session* session);
+  void pause(const Session* session);
+  void resume(const Session* session);
+  // Restart from `state` (a new Generator::start result); keep_rng keeps the noise sequence.
+  void reseed(const Session* session, SessionState state, bool keep_rng);
+  void set_noise(const Session* session, float noise_scale);
+  size_t size() const;
+  void stop();
+
+ private:
+  struct Entry {
+    std::shared_ptr<Session> session;
+    int64_t index;
+    Clock::time_point due;
+    bool show_current;
+    bool last;
+  };
+  void run();
+  // Picks batch_ under the lock; leaves it empty with `wake` set when nothing should run yet.
+  void select_locked(Clock::time_point now, Clock::time_point& wake);
+  void execute();
+
+  const size_t max_batch_;
+  const Clock::duration max_delay_;
+  Metrics* metrics_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::unordered_map<const Session*, std::shared_ptr<Session>> sessions_;
+  // The scheduler thread's working set, kept between ticks so that a tick allocates nothing
+  // once they have grown to the largest batch (the frames' values included).
+  std::vector<Session*> ready_;
+  std::vector<Entry> batch_;
+  std::vector<std::vector<float>> values_;     // by batch position: the frame handed on
+  std::vector<std::string> errors_;            // by batch position: empty = no error
+  std::vector<size_t> stepping_;               // batch positions that step, grouped by model
+  std::vector<SessionState*> states_;          // one model's states in one step
+  std::vector<std::vector<float>> step_out_;   // that step's outputs, swapped into values_
+  std::thread thread_;
+};
+
+}  // namespace motion::server

@@ -1,0 +1,220 @@
+#include "server/transport/generate_call.h"
+
+#include <spdlog/spdlog.h>
+
+#include "model/data/bvh.h"
+#include "model/data/error.h"
+#include "server/transport/convert.h"
+#include "server/transport/status.h"
+
+namespace motion::server {
+namespace {
+
+// Routes one sequence's frames to its call (the call may already be gone).
+class SequenceSink : public FrameSink {
+ public:
+  SequenceSink(std::weak_ptr<GenerateCall> call, int index) : call_(std::move(call)), index_(index) {}
+  void on_frame(const GeneratedFrame& frame) override {
+    if (auto c = call_.lock()) c->on_frame(index_, frame);
+  }
+  void on_end(bool error, const std::string& message) override {
+    if (auto c = call_.lock()) c->on_end(index_, error, message);
+  }
+
+ private:
+  std::weak_ptr<GenerateCall> call_;
+  int index_;
+};
+
+}  // namespace
+
+GenerateCall* GenerateCall::create(Runtime& rt, grpc::CallbackServerContext* ctx,
+                                   const v1::GenerateRequest* request) {
+  auto call = std::make_shared<GenerateCall>(rt, ctx);
+  call->self_ = call;
+  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok()) {
+    call->finish(denied);
+    return call.get();
+  }
+  try {
+    if (!rt.accepting.load()) throw Unavailable("server is not serving (starting or shutting down)");
+    call->start(*request);
+  } catch (...) {
+    call->finish(current_exception_status());
+  }
+  return call.get();
+}
+
+GenerateCall::GenerateCall(Runtime& rt, grpc::CallbackServerContext* ctx) : rt_(rt), ctx_(ctx) {}
+
+void GenerateCall::start(const v1::GenerateRequest& req) {
+  if (req.count() < 1) throw InvalidArgument("count: " + std::to_string(req.count()) + " is not >= 1");
+  if (req.frames() < 1)
+    throw InvalidArgument("frames: " + std::to_string(req.frames()) + " is not >= 1");
+  const int64_t total = static_cast<int64_t>(req.count()) * req.frames();
+  if (total > rt_.config.max_generate_frames)
+    throw ResourceExhausted("count * frames = " + std::to_string(total) +
+                            " is above the server's max_generate_frames " +
+                            std::to_string(rt_.config.max_generate_frames));
+  const float noise = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "noise_scale");
+  const OutputFormat format = to_format(req.format(), "format");
+  if (req.bvh() && format != OutputFormat::kChannels)
+    throw InvalidArgument("bvh: BVH text needs format OUTPUT_FORMAT_CHANNELS");
+  try {
+    model_ = rt_.registry.get(req.model_version());
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("model_version: ") + e.what());
+  } catch (const NotFound& e) {
+    throw NotFound(std::string("model_version: ") + e.what());
+  } catch (const FailedPrecondition& e) {
+    throw FailedPrecondition(std::string("model_version: ") + e.what());
+  }
+  const ModelInfo& info = model_->info();
+  const StyleMode style = to_style(req.style(), info, "style");
+  const Seed seed = to_seed(req.seed(), info, "seed");
+  rng_seed_ = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
+  frames_ = req.frames();
+  bvh_ = req.bvh();
+  remaining_ = req.count();
+  buffers_.resize(req.count());
+  SessionOptions options;
+  options.max_frames = req.frames();
+  options.flow_controlled = false;
+  for (int i = 0; i < req.count(); ++i) {
+    SessionState state;
+    try {
+      state = model_->generator->start(seed, rng_seed_ + i, noise, style, format);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(std::string("seed: ") + e.what());
+    } catch (const NotFound& e) {
+      throw NotFound(std::string("seed: ") + e.what());
+    }
+    sinks_.push_back(std::make_shared<SequenceSink>(weak_from_this(), i));
+    sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back()));
+    buffers_[i].reserve(static_cast<size_t>(req.frames()) * value_names(info, format).size());
+  }
+  v1::GenerateResponse header;
+  auto* h = header.mutable_header();
+  h->set_model_version(model_->version);
+  fill_skeleton(info, h->mutable_skeleton());
+  h->set_format(to_proto(format));
+  for (const auto& n : value_names(info, format)) h->add_value_names(n);
+  h->set_model_fps(info.fps);
+  h->set_rng_seed(rng_seed_);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    queue_.push_back(std::move(header));
+  }
+  spdlog::info("generate start peer={} model={} count={} frames={} bvh={}", ctx_->peer(),
+               model_->version, req.count(), req.frames(), req.bvh());
+  rt_.scheduler.add(sessions_);
+  pump();
+}
+
+void GenerateCall::on_frame(int sequence, const GeneratedFrame& frame) {
+  std::vector<float> values;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finishing_) return;
+    auto& buffer = buffers_[sequence];
+    buffer.insert(buffer.end(), frame.values.begin(), frame.values.end());
+    if (frame.index + 1 < frames_) return;
+    values = std::move(buffer);
+    buffer = {};
+  }
+  v1::GenerateResponse out;
+  auto* s = out.mutable_sequence();
+  s->set_index(sequence);
+  s->set_rng_seed(rng_seed_ + sequence);
+  s->set_frames(frames_);
+  s->mutable_values()->Assign(values.begin(), values.end());
+  if (bvh_) {
+    Motion motion;
+    motion.skeleton = model_->skeleton;
+    motion.frame_time = 1.0 / model_->info().fps;
+    motion.frames = frames_;
+    motion.values.assign(values.begin(), values.end());
+    s->set_bvh(write_bvh(motion, 6));
+  }
+  rt_.metrics.generate_sequences.Increment();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finishing_) return;
+    queue_.push_back(std::move(out));
+    --remaining_;
+  }
+  pump();
+}
+
+void GenerateCall::on_end(int sequence, bool error, const std::string& message) {
+  if (error) finish({grpc::StatusCode::INTERNAL, "generator failed: " + message});
+}
+
+void GenerateCall::remove_sessions() {
+  for (auto& s : sessions_) rt_.scheduler.remove(s.get());
+}
+
+void GenerateCall::finish(const grpc::Status& status) {
+  bool first = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    first = !finishing_;
+    if (first) {
+      finishing_ = true;
+      final_status_ = status;
+      if (!status.ok()) queue_.clear();
+    }
+  }
+  if (first) remove_sessions();
+  pump();  // also when already finishing: a failed write may be what it was waiting for
+}
+
+void GenerateCall::pump() {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (writing_ || finished_) return;
+  if (!queue_.empty()) {
+    current_ = std::move(queue_.front());
+    queue_.pop_front();
+    writing_ = true;
+    lock.unlock();
+    StartWrite(&current_);
+    return;
+  }
+  if (remaining_ == 0 && !finishing_) {
+    finishing_ = true;
+    final_status_ = grpc::Status::OK;
+  }
+  if (finishing_) {
+    finished_ = true;
+    const grpc::Status status = final_status_;
+    lock.unlock();
+    Finish(status);
+  }
+}
+
+void GenerateCall::OnWriteDone(bool ok) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    writing_ = false;
+  }
+  if (!ok) {
+    finish({grpc::StatusCode::CANCELLED, "the client went away"});
+    return;
+  }
+  pump();
+}
+
+void GenerateCall::OnCancel() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    queue_.clear();
+  }
+  finish({grpc::StatusCode::CANCELLED, "cancelled"});
+}
+
+void GenerateCall::OnDone() {
+  remove_sessions();
+  auto self = std::move(self_);  // may be the last reference: nothing may follow
+}
+
+}  // namespace motion::server

@@ -1,0 +1,57 @@
+#pragma once
+// One MotionSynthesis.Generate call: `count` scheduler sessions (unpaced, not flow-controlled)
+// that share the batched step with live streams; each finished sequence is written at once.
+#include <grpcpp/grpcpp.h>
+
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "motion/v1/motion.grpc.pb.h"
+#include "server/engine/scheduler.h"
+#include "server/transport/runtime.h"
+
+namespace motion::server {
+
+class GenerateCall : public grpc::ServerWriteReactor<v1::GenerateResponse>,
+                     public std::enable_shared_from_this<GenerateCall> {
+ public:
+  static GenerateCall* create(Runtime& rt, grpc::CallbackServerContext* ctx,
+                              const v1::GenerateRequest* request);
+  GenerateCall(Runtime& rt, grpc::CallbackServerContext* ctx);
+
+  void on_frame(int sequence, const GeneratedFrame& frame);
+  void on_end(int sequence, bool error, const std::string& message);
+
+ private:
+  void start(const v1::GenerateRequest& request);  // throws on a bad request
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+  void finish(const grpc::Status& status);
+  void remove_sessions();
+  void pump();
+
+  Runtime& rt_;
+  grpc::CallbackServerContext* ctx_;
+  std::shared_ptr<GenerateCall> self_;  // released in OnDone
+  std::shared_ptr<LoadedModel> model_;
+  std::vector<std::shared_ptr<FrameSink>> sinks_;
+  std::vector<std::shared_ptr<Session>> sessions_;
+
+  std::mutex mu_;  // never held across StartWrite/Finish
+  std::vector<std::vector<float>> buffers_;
+  uint64_t rng_seed_ = 0;
+  int frames_ = 0;
+  bool bvh_ = false;
+  int remaining_ = 0;
+  std::deque<v1::GenerateResponse> queue_;
+  v1::GenerateResponse current_;
+  bool writing_ = false;
+  bool finishing_ = false;
+  bool finished_ = false;
+  grpc::Status final_status_;
+};
+
+}  // namespace motion::server

@@ -1,0 +1,35 @@
+#include "server/transport/rpc_metrics.h"
+
+#include "server/transport/status.h"
+
+namespace motion::server {
+namespace {
+
+class RpcMetricsInterceptor : public grpc::experimental::Interceptor {
+ public:
+  RpcMetricsInterceptor(Metrics& metrics, std::string method)
+      : metrics_(metrics), method_(std::move(method)) {}
+
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS))
+      metrics_.rpc_finished(method_, status_code_name(methods->GetSendStatus().error_code()));
+    methods->Proceed();
+  }
+
+ private:
+  Metrics& metrics_;
+  std::string method_;
+};
+
+}  // namespace
+
+grpc::experimental::Interceptor* RpcMetricsFactory::CreateServerInterceptor(
+    grpc::experimental::ServerRpcInfo* info) {
+  // "/motion.v1.Models/List" -> "motion.v1.Models/List"
+  std::string method = info->method() ? info->method() : "unknown";
+  if (!method.empty() && method[0] == '/') method.erase(0, 1);
+  return new RpcMetricsInterceptor(metrics_, std::move(method));
+}
+
+}  // namespace motion::server

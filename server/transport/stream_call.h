@@ -1,0 +1,96 @@
+#pragma once
+// One MotionSynthesis.Stream call = one session: a gRPC callback reactor (no thread of its own)
+// fed by the scheduler. At most one write is in flight and at most one frame waits behind it,
+// so a reader that stops reading never makes the server buffer more than that.
+#include <grpcpp/grpcpp.h>
+
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "motion/v1/motion.grpc.pb.h"
+#include "server/engine/live_session.h"
+#include "server/engine/scheduler.h"
+#include "server/transport/runtime.h"
+
+namespace motion::server {
+
+class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>,
+                   public LiveSession,
+                   public FrameSink,
+                   public std::enable_shared_from_this<StreamCall> {
+ public:
+  // Creates the reactor and starts reading the open message; gRPC owns it until OnDone.
+  static StreamCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
+
+  // LiveSession.
+  Stats stats() const override;
+  void shutdown() override;
+  void cancel_if_idle(std::chrono::steady_clock::time_point now,
+                      std::chrono::steady_clock::duration timeout) override;
+
+  // FrameSink (scheduler thread).
+  void on_frame(const GeneratedFrame& frame) override;
+  void on_end(bool error, const std::string& message) override;
+
+  StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx);
+
+ private:
+  enum class Phase { kOpening, kRunning, kEnded };
+  struct Outgoing {
+    v1::StreamResponse message;
+    bool frame = false;
+    bool paced = false;
+    Clock::time_point due;
+  };
+
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+  void open(const v1::OpenSession& open);       // throws on a bad request
+  void command(const v1::StreamRequest& request);  // throws on a bad request
+  void read_next();
+  // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.
+  void close_session(const std::string& reason);
+  // Queues a SessionEnd and moves to kEnded.
+  void end_locked(v1::EndReason reason, const std::string& message);
+  // Flushes the queue, then finishes with `status`.
+  void finish(const grpc::Status& status, const std::string& reason);
+  void pump();
+  void touch() { last_progress_ = Clock::now().time_since_epoch().count(); }
+
+  Runtime& rt_;
+  grpc::CallbackServerContext* ctx_;
+  std::shared_ptr<StreamCall> self_;  // released in OnDone
+  std::shared_ptr<Session> session_;
+  std::string id_;
+  std::string peer_;
+  std::atomic<Clock::rep> last_progress_;
+
+  mutable std::mutex mu_;  // never held across StartRead/StartWrite/Finish (may run inline)
+  Phase phase_ = Phase::kOpening;
+  std::deque<Outgoing> queue_;
+  Outgoing current_;
+  bool writing_ = false;
+  int starting_reads_ = 0;
+  bool finishing_ = false;
+  bool finished_ = false;
+  bool session_closed_ = false;
+  bool registered_ = false;
+  grpc::Status final_status_;
+  std::string end_reason_;
+  std::string model_version_;
+  StyleMode style_ = StyleMode::kCurrent;
+  OutputFormat format_ = OutputFormat::kChannels;
+  int64_t frames_sent_ = 0;
+  int64_t frames_dropped_ = 0;
+  bool paused_ = false;
+  v1::StreamRequest request_;
+};
+
+}  // namespace motion::server
