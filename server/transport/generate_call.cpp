@@ -93,8 +93,8 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
     sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back()));
     buffers_[i].reserve(static_cast<size_t>(req.frames()) * value_names(info, format).size());
   }
-  v1::GenerateResponse header;
-  auto* h = header.mutable_header();
+  GenerateItem header;
+  auto* h = header.message.mutable_header();
   h->set_model_version(model_->version);
   fill_skeleton(info, h->mutable_skeleton());
   h->set_format(to_proto(format));
@@ -122,8 +122,8 @@ void GenerateCall::on_frame(int sequence, const GeneratedFrame& frame) {
     values = std::move(buffer);
     buffer = {};
   }
-  v1::GenerateResponse out;
-  auto* s = out.mutable_sequence();
+  GenerateItem out;
+  auto* s = out.message.mutable_sequence();
   s->set_index(sequence);
   s->set_rng_seed(rng_seed_ + sequence);
   s->set_frames(frames_);
@@ -158,38 +158,11 @@ void GenerateCall::finish(const grpc::Status& status) {
   bool first = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    first = !finishing_;
-    if (first) {
-      finishing_ = true;
-      final_status_ = status;
-      if (!status.ok()) queue_.clear();
-    }
+    first = begin_finish_locked(status);
+    if (first && !status.ok()) queue_.clear();  // failed: what is still queued is not sent
   }
   if (first) remove_sessions();
   pump();  // also when already finishing: a failed write may be what it was waiting for
-}
-
-void GenerateCall::pump() {
-  std::unique_lock<std::mutex> lock(mu_);
-  if (writing_ || finished_) return;
-  if (!queue_.empty()) {
-    current_ = std::move(queue_.front());
-    queue_.pop_front();
-    writing_ = true;
-    lock.unlock();
-    StartWrite(&current_);
-    return;
-  }
-  if (remaining_ == 0 && !finishing_) {
-    finishing_ = true;
-    final_status_ = grpc::Status::OK;
-  }
-  if (finishing_) {
-    finished_ = true;
-    const grpc::Status status = final_status_;
-    lock.unlock();
-    Finish(status);
-  }
 }
 
 void GenerateCall::OnWriteDone(bool ok) {

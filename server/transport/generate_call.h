@@ -3,18 +3,22 @@
 // that share the batched step with live streams; each finished sequence is written at once.
 #include <grpcpp/grpcpp.h>
 
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 #include "motion/v1/motion.grpc.pb.h"
 #include "server/engine/scheduler.h"
 #include "server/transport/runtime.h"
+#include "server/transport/write_queue.h"
 
 namespace motion::server {
 
-class GenerateCall : public grpc::ServerWriteReactor<v1::GenerateResponse>,
+// What waits in a Generate's write queue: the header, finished sequences.
+struct GenerateItem {
+  v1::GenerateResponse message;
+};
+
+class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResponse>, GenerateItem>,
                      public std::enable_shared_from_this<GenerateCall> {
  public:
   static GenerateCall* create(Runtime& rt, grpc::CallbackServerContext* ctx,
@@ -29,9 +33,10 @@ class GenerateCall : public grpc::ServerWriteReactor<v1::GenerateResponse>,
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
   void OnDone() override;
+  // WriteQueue: done once every sequence is queued.
+  bool complete_locked() const override { return remaining_ == 0; }
   void finish(const grpc::Status& status);
   void remove_sessions();
-  void pump();
 
   Runtime& rt_;
   grpc::CallbackServerContext* ctx_;
@@ -40,18 +45,12 @@ class GenerateCall : public grpc::ServerWriteReactor<v1::GenerateResponse>,
   std::vector<std::shared_ptr<FrameSink>> sinks_;
   std::vector<std::shared_ptr<Session>> sessions_;
 
-  std::mutex mu_;  // never held across StartWrite/Finish
+  // Under mu_ (WriteQueue's):
   std::vector<std::vector<float>> buffers_;
   uint64_t rng_seed_ = 0;
   int frames_ = 0;
   bool bvh_ = false;
   int remaining_ = 0;
-  std::deque<v1::GenerateResponse> queue_;
-  v1::GenerateResponse current_;
-  bool writing_ = false;
-  bool finishing_ = false;
-  bool finished_ = false;
-  grpc::Status final_status_;
 };
 
 }  // namespace motion::server

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/data/error.h"
@@ -181,7 +182,7 @@ void StreamCall::open(const v1::OpenSession& req) {
   options.max_frames = max_frames;
   auto session = std::make_shared<Session>(model, std::move(state), options, weak_from_this());
 
-  Outgoing header;
+  StreamItem header;
   auto* h = header.message.mutable_header();
   h->set_session_id(id);
   h->set_model_version(model->version);
@@ -273,7 +274,7 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (phase_ != Phase::kRunning || finishing_) return;
-    Outgoing out;
+    StreamItem out;
     out.frame = true;
     out.paced = frame.paced;
     out.due = frame.due;
@@ -313,7 +314,7 @@ void StreamCall::on_end(bool error, const std::string& message) {
 
 void StreamCall::end_locked(v1::EndReason reason, const std::string& message) {
   phase_ = Phase::kEnded;
-  Outgoing out;
+  StreamItem out;
   auto* e = out.message.mutable_end();
   e->set_reason(reason);
   int64_t frames = frames_sent_ + (writing_ && current_.frame ? 1 : 0);
@@ -372,41 +373,22 @@ void StreamCall::finish(const grpc::Status& status, const std::string& reason) {
   bool first = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    first = !finishing_;
-    if (first) {
-      finishing_ = true;
-      final_status_ = status;
-    }
+    first = begin_finish_locked(status);
   }
   if (first) close_session(reason);
   pump();  // also when already finishing: a failed write may be what it was waiting for
 }
 
-void StreamCall::pump() {
-  std::unique_lock<std::mutex> lock(mu_);
-  if (writing_ || finished_) return;
-  if (!queue_.empty()) {
-    current_ = std::move(queue_.front());
-    queue_.pop_front();
-    writing_ = true;
-    if (current_.frame) {
-      auto* f = current_.message.mutable_frame();
-      set_timestamp(f->mutable_sent_time(), std::chrono::system_clock::now());
-      f->set_dropped_frames(frames_dropped_);
-      if (current_.paced)
-        rt_.metrics.frame_lateness_seconds.Observe(
-            std::max(0.0, std::chrono::duration<double>(Clock::now() - current_.due).count()));
-    }
-    lock.unlock();
-    StartWrite(&current_.message);
-    return;
-  }
-  if (finishing_ && starting_reads_ == 0) {
-    finished_ = true;
-    const grpc::Status status = final_status_;
-    lock.unlock();
-    Finish(status);
-  }
+// Each frame says when it was sent and how many frames were dropped before it; paced frames
+// count their lateness.
+void StreamCall::before_write_locked(StreamItem& item) {
+  if (!item.frame) return;
+  auto* f = item.message.mutable_frame();
+  set_timestamp(f->mutable_sent_time(), std::chrono::system_clock::now());
+  f->set_dropped_frames(frames_dropped_);
+  if (item.paced)
+    rt_.metrics.frame_lateness_seconds.Observe(
+        std::max(0.0, std::chrono::duration<double>(Clock::now() - item.due).count()));
 }
 
 void StreamCall::OnWriteDone(bool ok) {

@@ -6,22 +6,30 @@
 
 #include <atomic>
 #include <chrono>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "motion/v1/motion.grpc.pb.h"
 #include "server/engine/live_session.h"
 #include "server/engine/scheduler.h"
 #include "server/transport/runtime.h"
+#include "server/transport/write_queue.h"
 
 namespace motion::server {
 
-class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>,
-                   public LiveSession,
-                   public FrameSink,
-                   public std::enable_shared_from_this<StreamCall> {
+// What waits in a Stream's write queue: the header, frames, the SessionEnd.
+struct StreamItem {
+  v1::StreamResponse message;
+  bool frame = false;
+  bool paced = false;
+  Clock::time_point due;
+};
+
+class StreamCall
+    : public WriteQueue<grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>, StreamItem>,
+      public LiveSession,
+      public FrameSink,
+      public std::enable_shared_from_this<StreamCall> {
  public:
   // Creates the reactor and starts reading the open message; gRPC owns it until OnDone.
   static StreamCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
@@ -40,17 +48,15 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
 
  private:
   enum class Phase { kOpening, kRunning, kEnded };
-  struct Outgoing {
-    v1::StreamResponse message;
-    bool frame = false;
-    bool paced = false;
-    Clock::time_point due;
-  };
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
   void OnDone() override;
+
+  // WriteQueue.
+  void before_write_locked(StreamItem& item) override;
+  bool may_finish_locked() const override { return starting_reads_ == 0; }
 
   void open(const v1::OpenSession& open);       // throws on a bad request
   void command(const v1::StreamRequest& request);  // throws on a bad request
@@ -61,7 +67,6 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
   void end_locked(v1::EndReason reason, const std::string& message);
   // Flushes the queue, then finishes with `status`.
   void finish(const grpc::Status& status, const std::string& reason);
-  void pump();
   void touch() { last_progress_ = Clock::now().time_since_epoch().count(); }
 
   Runtime& rt_;
@@ -72,17 +77,11 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
   std::string peer_;
   std::atomic<Clock::rep> last_progress_;
 
-  mutable std::mutex mu_;  // never held across StartRead/StartWrite/Finish (may run inline)
+  // Under mu_ (WriteQueue's):
   Phase phase_ = Phase::kOpening;
-  std::deque<Outgoing> queue_;
-  Outgoing current_;
-  bool writing_ = false;
   int starting_reads_ = 0;
-  bool finishing_ = false;
-  bool finished_ = false;
   bool session_closed_ = false;
   bool registered_ = false;
-  grpc::Status final_status_;
   std::string end_reason_;
   std::string model_version_;
   StyleMode style_ = StyleMode::kCurrent;
@@ -90,7 +89,8 @@ class StreamCall : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamR
   int64_t frames_sent_ = 0;
   int64_t frames_dropped_ = 0;
   bool paused_ = false;
-  v1::StreamRequest request_;
+
+  v1::StreamRequest request_;  // the read in progress
 };
 
 }  // namespace motion::server
