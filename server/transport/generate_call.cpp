@@ -5,6 +5,7 @@
 #include "model/data/bvh.h"
 #include "model/data/error.h"
 #include "server/transport/convert.h"
+#include "server/transport/requests.h"
 #include "server/transport/status.h"
 
 namespace motion::server {
@@ -48,57 +49,35 @@ GenerateCall* GenerateCall::create(Runtime& rt, grpc::CallbackServerContext* ctx
 GenerateCall::GenerateCall(Runtime& rt, grpc::CallbackServerContext* ctx) : rt_(rt), ctx_(ctx) {}
 
 void GenerateCall::start(const v1::GenerateRequest& req) {
-  if (req.count() < 1) throw InvalidArgument("count: " + std::to_string(req.count()) + " is not >= 1");
-  if (req.frames() < 1)
-    throw InvalidArgument("frames: " + std::to_string(req.frames()) + " is not >= 1");
-  const int64_t total = static_cast<int64_t>(req.count()) * req.frames();
-  if (total > rt_.config.max_generate_frames)
-    throw ResourceExhausted("count * frames = " + std::to_string(total) +
-                            " is above the server's max_generate_frames " +
-                            std::to_string(rt_.config.max_generate_frames));
-  const float noise = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "noise_scale");
-  const OutputFormat format = to_format(req.format(), "format");
-  if (req.bvh() && format != OutputFormat::kChannels)
-    throw InvalidArgument("bvh: BVH text needs format OUTPUT_FORMAT_CHANNELS");
-  try {
-    model_ = rt_.registry.get(req.model_version());
-  } catch (const InvalidArgument& e) {
-    throw InvalidArgument(std::string("model_version: ") + e.what());
-  } catch (const NotFound& e) {
-    throw NotFound(std::string("model_version: ") + e.what());
-  } catch (const FailedPrecondition& e) {
-    throw FailedPrecondition(std::string("model_version: ") + e.what());
-  }
+  const GenerateParams p = check_generate(req, rt_.config);
+  model_ = resolve_model(rt_.registry, req.model_version(), "model_version");
   const ModelInfo& info = model_->info();
   const StyleMode style = to_style(req.style(), info, "style");
   const Seed seed = to_seed(req.seed(), info, "seed");
   rng_seed_ = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
-  frames_ = req.frames();
-  bvh_ = req.bvh();
-  remaining_ = req.count();
-  buffers_.resize(req.count());
+  frames_ = p.frames;
+  bvh_ = p.bvh;
+  remaining_ = p.count;
+  buffers_.resize(p.count);
   SessionOptions options;
-  options.max_frames = req.frames();
+  options.max_frames = p.frames;
   options.flow_controlled = false;
-  for (int i = 0; i < req.count(); ++i) {
-    SessionState state;
-    try {
-      state = model_->generator->start(seed, rng_seed_ + i, noise, style, format);
-    } catch (const InvalidArgument& e) {
-      throw InvalidArgument(std::string("seed: ") + e.what());
-    } catch (const NotFound& e) {
-      throw NotFound(std::string("seed: ") + e.what());
-    }
+  const size_t values_per_frame = value_names(info, p.format).size();
+  for (int i = 0; i < p.count; ++i) {
+    // The generator checks the seed and noise scale again; its errors get "seed: ".
+    SessionState state = with_field("seed", [&] {
+      return model_->generator->start(seed, rng_seed_ + i, p.noise_scale, style, p.format);
+    });
     sinks_.push_back(std::make_shared<SequenceSink>(weak_from_this(), i));
     sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back()));
-    buffers_[i].reserve(static_cast<size_t>(req.frames()) * value_names(info, format).size());
+    buffers_[i].reserve(static_cast<size_t>(p.frames) * values_per_frame);
   }
   GenerateItem header;
   auto* h = header.message.mutable_header();
   h->set_model_version(model_->version);
   fill_skeleton(info, h->mutable_skeleton());
-  h->set_format(to_proto(format));
-  for (const auto& n : value_names(info, format)) h->add_value_names(n);
+  h->set_format(to_proto(p.format));
+  for (const auto& n : value_names(info, p.format)) h->add_value_names(n);
   h->set_model_fps(info.fps);
   h->set_rng_seed(rng_seed_);
   {
@@ -106,7 +85,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
     queue_.push_back(std::move(header));
   }
   spdlog::info("generate start peer={} model={} count={} frames={} bvh={}", ctx_->peer(),
-               model_->version, req.count(), req.frames(), req.bvh());
+               model_->version, p.count, p.frames, p.bvh);
   rt_.scheduler.add(sessions_);
   pump();
 }

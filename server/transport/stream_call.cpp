@@ -3,10 +3,10 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <cmath>
 
 #include "model/data/error.h"
 #include "server/transport/convert.h"
+#include "server/transport/requests.h"
 #include "server/transport/status.h"
 
 namespace motion::server {
@@ -44,16 +44,9 @@ const char* format_name(OutputFormat f) {
   }
 }
 
-// Library errors about the model name get the request field in front.
-template <typename F>
-auto with_field(const std::string& field, F&& f) {
-  try {
-    return f();
-  } catch (const InvalidArgument& e) {
-    throw InvalidArgument(field + ": " + e.what());
-  } catch (const NotFound& e) {
-    throw NotFound(field + ": " + e.what());
-  }
+ResourceExhausted session_cap_reached(int max_sessions) {
+  return ResourceExhausted("the server's session cap (" + std::to_string(max_sessions) +
+                           ") is reached");
 }
 
 }  // namespace
@@ -140,78 +133,87 @@ void StreamCall::OnReadDone(bool ok) {
   read_next();
 }
 
-void StreamCall::open(const v1::OpenSession& req) {
-  const ServerConfig& cfg = rt_.config;
-  if (!std::isfinite(req.fps()) || req.fps() < 0)
-    throw InvalidArgument("open.fps: " + std::to_string(req.fps()) + " is not a number >= 0");
-  if (req.fps() > cfg.max_fps)
-    throw InvalidArgument("open.fps: " + std::to_string(req.fps()) + " is above the server's max_fps " +
-                          std::to_string(cfg.max_fps));
-  if (req.max_frames() < 0)
-    throw InvalidArgument("open.max_frames: " + std::to_string(req.max_frames()) + " is negative");
-  if (cfg.max_frames_per_session > 0 && req.max_frames() > cfg.max_frames_per_session)
-    throw InvalidArgument("open.max_frames: " + std::to_string(req.max_frames()) +
-                          " is above the server's max_frames_per_session " +
-                          std::to_string(cfg.max_frames_per_session));
-  const int64_t max_frames = req.max_frames() > 0 ? req.max_frames() : cfg.max_frames_per_session;
-  const float noise = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "open.noise_scale");
-  const OutputFormat format = to_format(req.format(), "open.format");
-  if (rt_.sessions.size() >= static_cast<size_t>(cfg.max_sessions))
-    throw ResourceExhausted("the server's session cap (" + std::to_string(cfg.max_sessions) +
-                            ") is reached");
-
+// What open()'s steps hand on to each other.
+struct StreamCall::Opening {
+  OpenParams params;
   std::shared_ptr<LoadedModel> model;
-  try {
-    model = with_field("open.model_version", [&] { return rt_.registry.get(req.model_version()); });
-  } catch (const FailedPrecondition& e) {
-    throw FailedPrecondition(std::string("open.model_version: ") + e.what());
-  }
-  const ModelInfo& info = model->info();
-  const StyleMode style = to_style(req.style(), info, "open.style");
+  StyleMode style = StyleMode::kCurrent;
+  uint64_t rng_seed = 0;
+  std::string id;
+  std::shared_ptr<Session> session;
+};
+
+void StreamCall::open(const v1::OpenSession& req) {
+  Opening o;
+  o.params = check_open(req, rt_.config);
+  check_session_cap();
+  o.model = resolve_model(rt_.registry, req.model_version(), "open.model_version");
+  start_session(req, o);
+  send_header(req, o);
+  schedule(o);
+}
+
+// Before the model is loaded or a state made: a full server refuses cheaply.
+void StreamCall::check_session_cap() const {
+  if (rt_.sessions.size() >= static_cast<size_t>(rt_.config.max_sessions))
+    throw session_cap_reached(rt_.config.max_sessions);
+}
+
+// The generator's start state, then the session under a fresh id in the manager and for the
+// scheduler. The generator checks the seed and noise scale again; its errors get "open: ".
+void StreamCall::start_session(const v1::OpenSession& req, Opening& o) {
+  const ModelInfo& info = o.model->info();
+  o.style = to_style(req.style(), info, "open.style");
   const Seed seed = to_seed(req.seed(), info, "open.seed");
-  const uint64_t rng_seed = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
-  SessionState state =
-      with_field("open", [&] { return model->generator->start(seed, rng_seed, noise, style, format); });
-
-  const std::string id = rt_.sessions.next_id();
-  if (!rt_.sessions.add(id, shared_from_this()))
-    throw ResourceExhausted("the server's session cap (" + std::to_string(cfg.max_sessions) +
-                            ") is reached");
+  o.rng_seed = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
+  SessionState state = with_field("open", [&] {
+    return o.model->generator->start(seed, o.rng_seed, o.params.noise_scale, o.style, o.params.format);
+  });
+  o.id = rt_.sessions.next_id();
+  if (!rt_.sessions.add(o.id, shared_from_this())) throw session_cap_reached(rt_.config.max_sessions);
   SessionOptions options;
-  options.fps = req.fps();
-  options.max_frames = max_frames;
-  auto session = std::make_shared<Session>(model, std::move(state), options, weak_from_this());
+  options.fps = o.params.fps;
+  options.max_frames = o.params.max_frames;
+  o.session = std::make_shared<Session>(o.model, std::move(state), options, weak_from_this());
+}
 
+// The call's state and its header, queued as the first message, in one step: from here on
+// the session is running.
+void StreamCall::send_header(const v1::OpenSession& req, const Opening& o) {
+  const ModelInfo& info = o.model->info();
   StreamItem header;
   auto* h = header.message.mutable_header();
-  h->set_session_id(id);
-  h->set_model_version(model->version);
+  h->set_session_id(o.id);
+  h->set_model_version(o.model->version);
   fill_skeleton(info, h->mutable_skeleton());
-  h->set_format(to_proto(format));
-  for (const auto& n : value_names(info, format)) h->add_value_names(n);
+  h->set_format(to_proto(o.params.format));
+  for (const auto& n : value_names(info, o.params.format)) h->add_value_names(n);
   h->set_fps(req.fps());
   h->set_model_fps(info.fps);
-  h->set_rng_seed(rng_seed);
-  h->set_style(to_proto(style));
-  h->set_max_frames(max_frames);
-  h->set_noise_scale(noise);
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    id_ = id;
-    session_ = session;
-    model_version_ = model->version;
-    style_ = style;
-    format_ = format;
-    registered_ = true;
-    phase_ = Phase::kRunning;
-    queue_.push_back(std::move(header));
-  }
-  model->sessions.fetch_add(1);
+  h->set_rng_seed(o.rng_seed);
+  h->set_style(to_proto(o.style));
+  h->set_max_frames(o.params.max_frames);
+  h->set_noise_scale(o.params.noise_scale);
+  std::lock_guard<std::mutex> lock(mu_);
+  id_ = o.id;
+  session_ = o.session;
+  model_version_ = o.model->version;
+  style_ = o.style;
+  format_ = o.params.format;
+  registered_ = true;
+  phase_ = Phase::kRunning;
+  queue_.push_back(std::move(header));
+}
+
+// Counted, logged, and handed to the scheduler, which produces the frames from here on.
+void StreamCall::schedule(const Opening& o) {
+  o.model->sessions.fetch_add(1);
   rt_.metrics.session_started();
   rt_.metrics.sessions_active.Increment();
-  spdlog::info("session {} start peer={} model={} fps={} format={} max_frames={} rng_seed={}", id,
-               peer_, model->version, req.fps(), format_name(format), max_frames, rng_seed);
-  rt_.scheduler.add(session);
+  spdlog::info("session {} start peer={} model={} fps={} format={} max_frames={} rng_seed={}", o.id,
+               peer_, o.model->version, o.params.fps, format_name(o.params.format),
+               o.params.max_frames, o.rng_seed);
+  rt_.scheduler.add(o.session);
   pump();
 }
 

@@ -48,6 +48,7 @@ class StreamCall
 
  private:
   enum class Phase { kOpening, kRunning, kEnded };
+  struct Opening;  // what open()'s steps hand on
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
@@ -58,7 +59,13 @@ class StreamCall
   void before_write_locked(StreamItem& item) override;
   bool may_finish_locked() const override { return starting_reads_ == 0; }
 
-  void open(const v1::OpenSession& open);       // throws on a bad request
+  // open's steps, in order; each throws on a bad request.
+  void open(const v1::OpenSession& open);
+  void check_session_cap() const;
+  void start_session(const v1::OpenSession& open, Opening& o);
+  void send_header(const v1::OpenSession& open, const Opening& o);
+  void schedule(const Opening& o);
+
   void command(const v1::StreamRequest& request);  // throws on a bad request
   void read_next();
   // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.

@@ -1,0 +1,143 @@
+#include "server/transport/requests.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace motion::server {
+namespace {
+
+void check_pose(const google::protobuf::RepeatedField<double>& values, size_t expected,
+                const std::string& field) {
+  if (static_cast<size_t>(values.size()) != expected)
+    throw InvalidArgument(field + ": expected " + std::to_string(expected) +
+                          " values (one per channel), got " + std::to_string(values.size()));
+  for (int i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]))
+      throw InvalidArgument(field + "[" + std::to_string(i) + "]: not a finite number");
+}
+
+}  // namespace
+
+OpenParams check_open(const v1::OpenSession& req, const ServerConfig& cfg) {
+  if (!std::isfinite(req.fps()) || req.fps() < 0)
+    throw InvalidArgument("open.fps: " + std::to_string(req.fps()) + " is not a number >= 0");
+  if (req.fps() > cfg.max_fps)
+    throw InvalidArgument("open.fps: " + std::to_string(req.fps()) + " is above the server's max_fps " +
+                          std::to_string(cfg.max_fps));
+  if (req.max_frames() < 0)
+    throw InvalidArgument("open.max_frames: " + std::to_string(req.max_frames()) + " is negative");
+  if (cfg.max_frames_per_session > 0 && req.max_frames() > cfg.max_frames_per_session)
+    throw InvalidArgument("open.max_frames: " + std::to_string(req.max_frames()) +
+                          " is above the server's max_frames_per_session " +
+                          std::to_string(cfg.max_frames_per_session));
+  OpenParams p;
+  p.fps = req.fps();
+  p.max_frames = req.max_frames() > 0 ? req.max_frames() : cfg.max_frames_per_session;
+  p.noise_scale = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "open.noise_scale");
+  p.format = to_format(req.format(), "open.format");
+  return p;
+}
+
+GenerateParams check_generate(const v1::GenerateRequest& req, const ServerConfig& cfg) {
+  if (req.count() < 1) throw InvalidArgument("count: " + std::to_string(req.count()) + " is not >= 1");
+  if (req.frames() < 1)
+    throw InvalidArgument("frames: " + std::to_string(req.frames()) + " is not >= 1");
+  const int64_t total = static_cast<int64_t>(req.count()) * req.frames();
+  if (total > cfg.max_generate_frames)
+    throw ResourceExhausted("count * frames = " + std::to_string(total) +
+                            " is above the server's max_generate_frames " +
+                            std::to_string(cfg.max_generate_frames));
+  GenerateParams p;
+  p.count = req.count();
+  p.frames = req.frames();
+  p.noise_scale = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "noise_scale");
+  p.format = to_format(req.format(), "format");
+  p.bvh = req.bvh();
+  if (p.bvh && p.format != OutputFormat::kChannels)
+    throw InvalidArgument("bvh: BVH text needs format OUTPUT_FORMAT_CHANNELS");
+  return p;
+}
+
+Seed to_seed(const v1::Seed& seed, const ModelInfo& info, const std::string& field) {
+  Seed out;
+  switch (seed.kind_case()) {
+    case v1::Seed::KIND_NOT_SET:
+    case v1::Seed::kRandom:
+      out.kind = Seed::Kind::kRandom;
+      break;
+    case v1::Seed::kDataset: {
+      const auto& d = seed.dataset();
+      const auto it = std::find(info.seed_trials.begin(), info.seed_trials.end(), d.trial());
+      if (it == info.seed_trials.end())
+        throw NotFound(field + ".dataset.trial: '" + d.trial() +
+                       "' is not a seed trial of model " + info.version);
+      const size_t t = static_cast<size_t>(it - info.seed_trials.begin());
+      const int frames = t < info.seed_trial_frames.size() ? info.seed_trial_frames[t] : 0;
+      if (d.frame() < 0 || (frames > 0 && d.frame() >= frames))
+        throw InvalidArgument(field + ".dataset.frame: " + std::to_string(d.frame()) +
+                              " is outside trial " + d.trial() + " (0.." +
+                              std::to_string(frames - 1) + ")");
+      out.kind = Seed::Kind::kDataset;
+      out.trial = d.trial();
+      out.frame = d.frame();
+      break;
+    }
+    case v1::Seed::kPose: {
+      const auto& p = seed.pose();
+      const size_t channels = info.channel_names.size();
+      check_pose(p.values(), channels, field + ".pose.values");
+      if (p.previous_values_size() > 0)
+        check_pose(p.previous_values(), channels, field + ".pose.previous_values");
+      out.kind = Seed::Kind::kPose;
+      out.pose.assign(p.values().begin(), p.values().end());
+      out.previous_pose.assign(p.previous_values().begin(), p.previous_values().end());
+      break;
+    }
+    default:
+      throw InvalidArgument(field + ": unknown seed kind");
+  }
+  return out;
+}
+
+StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string& field) {
+  switch (style) {
+    case v1::STYLE_MODE_UNSPECIFIED: return info.default_style;
+    case v1::STYLE_MODE_ONES: return StyleMode::kOnes;
+    case v1::STYLE_MODE_CURRENT: return StyleMode::kCurrent;
+    default:
+      throw InvalidArgument(field + ": unknown style mode " + std::to_string(style));
+  }
+}
+
+OutputFormat to_format(v1::OutputFormat format, const std::string& field) {
+  switch (format) {
+    case v1::OUTPUT_FORMAT_UNSPECIFIED:
+    case v1::OUTPUT_FORMAT_CHANNELS: return OutputFormat::kChannels;
+    case v1::OUTPUT_FORMAT_POSITIONS: return OutputFormat::kPositions;
+    case v1::OUTPUT_FORMAT_FEATURES: return OutputFormat::kFeatures;
+    default:
+      throw InvalidArgument(field + ": unknown output format " + std::to_string(format));
+  }
+}
+
+float to_noise_scale(bool has_value, float value, const std::string& field) {
+  if (!has_value) return 1.0f;
+  if (!std::isfinite(value) || value < 0 || value > 10)
+    throw InvalidArgument(field + ": " + std::to_string(value) + " is not in [0, 10]");
+  return value;
+}
+
+std::shared_ptr<LoadedModel> resolve_model(ModelRegistry& registry, const std::string& version,
+                                           const std::string& field) {
+  return with_field(field, [&] { return registry.get(version); });
+}
+
+uint64_t random_rng_seed() {
+  static thread_local std::mt19937_64 rng(std::random_device{}());
+  uint64_t s = 0;
+  while (s == 0) s = rng();
+  return s;
+}
+
+}  // namespace motion::server

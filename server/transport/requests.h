@@ -1,0 +1,72 @@
+#pragma once
+// The checks of every request field of MotionSynthesis, in one place, and the conversion to
+// the generator's types: the server's limits (fps, frame and batch counts), the enums, the
+// seed against the model, the noise scale. Every error is an InvalidArgument / NotFound /
+// ResourceExhausted whose message starts with the field path ("open.fps: ...").
+//
+// The generator (GeneratorBase::start) checks the seed and the noise scale again, but its
+// messages name no request field and it reports a dataset frame out of range as NotFound where
+// the API promises INVALID_ARGUMENT; set_noise_scale never reaches it. So the server keeps
+// these checks until the generator says which field is wrong (docs/SERVICE.md).
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "model/data/error.h"
+#include "model/generate/generator.h"
+#include "motion/v1/motion.pb.h"
+#include "server/engine/errors.h"
+#include "server/engine/registry.h"
+#include "server/operations/config.h"
+
+namespace motion::server {
+
+// An OpenSession's fields that need no model.
+struct OpenParams {
+  double fps = 0;
+  int64_t max_frames = 0;  // the request's, else the server's max_frames_per_session (0 = none)
+  float noise_scale = 1;
+  OutputFormat format = OutputFormat::kChannels;
+};
+OpenParams check_open(const v1::OpenSession& open, const ServerConfig& config);
+
+// A GenerateRequest's fields that need no model.
+struct GenerateParams {
+  int count = 0;
+  int frames = 0;
+  float noise_scale = 1;
+  OutputFormat format = OutputFormat::kChannels;
+  bool bvh = false;
+};
+GenerateParams check_generate(const v1::GenerateRequest& request, const ServerConfig& config);
+
+// `field` is the path of the message in the request, e.g. "open.seed".
+Seed to_seed(const v1::Seed& seed, const ModelInfo& info, const std::string& field);
+StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string& field);
+OutputFormat to_format(v1::OutputFormat format, const std::string& field);
+// Unset = 1; finite and in [0, 10].
+float to_noise_scale(bool has_value, float value, const std::string& field);
+
+// The server-chosen noise seed for a request that left rng_seed 0.
+uint64_t random_rng_seed();
+
+// The registry's version ("" = active), its errors prefixed with `field`.
+std::shared_ptr<LoadedModel> resolve_model(ModelRegistry& registry, const std::string& version,
+                                           const std::string& field);
+
+// f(), with `field: ` in front of the message of a library or registry error it throws (the
+// generator's and the registry's messages name no request field).
+template <typename F>
+auto with_field(const std::string& field, F&& f) {
+  try {
+    return f();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(field + ": " + e.what());
+  } catch (const NotFound& e) {
+    throw NotFound(field + ": " + e.what());
+  } catch (const FailedPrecondition& e) {
+    throw FailedPrecondition(field + ": " + e.what());
+  }
+}
+
+}  // namespace motion::server
