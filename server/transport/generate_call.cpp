@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include "model/data/bvh.h"
-#include "model/data/error.h"
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
 #include "server/transport/status.h"
