@@ -1,7 +1,7 @@
 // Steering a live session: pause, resume, reseed, noise scale, stop; and steering after the end.
 #include <gtest/gtest.h>
 
-#include "server/stream_call.h"
+#include "server/transport/stream_call.h"
 #include "tests/server/test_server.h"
 
 namespace motion::test {
@@ -23,7 +23,7 @@ v1::StreamRequest stop() {
   return r;
 }
 
-std::shared_ptr<server::StreamCall> call_of(TestServer& t, LiveStream& s) {
+std::shared_ptr<server::LiveSession> call_of(TestServer& t, LiveStream& s) {
   const auto call = t.server().sessions().find(s.header().session_id());
   EXPECT_TRUE(call) << "no live session " << s.header().session_id();
   return call;

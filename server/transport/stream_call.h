@@ -1,0 +1,103 @@
+#pragma once
+// One MotionSynthesis.Stream call = one session: a gRPC callback reactor (no thread of its own)
+// fed by the scheduler. At most one write is in flight and at most one frame waits behind it,
+// so a reader that stops reading never makes the server buffer more than that.
+#include <grpcpp/grpcpp.h>
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "motion/v1/motion.grpc.pb.h"
+#include "server/engine/live_session.h"
+#include "server/engine/scheduler.h"
+#include "server/transport/runtime.h"
+#include "server/transport/write_queue.h"
+
+namespace motion::server {
+
+// What waits in a Stream's write queue: the header, frames, the SessionEnd.
+struct StreamItem {
+  v1::StreamResponse message;
+  bool frame = false;
+  bool paced = false;
+  Clock::time_point due;
+};
+
+class StreamCall
+    : public WriteQueue<grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>, StreamItem>,
+      public LiveSession,
+      public FrameSink,
+      public std::enable_shared_from_this<StreamCall> {
+ public:
+  // Creates the reactor and starts reading the open message; gRPC owns it until OnDone.
+  static StreamCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
+
+  // LiveSession.
+  Stats stats() const override;
+  void shutdown() override;
+  void cancel_if_idle(std::chrono::steady_clock::time_point now,
+                      std::chrono::steady_clock::duration timeout) override;
+
+  // FrameSink (scheduler thread).
+  void on_frame(const GeneratedFrame& frame) override;
+  void on_end(bool error, const std::string& message) override;
+
+  StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx);
+
+ private:
+  enum class Phase { kOpening, kRunning, kEnded };
+  struct Opening;  // what open()'s steps hand on
+
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+  // WriteQueue.
+  void before_write_locked(StreamItem& item) override;
+  bool may_finish_locked() const override { return starting_reads_ == 0; }
+
+  // open's steps, in order; each throws on a bad request.
+  void open(const v1::OpenSession& open);
+  void check_session_cap() const;
+  void start_session(const v1::OpenSession& open, Opening& o);
+  void send_header(const v1::OpenSession& open, const Opening& o);
+  void schedule(const Opening& o);
+
+  void command(const v1::StreamRequest& request);  // throws on a bad request
+  void read_next();
+  // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.
+  void close_session(const std::string& reason);
+  // Queues a SessionEnd and moves to kEnded.
+  void end_locked(v1::EndReason reason, const std::string& message);
+  // Flushes the queue, then finishes with `status`.
+  void finish(const grpc::Status& status, const std::string& reason);
+  void touch() { last_progress_ = Clock::now().time_since_epoch().count(); }
+
+  Runtime& rt_;
+  grpc::CallbackServerContext* ctx_;
+  std::shared_ptr<StreamCall> self_;  // released in OnDone
+  std::shared_ptr<Session> session_;
+  std::string id_;
+  std::string peer_;
+  std::atomic<Clock::rep> last_progress_;
+
+  // Under mu_ (WriteQueue's):
+  Phase phase_ = Phase::kOpening;
+  int starting_reads_ = 0;
+  bool session_closed_ = false;
+  bool registered_ = false;
+  std::string end_reason_;
+  std::string model_version_;
+  StyleMode style_ = StyleMode::kCurrent;
+  OutputFormat format_ = OutputFormat::kChannels;
+  int64_t frames_sent_ = 0;
+  int64_t frames_dropped_ = 0;
+  bool paused_ = false;
+
+  v1::StreamRequest request_;  // the read in progress
+};
+
+}  // namespace motion::server
