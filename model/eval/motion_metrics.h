@@ -65,8 +65,10 @@ struct MetricOptions {
   double path_window_s = 20;     // straightness over windows of this length
   double gait_window_s = 4;      // phase, step frequency and freezing over windows of this length
   double anti_phase_deg = 135;   // a gait window with a left/right phase at least this alternates
-  double freeze_ratio = 0.1;     // frozen: a window's mean joint speed below ratio x real_joint_speed
-  double real_joint_speed = 0;   // m/s, real mean world joint speed (0: no freeze check)
+  // frozen: a window's mean joint speed relative to the root below ratio x real_joint_speed.
+  // Relative to the root, so a body that glides (limbs still, root moving) is frozen too.
+  double freeze_ratio = 0.1;
+  double real_joint_speed = 0;   // m/s, real mean joint speed relative to the root (0: no freeze check)
   double real_max_extent = 0;    // m, largest real joint distance from the root (0: no explosion check)
   double explode_factor = 2;
   std::vector<double> posture_edges = {0, 4, 10, 20, 60, 300};  // s: posture time windows

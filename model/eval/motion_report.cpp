@@ -129,15 +129,20 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
   return r;
 }
 
+// Mean speed of the joints relative to the root (point 0), as the freeze check measures it.
 double mean_joint_speed(const std::vector<BodyTrack>& tracks, int joints) {
   double s = 0;
   long n = 0;
   for (const BodyTrack& tr : tracks)
     for (int t = 1; t < tr.frames; ++t)
-      for (int j = 0; j < joints; ++j) {
-        const float *a = tr.point(t - 1, j), *b = tr.point(t, j);
-        s += std::sqrt(double(b[0] - a[0]) * (b[0] - a[0]) + double(b[1] - a[1]) * (b[1] - a[1]) +
-                       double(b[2] - a[2]) * (b[2] - a[2])) * tr.fps;
+      for (int j = 1; j < joints; ++j) {
+        const float *a = tr.point(t - 1, j), *b = tr.point(t, j), *ra = tr.point(t - 1, 0), *rb = tr.point(t, 0);
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double d = double(b[k] - rb[k]) - double(a[k] - ra[k]);
+          d2 += d * d;
+        }
+        s += std::sqrt(d2) * tr.fps;
         ++n;
       }
   return n ? s / n : 0;

@@ -166,12 +166,20 @@ TEST(MotionMetrics, AFrozenSecondHalfIsFlagged) {
     return Pose{0, 1.4 * t / fps, 0, 0.06 * (1 + std::sin(w)), 0.06 * (1 - std::sin(w)), 0};
   };
   MetricOptions o;
-  o.real_joint_speed = 1.4;
+  // Relative to the root only the feet move: 0.06 m x 2 pi / 1.1 s peak, 2 of the 9 non-root points.
+  o.real_joint_speed = 2 * 0.06 * 2 * M_PI / 1.1 * (2 / M_PI) / 9;
   const auto moving = measure_stick(track(600, walk), o);
   EXPECT_EQ(moving.scalars.at("frozen"), 0);
   const auto halted = measure_stick(track(600, [&](int t) { return walk(std::min(t, 300)); }), o);
   EXPECT_EQ(halted.scalars.at("frozen"), 1);
   EXPECT_NEAR(halted.scalars.at("frozen_share"), 0.4, 1e-12);  // windows 12-16 s and 16-20 s of five
+  // A glide: the root keeps its 1.4 m/s, the feet stop (what a world-space speed would not see).
+  const auto glide = measure_stick(track(600, [&](int t) {
+    Pose p = walk(std::min(t, 300));
+    p.z = 1.4 * t / fps;
+    return p;
+  }), o);
+  EXPECT_NEAR(glide.scalars.at("frozen_share"), 0.4, 1e-12);
 }
 
 TEST(MotionMetrics, NonFiniteFramesAndExplosionsAreFlagged) {
