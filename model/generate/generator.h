@@ -79,13 +79,16 @@ struct SessionState {
   int64_t frame = 0;             // frames produced so far
 };
 
+// The largest latent temperature a session takes (start, and the server's set_noise_scale).
+inline constexpr float kMaxNoiseScale = 10;
+
 class Generator {
  public:
   virtual ~Generator() = default;
   virtual const ModelInfo& info() const = 0;
 
   // A new session at `seed`. Throws InvalidArgument (bad pose size, non-finite values, noise
-  // scale out of range) or NotFound (unknown trial, frame out of range).
+  // scale outside [0, kMaxNoiseScale]) or NotFound (unknown trial, frame out of range).
   virtual SessionState start(const Seed& seed, uint64_t rng_seed, float noise_scale,
                              StyleMode style, OutputFormat format) const = 0;
 

@@ -4,15 +4,13 @@
 #include <cmath>
 #include <filesystem>
 
+#include <fmt/format.h>
+
 #include "model/data/bvh.h"
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
 
 namespace motion {
-
-namespace {
-constexpr float kMaxNoiseScale = 10;
-}  // namespace
 
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
@@ -51,7 +49,7 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
 SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noise_scale,
                                   StyleMode style, OutputFormat format) const {
   if (!std::isfinite(noise_scale) || noise_scale < 0 || noise_scale > kMaxNoiseScale)
-    throw InvalidArgument("noise scale " + std::to_string(noise_scale) + " out of range [0, 10]");
+    throw InvalidArgument(fmt::format("noise scale {} out of range [0, {}]", noise_scale, kMaxNoiseScale));
   SessionState s;
   s.rng.seed(rng_seed);
   s.noise_scale = noise_scale;

@@ -123,8 +123,9 @@ OutputFormat to_format(v1::OutputFormat format, const std::string& field) {
 
 float to_noise_scale(bool has_value, float value, const std::string& field) {
   if (!has_value) return 1.0f;
-  if (!std::isfinite(value) || value < 0 || value > 10)
-    throw InvalidArgument(field + ": " + std::to_string(value) + " is not in [0, 10]");
+  if (!std::isfinite(value) || value < 0 || value > kMaxNoiseScale)
+    throw InvalidArgument(field + ": " + std::to_string(value) + " is not in [0, " +
+                          std::to_string(static_cast<int>(kMaxNoiseScale)) + "]");
   return value;
 }
 
