@@ -93,10 +93,6 @@ struct Frames {
     const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
     return norm(sub(at(tr, t1, p), at(tr, t0, p))) * tr.fps;
   }
-  double body_speed(int t, int p) const {  // m/s relative to the root, backward difference
-    const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
-    return norm(sub(sub(at(tr, t1, p), at(tr, t1, bp.root)), sub(at(tr, t0, p), at(tr, t0, bp.root)))) * tr.fps;
-  }
   double horizontal_speed(int t, int p) const {
     const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
     return horizontal(sub(at(tr, t1, p), at(tr, t0, p))) * tr.fps;
@@ -214,7 +210,7 @@ void gait_and_freeze_metrics(const Frames& f, int T, const MetricOptions& o, std
     for (int t = 0; t < n; ++t) {
       left[t] = f.foot_height(s + t, 0);
       right[t] = f.foot_height(s + t, 1);
-      for (int j = 0; j < f.bp.joints; ++j) speed += f.body_speed(s + t, j);
+      for (int j = 0; j < f.bp.joints; ++j) speed += body_speed(f.tr, s + t, j, f.bp.root);
     }
     speed /= static_cast<double>(n) * std::max(1, f.bp.joints - 1);  // the root's own is 0
     const Gait g = window_gait(left, right, fps);
@@ -266,6 +262,11 @@ void health_metrics(const Frames& f, int T, int total, const MetricOptions& o, s
 }
 
 }  // namespace
+
+double body_speed(const BodyTrack& tr, int t, int p, int root) {
+  const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
+  return norm(sub(sub(at(tr, t1, p), at(tr, t1, root)), sub(at(tr, t0, p), at(tr, t0, root)))) * tr.fps;
+}
 
 BodyPoints body_points_for(const Skeleton& sk) {
   BodyPoints bp;

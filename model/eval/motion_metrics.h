@@ -102,5 +102,8 @@ struct Gait {
   double step_hz, phase_deg;
 };
 Gait window_gait(const std::vector<double>& left, const std::vector<double>& right, double fps);
+// Speed of point p relative to point `root` at frame t (m/s; backward difference, forward at
+// frame 0): what the freeze check measures, in generated windows and in its real reference.
+double body_speed(const BodyTrack& track, int t, int p, int root);
 
 }  // namespace motion::eval

@@ -135,16 +135,7 @@ double mean_joint_speed(const std::vector<BodyTrack>& tracks, int joints) {
   long n = 0;
   for (const BodyTrack& tr : tracks)
     for (int t = 1; t < tr.frames; ++t)
-      for (int j = 1; j < joints; ++j) {
-        const float *a = tr.point(t - 1, j), *b = tr.point(t, j), *ra = tr.point(t - 1, 0), *rb = tr.point(t, 0);
-        double d2 = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double d = double(b[k] - rb[k]) - double(a[k] - ra[k]);
-          d2 += d * d;
-        }
-        s += std::sqrt(d2) * tr.fps;
-        ++n;
-      }
+      for (int j = 1; j < joints; ++j, ++n) s += body_speed(tr, t, j, 0);
   return n ? s / n : 0;
 }
 
