@@ -22,45 +22,64 @@ typedef float V16 __attribute__((vector_size(64), aligned(4)));
 typedef float V8 __attribute__((vector_size(32), aligned(4)));
 typedef float V4 __attribute__((vector_size(16), aligned(4)));
 
-// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in C x H registers while
-// the inputs stream past.
-template <class V, int C>
+// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in K x C x H registers
+// while the inputs stream past; with K = 2 even and odd inputs sum apart, so a block with few
+// columns still has enough independent multiply-add chains to hide their latency.
+template <class V, int C, int K>
 __attribute__((always_inline)) inline void dense_block(const Dense& layer, int padded, const float* x, int n,
                                                        int o0, int j0, float* y) {
   constexpr int W = sizeof(V) / sizeof(float), H = kDenseBlock / W;
-  V acc[C][H] = {};
-  for (int i = 0; i < layer.in; ++i) {
+  V acc[K][C][H] = {};
+  auto step = [&](int k, int i) __attribute__((always_inline)) {
     const float* wi = layer.weight_t.data() + static_cast<size_t>(i) * padded + o0;
     V w[H];
     // memcpy: a template's V is the bare vector type, which loses the typedef's 4-byte alignment.
     for (int h = 0; h < H; ++h) __builtin_memcpy(&w[h], wi + h * W, sizeof(V));
     const float* xi = x + static_cast<size_t>(i) * n + j0;
     for (int j = 0; j < C; ++j)
-      for (int h = 0; h < H; ++h) acc[j][h] += xi[j] * w[h];
-  }
+      for (int h = 0; h < H; ++h) acc[k][j][h] += xi[j] * w[h];
+  };
+  int i = 0;
+  for (; i + K <= layer.in; i += K)
+    for (int k = 0; k < K; ++k) step(k, i + k);
+  for (; i < layer.in; ++i) step(0, i);
+  for (int k = 1; k < K; ++k)
+    for (int j = 0; j < C; ++j)
+      for (int h = 0; h < H; ++h) acc[0][j][h] += acc[k][j][h];
   const int outs = std::min(kDenseBlock, layer.out - o0);
   for (int o = 0; o < outs; ++o)
-    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[j][o / W][o % W] + layer.bias[o0 + o];
+    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[0][j][o / W][o % W] + layer.bias[o0 + o];
 }
 
 // Small n: SGEMM's packing of W costs more than the product itself. Each instruction set gets
 // its own vector width and column count, so accumulators and weights fit its registers (a
 // 16-float vector on AVX2 was lowered piecewise, mostly to xmm: 655 us per batch-1 step, 5x the
-// AVX2 kernel below; docs/PERFORMANCE.md).
+// AVX2 kernel below; docs/PERFORMANCE.md). The last n % C columns go in one block, not one
+// block per column (which read the weights once per column with two chains each).
 template <class V, int C>
 __attribute__((always_inline)) inline void dense_small_with(const Dense& layer, const float* x, int n, float* y) {
+  static_assert(C <= 8, "one tail case per remainder below");
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
   for (int o0 = 0; o0 < layer.out; o0 += kDenseBlock) {
     int j0 = 0;
-    for (; j0 + C <= n; j0 += C) dense_block<V, C>(layer, padded, x, n, o0, j0, y);
-    for (; j0 < n; ++j0) dense_block<V, 1>(layer, padded, x, n, o0, j0, y);
+    for (; j0 + C <= n; j0 += C) dense_block<V, C, 1>(layer, padded, x, n, o0, j0, y);
+    switch (n - j0) {
+      case 0: break;
+      case 1: dense_block<V, 1, 2>(layer, padded, x, n, o0, j0, y); break;
+      case 2: dense_block<V, 2, 2>(layer, padded, x, n, o0, j0, y); break;
+      case 3: dense_block<V, 3, 2>(layer, padded, x, n, o0, j0, y); break;
+      case 4: dense_block<V, 4, 1>(layer, padded, x, n, o0, j0, y); break;
+      case 5: dense_block<V, 5, 1>(layer, padded, x, n, o0, j0, y); break;
+      case 6: dense_block<V, 6, 1>(layer, padded, x, n, o0, j0, y); break;
+      default: dense_block<V, 7, 1>(layer, padded, x, n, o0, j0, y); break;
+    }
   }
 }
 __attribute__((target("avx512f"))) void dense_small_avx512(const Dense& l, const float* x, int n, float* y) {
   dense_small_with<V16, 8>(l, x, n, y);
 }
 __attribute__((target("avx2,fma"))) void dense_small_avx2(const Dense& l, const float* x, int n, float* y) {
-  dense_small_with<V8, 4>(l, x, n, y);
+  dense_small_with<V8, 6>(l, x, n, y);
 }
 void dense_small_sse(const Dense& l, const float* x, int n, float* y) { dense_small_with<V4, 2>(l, x, n, y); }
 
