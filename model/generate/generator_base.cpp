@@ -15,7 +15,7 @@ namespace motion {
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
   if (filters && spec_.train.filters.enabled())
-    filters_ = MotionFilters(spec_.train.filters, spec_.pose_database, spec_.train.data.fps);
+    filters_ = MotionFilters(spec_.train.filters, std::move(spec_.pose_database), spec_.train.data.fps);
   if (filters && spec_.train.filters.foot_lock_halflife > 0) {
     if (!spec_.foot_ground)
       throw InvalidArgument("filters: foot_lock_halflife is on but the manifest of " + spec_.dir +

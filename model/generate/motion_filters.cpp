@@ -115,11 +115,72 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
     throw InvalidArgument("filters: projection is on but the model has no pose database (" +
                           std::string(kPoseDatabaseFile) + ")");
   if (config_.heading_seconds > 0) turn_rate_ = 1.0 / std::max(1.0, config_.heading_seconds * fps);
-  const size_t K = db_.rank(), N = db_.frames();
+  const size_t K = db_.rank(), N = db_.frames(), I = 2 * db_.channels.size();
   keys_by_dimension_.resize(K * N);
   for (size_t n = 0; n < N; ++n)
     for (size_t k = 0; k < K; ++k) keys_by_dimension_[k * N + n] = db_.keys[n * K + k];
+  // Here the basis is held input-major (2M x K), the layout nearest() sums in.
+  std::vector<float> by_input(I * K);
+  for (size_t k = 0; k < K; ++k)
+    for (size_t i = 0; i < I; ++i) by_input[i * K + k] = db_.basis[k * I + i];
+  db_.basis = std::move(by_input);
 }
+
+namespace {
+
+typedef float V8 __attribute__((vector_size(32), aligned(4)));
+typedef float V4 __attribute__((vector_size(16), aligned(4)));
+
+// The first frame of `keys` (K x N, dimension-major) nearest to q (K). Blocks of U vectors of
+// frames keep their distances in registers over all K dimensions instead of storing and
+// reloading N distances per dimension; each frame still sums its dimensions in order with the
+// same operations, so the match is the frame the plain loop finds.
+template <class V>
+__attribute__((always_inline)) inline size_t nearest_in(const float* keys, size_t N, size_t K, const float* q) {
+  constexpr size_t W = sizeof(V) / sizeof(float), U = 8, B = W * U;
+  float best = INFINITY;
+  size_t best_n = 0;
+  size_t n0 = 0;
+  for (; n0 + B <= N; n0 += B) {
+    V acc[U] = {};
+    for (size_t k = 0; k < K; ++k) {
+      const float* column = keys + k * N + n0;
+      for (size_t u = 0; u < U; ++u) {
+        V c;
+        __builtin_memcpy(&c, column + u * W, sizeof(V));
+        const V e = c - q[k];
+        acc[u] += e * e;
+      }
+    }
+    float d[B];
+    __builtin_memcpy(d, acc, sizeof d);
+    for (size_t i = 0; i < B; ++i)
+      if (d[i] < best) best = d[i], best_n = n0 + i;
+  }
+  for (size_t n = n0; n < N; ++n) {
+    float d = 0;
+    for (size_t k = 0; k < K; ++k) {
+      const float e = keys[k * N + n] - q[k];
+      d += e * e;
+    }
+    if (d < best) best = d, best_n = n;
+  }
+  return best_n;
+}
+
+__attribute__((target("avx2"))) size_t nearest_avx2(const float* keys, size_t N, size_t K, const float* q) {
+  return nearest_in<V8>(keys, N, K, q);
+}
+size_t nearest_sse(const float* keys, size_t N, size_t K, const float* q) { return nearest_in<V4>(keys, N, K, q); }
+
+using NearestKey = size_t (*)(const float*, size_t, size_t, const float*);
+NearestKey pick_nearest_key() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? nearest_avx2 : nearest_sse;
+}
+const NearestKey nearest_key = pick_nearest_key();
+
+}  // namespace
 
 size_t MotionFilters::nearest(const float* pose, const float* previous) const {
   const size_t M = db_.channels.size(), K = db_.rank(), N = db_.frames();
@@ -132,25 +193,15 @@ size_t MotionFilters::nearest(const float* pose, const float* previous) const {
     key[m] = pose[c] - db_.mean[m];
     key[M + m] = w * (pose[c] - previous[c]) - db_.mean[M + m];
   }
-  for (size_t k = 0; k < K; ++k) {
-    const float* b = db_.basis.data() + k * 2 * M;
-    float sum = 0;
-    for (size_t i = 0; i < 2 * M; ++i) sum += b[i] * key[i];
-    projected[k] = sum;
+  // The K sums side by side (each still adds its inputs in order): one chain of 2M dependent
+  // additions per dimension was most of the search's time.
+  std::fill(projected.begin(), projected.end(), 0.0f);
+  for (size_t i = 0; i < 2 * M; ++i) {
+    const float* b = db_.basis.data() + i * K;
+    const float v = key[i];
+    for (size_t k = 0; k < K; ++k) projected[k] += b[k] * v;
   }
-  // Dimension by dimension over all frames: the inner loop runs over contiguous frames and
-  // vectorises (each frame's sum still adds its dimensions in order, so the match is the same).
-  thread_local std::vector<float> distance;
-  distance.assign(N, 0.0f);
-  for (size_t k = 0; k < K; ++k) {
-    const float* column = keys_by_dimension_.data() + k * N;
-    const float q = projected[k];
-    for (size_t n = 0; n < N; ++n) {
-      const float e = column[n] - q;
-      distance[n] += e * e;
-    }
-  }
-  return std::min_element(distance.begin(), distance.end()) - distance.begin();
+  return nearest_key(keys_by_dimension_.data(), N, K, projected.data());
 }
 
 void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {

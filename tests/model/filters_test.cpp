@@ -2,9 +2,11 @@
 // projector's database from training, its file and manifest entry, and switching them off.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include <unistd.h>
 
@@ -83,6 +85,71 @@ TEST(Filters, BadConfigsAreRefusedByName) {
 }
 
 // One tiny daz model trained with every filter on, shared by the tests below.
+// The plain scan the blocked search replaced: the first frame of smallest distance.
+size_t plain_nearest(const PoseDatabase& db, const std::vector<float>& pose, const std::vector<float>& previous) {
+  const size_t M = db.channels.size(), K = db.rank(), N = db.frames();
+  std::vector<float> key(2 * M), projected(K), distance(N, 0.0f);
+  for (size_t m = 0; m < M; ++m) {
+    key[m] = pose[db.channels[m]] - db.mean[m];
+    key[M + m] = (pose[db.channels[m]] - previous[db.channels[m]]) - db.mean[M + m];
+  }
+  for (size_t k = 0; k < K; ++k) {
+    float sum = 0;
+    for (size_t i = 0; i < 2 * M; ++i) sum += db.basis[k * 2 * M + i] * key[i];
+    projected[k] = sum;
+  }
+  for (size_t n = 0; n < N; ++n)
+    for (size_t k = 0; k < K; ++k) {
+      const float e = db.keys[n * K + k] - projected[k];
+      distance[n] += e * e;
+    }
+  return std::min_element(distance.begin(), distance.end()) - distance.begin();
+}
+
+// Over 3 blocks of 64 frames and a tail of 8: random bases and queries, and queries on a key that
+// frames 20 and 150 share (with the identity basis), where the first must win.
+TEST(Filters, NearestIsThePlainScansFirstSmallest) {
+  const size_t M = 3, N = 200;
+  std::mt19937 rng(7);
+  std::normal_distribution<float> g;
+  auto fill = [&](std::vector<float>& v, size_t n) {
+    v.resize(n);
+    for (float& x : v) x = g(rng);
+  };
+  for (bool identity : {false, true}) {
+    const size_t K = identity ? 2 * M : 5;
+    PoseDatabase db;
+    db.channels = {1, 4, 6};
+    fill(db.mean, 2 * M);
+    fill(db.basis, K * 2 * M);
+    fill(db.keys, N * K);
+    fill(db.poses, N * M);
+    fill(db.next, N * M);
+    if (identity) {
+      std::fill(db.mean.begin(), db.mean.end(), 0.0f);
+      std::fill(db.basis.begin(), db.basis.end(), 0.0f);
+      for (size_t k = 0; k < K; ++k) db.basis[k * 2 * M + k] = 1;
+    }
+    std::copy_n(db.keys.begin() + 20 * K, K, db.keys.begin() + 150 * K);
+    FilterConfig c;
+    c.projection = 0.5;
+    const MotionFilters f(c, db, 30);
+    for (int q = 0; q < 100; ++q) {
+      std::vector<float> pose(8), previous(8);
+      for (float& x : pose) x = g(rng);
+      for (float& x : previous) x = g(rng);
+      if (identity)  // the key of frames 20 and 150, give or take rounding
+        for (size_t m = 0; m < M; ++m) {
+          pose[db.channels[m]] = db.keys[20 * K + m];
+          previous[db.channels[m]] = db.keys[20 * K + m] - db.keys[20 * K + M + m];
+        }
+      const size_t plain = plain_nearest(db, pose, previous);
+      if (identity) ASSERT_EQ(plain, 20u);
+      EXPECT_EQ(f.nearest(pose.data(), previous.data()), plain) << "query " << q;
+    }
+  }
+}
+
 class TrainedFilters : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
