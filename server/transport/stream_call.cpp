@@ -276,7 +276,7 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (phase_ != Phase::kRunning || finishing_) return;
-    StreamItem out;
+    StreamItem out = std::move(spare_);  // every field of its Frame is set below
     out.frame = true;
     out.paced = frame.paced;
     out.due = frame.due;
@@ -284,12 +284,17 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
     f->set_index(frame.index);
     const double fps = session_->model()->info().fps;
     f->set_time_seconds(fps > 0 ? static_cast<double>(frame.index) / fps : 0);
-    if (frame.paced) set_timestamp(f->mutable_due_time(), to_wall(frame.due));
+    if (frame.paced)
+      set_timestamp(f->mutable_due_time(), to_wall(frame.due));
+    else
+      f->clear_due_time();
     f->mutable_values()->Assign(frame.values.begin(), frame.values.end());
+    // sent_time and dropped_frames: before_write_locked.
     // A frame still waiting behind the one in flight is stale now: the newer one replaces it.
     for (auto& queued : queue_) {
       if (!queued.frame) continue;
-      queued = std::move(out);
+      std::swap(queued, out);
+      spare_ = std::move(out);
       ++frames_dropped_;
       rt_.metrics.frames_dropped.Increment();
       return;
@@ -400,6 +405,7 @@ void StreamCall::OnWriteDone(bool ok) {
     writing_ = false;
     frame = current_.frame;
     if (ok && frame) ++frames_sent_;
+    if (frame) std::swap(spare_, current_);
     if (!ok) queue_.clear();  // the transport is gone
   }
   if (!ok) {

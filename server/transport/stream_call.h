@@ -96,6 +96,9 @@ class StreamCall
   int64_t frames_sent_ = 0;
   int64_t frames_dropped_ = 0;
   bool paused_ = false;
+  // A written (or replaced) frame, kept so the next frame reuses its Frame message, timestamps
+  // and values capacity instead of allocating them again.
+  StreamItem spare_;
 
   v1::StreamRequest request_;  // the read in progress
 };
