@@ -14,13 +14,19 @@ Clock::duration period_of(double fps) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / fps));
 }
 
-// Paced sessions of the same fps are put on one shared grid of due times (multiples of the
-// period since the clock's epoch), so they fall due together and share one batched step per
-// tick instead of one small step each. Costs a new session at most one period of start delay.
-Clock::time_point next_on_grid(Clock::time_point now, double fps) {
+// Paced sessions of the same fps are put on a shared grid of due times: kPacedSlots phases per
+// period (multiples of period / kPacedSlots since the clock's epoch), a session on one of them
+// (round robin), so the sessions of a phase fall due together and share one batched step. One
+// phase for all (the first version) made every frame of a tick wait for the whole tick's step:
+// p99 lateness passed 15 ms at 68 sessions while a core was still two-thirds idle
+// (docs/PERFORMANCE.md). Costs a new session at most one period of start delay.
+constexpr int kPacedSlots = 8;
+
+Clock::time_point next_on_grid(Clock::time_point now, double fps, int slot) {
   const auto period = period_of(fps);
-  const auto since = now.time_since_epoch();
-  return Clock::time_point((since + period - Clock::duration(1)) / period * period);
+  const auto offset = period * slot / kPacedSlots;
+  const auto since = now.time_since_epoch() - offset;
+  return Clock::time_point((since + period - Clock::duration(1)) / period * period + offset);
 }
 
 }  // namespace
@@ -55,7 +61,13 @@ void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
     for (const auto& s : sessions) {
-      s->due_ = s->options_.fps > 0 ? next_on_grid(now, s->options_.fps) : now;
+      if (s->options_.fps > 0) {
+        s->slot_ = next_slot_;
+        next_slot_ = (next_slot_ + 1) % kPacedSlots;
+        s->due_ = next_on_grid(now, s->options_.fps, s->slot_);
+      } else {
+        s->due_ = now;
+      }
       sessions_[s.get()] = s;
     }
   }
@@ -92,7 +104,7 @@ void Scheduler::resume(const Session* s) {
     it->second->paused_ = false;
     // A paced timeline restarts now rather than bursting out the frames missed while paused.
     if (it->second->options_.fps > 0)
-      it->second->due_ = next_on_grid(Clock::now(), it->second->options_.fps);
+      it->second->due_ = next_on_grid(Clock::now(), it->second->options_.fps, it->second->slot_);
   }
   cv_.notify_all();
 }
@@ -192,7 +204,7 @@ void Scheduler::select_locked(Clock::time_point now, Clock::time_point& wake) {
     if (s->options_.fps > 0) {
       s->due_ += period_of(s->options_.fps);
       // Far behind (overload, a stall): restart the timeline instead of bursting to catch up.
-      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = next_on_grid(now, s->options_.fps);
+      if (s->due_ + std::chrono::seconds(1) < now) s->due_ = next_on_grid(now, s->options_.fps, s->slot_);
     } else if (s->options_.flow_controlled) {
       s->writable_ = false;
     } else {

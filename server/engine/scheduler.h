@@ -66,6 +66,7 @@ class Session {
   bool writable_ = true;        // unpaced: previous frame written
   bool show_current_ = true;    // next frame is the current pose (start, reseed), not a step
   Clock::time_point due_;       // paced: next due; unpaced: ready since
+  int slot_ = 0;                // paced: which of the period's kPacedSlots phases it is due at
   int64_t next_index_ = 0;
   std::optional<SessionState> pending_state_;  // reseed, applied on the scheduler thread
   bool pending_keep_rng_ = false;
@@ -114,6 +115,7 @@ class Scheduler {
   std::condition_variable cv_;
   bool stop_ = false;
   std::unordered_map<const Session*, std::shared_ptr<Session>> sessions_;
+  int next_slot_ = 0;           // the phase the next paced session gets (round robin)
   // The scheduler thread's working set, kept between ticks so that a tick allocates nothing
   // once they have grown to the largest batch (the frames' values included).
   std::vector<Session*> ready_;
