@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <condition_variable>
+#include <map>
 #include <mutex>
 #include <set>
 
@@ -54,6 +55,7 @@ class Sink : public server::FrameSink {
   void on_frame(const GeneratedFrame& frame) override {
     std::lock_guard<std::mutex> lock(mu_);
     indices_.push_back(frame.index);
+    dues_.push_back(frame.due);
     cv_.notify_all();
   }
   void on_end(bool error, const std::string& message) override {
@@ -78,11 +80,16 @@ class Sink : public server::FrameSink {
     std::lock_guard<std::mutex> lock(mu_);
     return error_;
   }
+  std::vector<server::Clock::time_point> dues() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return dues_;
+  }
 
  private:
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<int64_t> indices_;  // of the frames received
+  std::vector<server::Clock::time_point> dues_;
   bool ended_ = false;
   std::string error_;
 };
@@ -151,6 +158,37 @@ TEST(Batching, SessionsDueTogetherShareOneStep) {
     const auto indices = sink->indices();
     ASSERT_EQ(indices.size(), static_cast<size_t>(kFrames));
     for (int i = 0; i < kFrames; ++i) EXPECT_EQ(indices[i], i);
+  }
+}
+
+// Paced sessions of one fps are spread over eight phases of the period in the order they
+// arrive (two per phase here), so a step holds a phase's sessions, not all of them; each
+// session's frames stay exactly one period apart. Due times are computed, not measured.
+TEST(Batching, PacedSessionsAreSpreadOverThePeriodsPhases) {
+  Fixture f;
+  Scheduler scheduler(/*max_batch=*/256, /*max_queue_delay_ms=*/2, nullptr);
+  constexpr int kSessions = 16, kFrames = 3;
+  SessionOptions options;
+  options.max_frames = kFrames;
+  options.fps = 30;
+  f.add(scheduler, kSessions, options);
+  for (auto& sink : f.sinks) ASSERT_TRUE(sink->wait_end());
+  const auto period = std::chrono::duration_cast<server::Clock::duration>(std::chrono::duration<double>(1.0 / 30));
+  std::map<server::Clock::rep, int> sessions_at_phase;
+  for (int i = 0; i < kSessions; ++i) {
+    const auto dues = f.sinks[i]->dues();
+    ASSERT_EQ(dues.size(), static_cast<size_t>(kFrames));
+    for (int k = 1; k < kFrames; ++k) EXPECT_EQ(dues[k] - dues[k - 1], period) << "session " << i;
+    ++sessions_at_phase[(dues[0].time_since_epoch() % period).count()];
+  }
+  ASSERT_EQ(sessions_at_phase.size(), 8u);
+  server::Clock::rep previous = -1;
+  for (const auto& [phase, count] : sessions_at_phase) {
+    EXPECT_EQ(count, 2) << "phase " << phase;
+    if (previous >= 0) {
+      EXPECT_NEAR(phase - previous, (period / 8).count(), 1);  // rounding of period * k / 8
+    }
+    previous = phase;
   }
 }
 
