@@ -82,6 +82,15 @@ struct SessionState {
 // The largest latent temperature a session takes (start, and the server's set_noise_scale).
 inline constexpr float kMaxNoiseScale = 10;
 
+// A seed pose (and its previous pose) must have one value per channel of
+// ModelInfo::channel_names, each finite and within kMaxPoseValue (BVH centimetres and degrees;
+// far beyond any pose, and small enough that the features stay finite). Throws InvalidArgument
+// naming `field`, the value's index and its channel. Generator::start checks its seed with it;
+// the server checks a request's first, so its error names the request's field.
+inline constexpr double kMaxPoseValue = 1e6;
+void check_pose_values(const double* values, size_t count, const std::vector<std::string>& channel_names,
+                       const std::string& field);
+
 class Generator {
  public:
   virtual ~Generator() = default;

@@ -12,6 +12,17 @@
 
 namespace motion {
 
+void check_pose_values(const double* values, size_t count, const std::vector<std::string>& channel_names,
+                       const std::string& field) {
+  if (count != channel_names.size())
+    throw InvalidArgument(fmt::format("{}: expected {} values (one per channel), got {}", field,
+                                      channel_names.size(), count));
+  for (size_t i = 0; i < count; ++i)
+    if (!std::isfinite(values[i]) || std::abs(values[i]) > kMaxPoseValue)
+      throw InvalidArgument(fmt::format("{}[{}] ({}): {} is not a finite pose value within +-{:g}", field, i,
+                                        channel_names[i], values[i], kMaxPoseValue));
+}
+
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
   if (filters && spec_.train.filters.enabled())
@@ -201,19 +212,10 @@ void GeneratorBase::check_state(const SessionState& s) const {
 void GeneratorBase::pose_features(const Seed& seed, std::vector<float>& cur,
                                   std::vector<float>& prev, SessionState& s) const {
   const Skeleton& sk = spec_.layout.skeleton;
-  const size_t C = sk.channel_count();
-  auto check = [&](const std::vector<double>& pose, const char* what) {
-    if (pose.size() != C)
-      throw InvalidArgument(std::string(what) + " has " + std::to_string(pose.size()) +
-                            " values; the model's skeleton has " + std::to_string(C) + " channels");
-    for (size_t i = 0; i < C; ++i)
-      if (!std::isfinite(pose[i]) || std::abs(pose[i]) > 1e6)
-        throw InvalidArgument(std::string(what) + " value " + std::to_string(i) + " (" +
-                              sk.channel_names()[i] + ") is not a finite pose value");
-  };
-  check(seed.pose, "seed pose");
+  check_pose_values(seed.pose.data(), seed.pose.size(), info_.channel_names, "seed.pose");
   const bool two = !seed.previous_pose.empty();
-  if (two) check(seed.previous_pose, "seed previous pose");
+  if (two) check_pose_values(seed.previous_pose.data(), seed.previous_pose.size(), info_.channel_names,
+                             "seed.previous_pose");
   Motion m;
   m.skeleton = sk;
   m.frame_time = 1.0 / info_.fps;

@@ -7,14 +7,9 @@
 namespace motion::server {
 namespace {
 
-void check_pose(const google::protobuf::RepeatedField<double>& values, size_t expected,
+void check_pose(const google::protobuf::RepeatedField<double>& values, const ModelInfo& info,
                 const std::string& field) {
-  if (static_cast<size_t>(values.size()) != expected)
-    throw InvalidArgument(field + ": expected " + std::to_string(expected) +
-                          " values (one per channel), got " + std::to_string(values.size()));
-  for (int i = 0; i < values.size(); ++i)
-    if (!std::isfinite(values[i]))
-      throw InvalidArgument(field + "[" + std::to_string(i) + "]: not a finite number");
+  check_pose_values(values.data(), static_cast<size_t>(values.size()), info.channel_names, field);
 }
 
 }  // namespace
@@ -85,10 +80,8 @@ Seed to_seed(const v1::Seed& seed, const ModelInfo& info, const std::string& fie
     }
     case v1::Seed::kPose: {
       const auto& p = seed.pose();
-      const size_t channels = info.channel_names.size();
-      check_pose(p.values(), channels, field + ".pose.values");
-      if (p.previous_values_size() > 0)
-        check_pose(p.previous_values(), channels, field + ".pose.previous_values");
+      check_pose(p.values(), info, field + ".pose.values");
+      if (p.previous_values_size() > 0) check_pose(p.previous_values(), info, field + ".pose.previous_values");
       out.kind = Seed::Kind::kPose;
       out.pose.assign(p.values().begin(), p.values().end());
       out.previous_pose.assign(p.previous_values().begin(), p.previous_values().end());

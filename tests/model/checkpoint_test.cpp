@@ -193,9 +193,18 @@ TEST_F(CheckpointTest, SeedsAreValidated) {
   pose.kind = Seed::Kind::kPose;
   pose.pose.assign(info.channel_names.size() - 1, 0.0);
   EXPECT_THROW(g->start(pose, 1, 1, StyleMode::kOnes, OutputFormat::kChannels), InvalidArgument);
-  pose.pose.assign(info.channel_names.size(), 0.0);
-  pose.pose[5] = INFINITY;
-  EXPECT_THROW(g->start(pose, 1, 1, StyleMode::kOnes, OutputFormat::kChannels), InvalidArgument);
+  // A value that is not finite, or beyond kMaxPoseValue: the error names the value and its channel.
+  for (double bad : {double(INFINITY), 2 * kMaxPoseValue}) {
+    pose.pose.assign(info.channel_names.size(), 0.0);
+    pose.pose[5] = bad;
+    try {
+      g->start(pose, 1, 1, StyleMode::kOnes, OutputFormat::kChannels);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("seed.pose[5] (" + info.channel_names[5] + ")"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST_F(CheckpointTest, PoseSeedContinuesFromTheGivenPose) {

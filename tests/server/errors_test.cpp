@@ -71,6 +71,12 @@ TEST_F(StreamErrors, BadOpenFieldsAreNamed) {
          for (size_t i = 0; i < info.channel_names.size(); ++i) p->add_values(i == 7 ? std::nan("") : 0);
        },
        C::INVALID_ARGUMENT, "open.seed.pose.values[7]"},
+      {"huge value in pose (the generator's limit, checked where the field has its name)",
+       [](auto& o, const ModelInfo& info) {
+         auto* p = o.mutable_seed()->mutable_pose();
+         for (size_t i = 0; i < info.channel_names.size(); ++i) p->add_values(i == 3 ? 1e7 : 0);
+       },
+       C::INVALID_ARGUMENT, "open.seed.pose.values[3]"},
       {"wrong previous pose",
        [](auto& o, const ModelInfo& info) {
          auto* p = o.mutable_seed()->mutable_pose();
