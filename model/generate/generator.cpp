@@ -9,7 +9,7 @@
 #include "model/data/error.h"
 #include "model/generate/generator_base.h"
 #include "model/net/motion_vae.h"
-#include "model/train/checkpoint.h"
+#include "model/net/module_io.h"
 
 namespace motion {
 

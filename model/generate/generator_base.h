@@ -6,7 +6,7 @@
 #include "model/generate/foot_lock.h"
 #include "model/generate/generator.h"
 #include "model/generate/motion_filters.h"
-#include "model/train/model_spec.h"
+#include "model/generate/model_spec.h"
 
 namespace motion {
 

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "model/data/kinematics.h"
-#include "model/train/checkpoint.h"
+#include "model/generate/model_spec.h"
 
 namespace motion {
 

@@ -10,7 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
 
-#include "model/train/model_spec.h"
+#include "model/generate/model_spec.h"
+#include "model/net/module_io.h"
 
 namespace motion {
 
@@ -24,13 +25,6 @@ nlohmann::json foot_ground_entry(const Dataset& dataset);
 // Writes `manifest` plus whatever `write_files(tmp_dir)` creates into `dir`, atomically.
 void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,
                       const std::function<void(const std::string& tmp_dir)>& write_files);
-
-// Parameters and buffers of `module` under `prefix.` names.
-void add_module(torch::serialize::OutputArchive& archive, const torch::nn::Module& module,
-                const std::string& prefix);
-// Copies every parameter and buffer of `module` from `path` (names `prefix.`...), checking
-// presence and shape; a ParseError names the file and the first mismatch.
-void load_module(const std::string& path, torch::nn::Module& module, const std::string& prefix);
 
 // The native engine's weights file (docs/NATIVE_WEIGHTS.md) of the VAE's parameters, named as
 // torch names them (no prefix), and the manifest entry naming it with its CRC-32.

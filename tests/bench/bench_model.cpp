@@ -8,7 +8,7 @@
 
 #include "model/generate/generator.h"
 #include "model/runtime/native_generator.h"
-#include "model/train/model_spec.h"
+#include "model/generate/model_spec.h"
 #include "model/train/trainer.h"
 
 namespace {

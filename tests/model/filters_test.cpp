@@ -13,7 +13,7 @@
 #include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/generate/motion_filters.h"
-#include "model/train/model_spec.h"
+#include "model/generate/model_spec.h"
 #include "model/train/pose_database.h"
 #include "model/train/trainer.h"
 #include "tiny_config.h"
@@ -138,13 +138,16 @@ TEST(Filters, NearestIsThePlainScansFirstSmallest) {
       std::vector<float> pose(8), previous(8);
       for (float& x : pose) x = g(rng);
       for (float& x : previous) x = g(rng);
-      if (identity)  // the key of frames 20 and 150, give or take rounding
+      if (identity) {  // the key of frames 20 and 150, give or take rounding
         for (size_t m = 0; m < M; ++m) {
           pose[db.channels[m]] = db.keys[20 * K + m];
           previous[db.channels[m]] = db.keys[20 * K + m] - db.keys[20 * K + M + m];
         }
+      }
       const size_t plain = plain_nearest(db, pose, previous);
-      if (identity) ASSERT_EQ(plain, 20u);
+      if (identity) {
+        ASSERT_EQ(plain, 20u);
+      }
       EXPECT_EQ(f.nearest(pose.data(), previous.data()), plain) << "query " << q;
     }
   }

@@ -1,4 +1,4 @@
-#include "model/train/model_spec.h"
+#include "model/generate/model_spec.h"
 
 #include <cmath>
 #include <filesystem>
