@@ -151,7 +151,9 @@ TEST(Stream, FiftyConcurrentStreamsMatchDirectGenerator) {
       open.set_rng_seed(1000 + i);
       open.set_noise_scale(0.5f + 0.25f * static_cast<float>(i % 3));
       open.set_max_frames(kFrames);
-      results[i] = run_stream(t.channel(), open);
+      // 50 new connections at once: one connect failed once in CI ("failed to connect to all
+      // addresses"), before any server code ran; waiting for ready retries it.
+      results[i] = run_stream(t.channel(), open, /*wait_for_ready=*/true);
     });
   for (auto& th : threads) th.join();
 

@@ -62,11 +62,13 @@ v1::StreamRequest open_request(const v1::OpenSession& open) {
   return r;
 }
 
-StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open) {
+StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open,
+                        bool wait_for_ready) {
   StreamResult result;
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  ctx.set_wait_for_ready(wait_for_ready);
   auto stream = stub->Stream(&ctx);
   stream->Write(open_request(open));
   v1::StreamResponse msg;

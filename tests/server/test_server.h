@@ -48,7 +48,10 @@ struct StreamResult {
 };
 
 // Opens a session, reads until the server ends it, half-closes and finishes.
-StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open);
+// wait_for_ready: a failed connection attempt is retried until the deadline instead of failing
+// the call (for many concurrent new channels, where one connect may fail transiently).
+StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open,
+                        bool wait_for_ready = false);
 v1::StreamRequest open_request(const v1::OpenSession& open);
 
 // A live stream whose responses a background thread collects; the test steers it meanwhile.
