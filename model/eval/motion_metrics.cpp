@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
@@ -50,6 +51,11 @@ V3 at(const BodyTrack& tr, int t, int p) {
   const float* q = tr.point(t, p);
   return {{q[0], q[1], q[2]}};
 }
+
+// The two frames a speed at frame t differs: backward (t-1, t), forward (0, 1) at frame 0.
+std::pair<int, int> step_frames(const BodyTrack& tr, int t) {
+  return t > 0 ? std::pair{t - 1, t} : std::pair{0, std::min(1, tr.frames - 1)};
+}
 V3 sub(const V3& a, const V3& b) { return {{a.x[0] - b.x[0], a.x[1] - b.x[1], a.x[2] - b.x[2]}}; }
 double norm(const V3& a) { return std::sqrt(a.x[0] * a.x[0] + a.x[1] * a.x[1] + a.x[2] * a.x[2]); }
 
@@ -89,12 +95,12 @@ struct Frames {
     return std::atan2(v.x[a] * fa + v.x[b] * fb, v.x[up]) * kRadToDeg;
   }
   double hip_height(int t) const { return tr.point(t, bp.root)[up] - ground.floor; }
-  double speed(int t, int p) const {  // m/s, backward difference (forward at frame 0)
-    const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
+  double speed(int t, int p) const {  // m/s
+    const auto [t0, t1] = step_frames(tr, t);
     return norm(sub(at(tr, t1, p), at(tr, t0, p))) * tr.fps;
   }
   double horizontal_speed(int t, int p) const {
-    const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
+    const auto [t0, t1] = step_frames(tr, t);
     return horizontal(sub(at(tr, t1, p), at(tr, t0, p))) * tr.fps;
   }
   double foot_height(int t, int side) const {
@@ -264,7 +270,7 @@ void health_metrics(const Frames& f, int T, int total, const MetricOptions& o, s
 }  // namespace
 
 double body_speed(const BodyTrack& tr, int t, int p, int root) {
-  const int t0 = t > 0 ? t - 1 : 0, t1 = t > 0 ? t : std::min(1, tr.frames - 1);
+  const auto [t0, t1] = step_frames(tr, t);
   return norm(sub(sub(at(tr, t1, p), at(tr, t1, root)), sub(at(tr, t0, p), at(tr, t0, root)))) * tr.fps;
 }
 

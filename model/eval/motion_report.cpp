@@ -129,13 +129,14 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
   return r;
 }
 
-// Mean speed of the joints relative to the root (point 0), as the freeze check measures it.
-double mean_joint_speed(const std::vector<BodyTrack>& tracks, int joints) {
+// Mean speed of the joints relative to the root, over the joints the freeze check averages.
+double mean_joint_speed(const std::vector<BodyTrack>& tracks, const BodyPoints& bp) {
   double s = 0;
   long n = 0;
   for (const BodyTrack& tr : tracks)
     for (int t = 1; t < tr.frames; ++t)
-      for (int j = 1; j < joints; ++j, ++n) s += body_speed(tr, t, j, 0);
+      for (int j = 0; j < bp.joints; ++j)
+        if (j != bp.root) s += body_speed(tr, t, j, bp.root), ++n;
   return n ? s / n : 0;
 }
 
@@ -376,7 +377,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   for (const std::string& label : labels) {
     MetricOptions o = c.metrics;
     const std::vector<BodyTrack>& floor = real.floor.at(label);
-    o.real_joint_speed = mean_joint_speed(floor, real.points.joints);
+    o.real_joint_speed = mean_joint_speed(floor, real.points);
     o.real_max_extent = max_extent(floor, real.points.joints);
     std::vector<MotionMetrics> gen, raw, ref;
     for (const Rollout& r : rollouts)
