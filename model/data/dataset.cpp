@@ -8,7 +8,6 @@
 #include <set>
 
 #include "model/data/error.h"
-#include "model/data/gait_clock.h"
 
 namespace motion {
 namespace {
@@ -76,8 +75,7 @@ Dataset Dataset::load(const DatasetConfig& config) {
 
   for (const IndexRow& r : ds.rows) {
     const Motion m = read_trial(config.data_root, r);
-    if (ds.layout.names.empty())
-      ds.layout = FeatureLayout::for_skeleton(m.skeleton, parse_rotation_format(config.rotation), config.gait_clock);
+    if (ds.layout.names.empty()) ds.layout = FeatureLayout::for_skeleton(m.skeleton, parse_rotation_format(config.rotation));
     if (!same_layout(ds.layout.skeleton, m.skeleton))
       throw ParseError(config.data_root + "/" + r.file + ": its skeleton differs from " + ds.rows[0].file +
                        " (joints or channels); a dataset needs one skeleton");
@@ -90,14 +88,8 @@ Dataset Dataset::load(const DatasetConfig& config) {
       const Motion src = mv ? mirror(m) : m;
       const int phases = resample_phases(src, config.fps);
       for (int p = 0; p < phases; ++p) {
-        const Motion at_fps = resample(src, config.fps, p);
-        FeatureClip c = to_features(ds.layout, at_fps);
+        FeatureClip c = to_features(ds.layout, resample(src, config.fps, p));
         if (c.frames < 2) continue;
-        try {
-          set_gait_clock(ds.layout, at_fps, c);
-        } catch (const InvalidArgument& e) {
-          throw InvalidArgument(config.data_root + "/" + r.file + ": " + e.what());
-        }
         c.trial = r.trial;
         c.label = r.label;
         c.phase = p;

@@ -42,7 +42,6 @@ struct DatasetConfig {
   uint64_t split_seed = 1;
   bool mirror = false;                     // add mirrored copies of training clips
   std::string rotation = "euler";          // joint rotation features: euler | 6d (features.h)
-  bool gait_clock = false;                 // add the stride phase as input features (gait_clock.h)
   float std_floor = 0.05f;                 // in feature units (radians, file units)
   int window = 60;                         // evaluation window length in frames
 };

@@ -23,9 +23,6 @@ const std::vector<Knob<DatasetConfig>>& dataset_knobs() {
       knob("split_seed", &C::split_seed, "seed of the trial split").run_scope(),
       knob("mirror", &C::mirror, "add mirrored training clips (true/false)").run_scope(),
       knob("rotation", &C::rotation, "joint rotation features: euler | 6d").run_scope().one_of({"euler", "6d"}),
-      knob("gait_clock", &C::gait_clock,
-           "add each frame's stride phase (sin, cos) as input features the generator advances (true/false)")
-          .run_scope(),
       knob("std_floor", &C::std_floor, "smallest normaliser std, in feature units").run_scope(),
       knob("window", &C::window, "evaluation window length in frames").run_scope(),
   };

@@ -78,7 +78,7 @@ bool euler_axes(const Joint& joint, std::array<int, 3>& axes) {
   return axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
 }
 
-FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationFormat rotation, bool gait_clock) {
+FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationFormat rotation) {
   if (skeleton.joints.empty()) throw InvalidArgument("feature layout: skeleton has no joints");
   const Joint& root = skeleton.joints[0];
   std::array<int, 3> axes;
@@ -106,11 +106,6 @@ FeatureLayout FeatureLayout::for_skeleton(const Skeleton& skeleton, RotationForm
       continue;
     }
     for (int c : rotation_channels(joint)) add(joint.name + "." + channel_name(joint.channels[c]), static_cast<int>(j));
-  }
-  if (gait_clock) {
-    l.clock = l.dim();
-    add("gait.sin", 0);
-    add("gait.cos", 0);
   }
   return l;
 }
@@ -166,7 +161,6 @@ FeatureClip to_features(const FeatureLayout& layout, const Motion& motion) {
       }
       v += joint.channels.size();
     }
-    x.resize(clip.dim, 0.0);  // the clock's features, if any
     float* out = clip.values.data() + static_cast<size_t>(f) * clip.dim;
     for (int d = 0; d < clip.dim; ++d) out[d] = static_cast<float>(x[d]);
     prev = x;

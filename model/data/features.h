@@ -42,10 +42,6 @@ struct FeatureLayout {
   static constexpr int kHeight = 0, kRootRotation = 1, kHeadingChange = 4, kDisplacement = 5, kJointsBegin = 7;
   // The root's path: heading change and planar displacement, features [kHeadingChange, +3).
   static constexpr int kPathBegin = kHeadingChange, kPathSize = 3;
-  // The gait clock (gait_clock.h), when on: sin and cos of the stride phase, the last two
-  // features, owned by the root; the network reads them and does not predict them.
-  static constexpr int kClockSize = 2;
-  int clock = -1;                          // index of the clock's sin feature, -1 without one
 
   Skeleton skeleton;                       // the source skeleton (channel order, offsets)
   int up_axis = 1;                         // y up for CMU BVH
@@ -58,11 +54,10 @@ struct FeatureLayout {
   int dim() const { return static_cast<int>(names.size()); }
 
   static FeatureLayout for_skeleton(const Skeleton& skeleton,
-                                    RotationFormat rotation = RotationFormat::kEuler, bool gait_clock = false);
+                                    RotationFormat rotation = RotationFormat::kEuler);
 };
 
-// Motion -> features at the motion's own fps (resample() first for another fps); the clock
-// features are zero (set_gait_clock fills them). Throws
+// Motion -> features at the motion's own fps (resample() first for another fps). Throws
 // InvalidArgument when the motion's joints or channels differ from the layout's.
 FeatureClip to_features(const FeatureLayout& layout, const Motion& motion);
 // Features -> BVH channel frames on layout.skeleton: frame 0 at the given start heading (radians)

@@ -8,7 +8,6 @@
 #include <fmt/ranges.h>
 
 #include "model/data/error.h"
-#include "model/data/gait_clock.h"
 #include "model/data/kinematics.h"
 #include "model/generate/motion_filters.h"
 
@@ -66,6 +65,14 @@ void decay_offset(Vec3& x, Vec3& v, double halflife, double dt) {
     x[c] = e * (x[c] + j * dt);
     v[c] = e * (v[c] - j * y * dt);
   }
+}
+
+int find_ankle(const Skeleton& sk, int side) {
+  static const char* names[2][3] = {{"LeftFoot", "lFoot", "lfoot"}, {"RightFoot", "rFoot", "rfoot"}};
+  for (const char* n : names[side])
+    if (int j = sk.find(n); j >= 0) return j;
+  throw InvalidArgument(fmt::format("the skeleton has no {} foot joint (looked for {}, {}, {})",
+                                    side ? "right" : "left", names[side][0], names[side][1], names[side][2]));
 }
 
 }  // namespace

@@ -23,7 +23,7 @@ class TorchGenerator : public GeneratorBase {
       throw InvalidArgument("generator threads " + std::to_string(threads) + " out of range [1, 256]");
     at::set_num_threads(threads_);
     const ModelSpec& s = this->spec();
-    vae_ = MotionVae(s.train.model, PoseShape::make(s.layout, s.normalizer.constant));
+    vae_ = MotionVae(s.train.model, PoseShape::make(s.layout.joint_of, s.normalizer.constant));
     load_module((std::filesystem::path(s.dir) / "weights.pt").string(), *vae_, "vae");
     vae_->eval();
   }

@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <limits>
 
 #include <fmt/format.h>
 
 #include "model/data/bvh.h"
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
-#include "model/net/pose_shape.h"
 
 namespace motion {
 
@@ -24,29 +22,6 @@ void check_pose_values(const double* values, size_t count, const std::vector<std
       throw InvalidArgument(fmt::format("{}[{}] ({}): {} is not a finite pose value within +-{:g}", field, i,
                                         channel_names[i], values[i], kMaxPoseValue));
 }
-
-namespace {
-
-double clock_phase(const float* sin_cos) { return std::atan2(sin_cos[0], sin_cos[1]); }
-
-void set_clock_phase(double phase, float* sin_cos) {
-  sin_cos[0] = static_cast<float>(std::sin(phase));
-  sin_cos[1] = static_cast<float>(std::cos(phase));
-}
-
-// The gait clock of raw seed frame f and of the frame before it; at f = 0, one step of the
-// clip's own rate before it, so the clock runs from the first step.
-void seed_clock(const FeatureClip& clip, int f, int clock, float* cur, float* prev) {
-  std::copy_n(clip.frame(f) + clock, FeatureLayout::kClockSize, cur + clock);
-  if (f > 0 || clip.frames < 2) {
-    std::copy_n(clip.frame(std::max(f - 1, 0)) + clock, FeatureLayout::kClockSize, prev + clock);
-    return;
-  }
-  const double now = clock_phase(clip.frame(0) + clock);
-  set_clock_phase(now - std::remainder(clock_phase(clip.frame(1) + clock) - now, 2 * M_PI), prev + clock);
-}
-
-}  // namespace
 
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
@@ -114,7 +89,6 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
     cur.assign(f, f + D);
     const float* p = clip->clip.frame(std::max(frame - 1, 0));
     prev.assign(p, p + D);
-    if (spec_.layout.clock >= 0) seed_clock(clip->clip, frame, spec_.layout.clock, cur.data(), prev.data());
   }
   spec_.normalizer.normalize(cur);
   spec_.normalizer.normalize(prev);
@@ -141,22 +115,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
 
 void GeneratorBase::finish(SessionState& s, const float* next, const float* hidden,
                            std::vector<float>& out) const {
-  const int D = spec_.layout.dim(), clock = spec_.layout.clock;
-  // The gait clock runs on at the rate of its last step (the seed's): the network's clock
-  // features are not predicted.
-  float clock_next[FeatureLayout::kClockSize] = {};
-  if (clock >= 0) {
-    const Normalizer& z = spec_.normalizer;
-    float raw[2][FeatureLayout::kClockSize];
-    for (int k = 0; k < FeatureLayout::kClockSize; ++k) {
-      raw[0][k] = z.denormalized(clock + k, s.previous[clock + k]);
-      raw[1][k] = z.denormalized(clock + k, s.current[clock + k]);
-    }
-    const double now = clock_phase(raw[1]);
-    set_clock_phase(now + std::remainder(now - clock_phase(raw[0]), 2 * M_PI), clock_next);
-    for (int k = 0; k < FeatureLayout::kClockSize; ++k)
-      clock_next[k] = (clock_next[k] - z.mean[clock + k]) / z.std[clock + k];
-  }
+  const int D = spec_.layout.dim();
   if (filters_.active()) {
     thread_local std::vector<float> filtered;  // grows once per thread, then reused
     filtered.assign(next, next + D);
@@ -167,7 +126,6 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
     s.previous.swap(s.current);
     s.current.assign(next, next + D);
   }
-  if (clock >= 0) std::copy_n(clock_next, FeatureLayout::kClockSize, s.current.begin() + clock);
   clamp_to_limits(s.current);
   s.recurrent.assign(hidden, hidden + state_size_);
   // Integrate heading and planar position as from_features does (DESIGN.md, Data).
@@ -268,7 +226,6 @@ void GeneratorBase::pose_features(const Seed& seed, std::vector<float>& cur,
   const int D = spec_.layout.dim();
   cur.assign(clip.frame(1), clip.frame(1) + D);
   prev.assign(clip.frame(0), clip.frame(0) + D);
-  if (spec_.layout.clock >= 0) nearest_seed_clock(cur, prev);
   prev[FeatureLayout::kHeadingChange] = cur[FeatureLayout::kHeadingChange];  // unknown: assume steady
   prev[FeatureLayout::kDisplacement] = cur[FeatureLayout::kDisplacement];
   prev[FeatureLayout::kDisplacement + 1] = cur[FeatureLayout::kDisplacement + 1];
@@ -278,30 +235,6 @@ void GeneratorBase::pose_features(const Seed& seed, std::vector<float>& cur,
   s.heading = std::atan2(r[2], r[8]);
   s.position[0] = p[0];
   s.position[1] = p[2];
-}
-
-// A pose has no stride phase of its own: it takes the clock of the seed frame nearest to it
-// (squared distance of the normalised modelled features but the root's path, which a single
-// pose does not have).
-void GeneratorBase::nearest_seed_clock(std::vector<float>& cur, std::vector<float>& prev) const {
-  const Normalizer& z = spec_.normalizer;
-  const int D = spec_.layout.dim(), clock = spec_.layout.clock;
-  const PoseShape shape = PoseShape::make(spec_.layout, z.constant);
-  double best = std::numeric_limits<double>::infinity();
-  const FeatureClip* best_clip = nullptr;
-  int best_frame = 0;
-  for (const SeedClip& seed : spec_.seeds)
-    for (int f = 0; f < seed.clip.frames; ++f) {
-      const float* x = seed.clip.frame(f);
-      double d2 = 0;
-      for (int d = 0; d < D; ++d)
-        if (shape.modelled[d] && (d < FeatureLayout::kPathBegin || d >= FeatureLayout::kPathBegin + FeatureLayout::kPathSize)) {
-          const double e = (x[d] - cur[d]) / z.std[d];
-          d2 += e * e;
-        }
-      if (d2 < best) best = d2, best_clip = &seed.clip, best_frame = f;
-    }
-  seed_clock(*best_clip, best_frame, clock, cur.data(), prev.data());
 }
 
 }  // namespace motion

@@ -39,7 +39,6 @@ class GeneratorBase : public Generator {
   void write_channels(const SessionState& s, const std::vector<double>& channels, std::vector<float>& out) const;
   void pose_features(const Seed& seed, std::vector<float>& cur, std::vector<float>& prev,
                      SessionState& s) const;
-  void nearest_seed_clock(std::vector<float>& cur, std::vector<float>& prev) const;
 
   ModelSpec spec_;
   int state_size_;

@@ -102,8 +102,7 @@ ModelSpec read_model_spec(const std::string& dir) {
   Skeleton skeleton = skeleton_from_json(field<nlohmann::json>(m, "skeleton", path));
   if (field<std::vector<std::string>>(m, "channels", path) != skeleton.channel_names())
     throw ParseError(path + ": 'channels' do not match the skeleton's channels");
-  spec.layout = FeatureLayout::for_skeleton(skeleton, parse_rotation_format(spec.train.data.rotation),
-                                             spec.train.data.gait_clock);
+  spec.layout = FeatureLayout::for_skeleton(skeleton, parse_rotation_format(spec.train.data.rotation));
   const auto features = field<nlohmann::json>(m, "features", path);
   const auto names = field<std::vector<std::string>>(features, "names", path + ": features");
   if (names != spec.layout.names)

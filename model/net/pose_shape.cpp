@@ -3,7 +3,6 @@
 #include <map>
 
 #include "model/data/error.h"
-#include "model/data/features.h"
 
 namespace motion {
 
@@ -29,13 +28,6 @@ PoseShape PoseShape::make(const std::vector<int>& joint_of, const std::vector<bo
     if (joints > best || (joints == best && n > s.width)) best = joints, s.width = n;
   for (auto& [j, n] : count) s.positions += (n + s.width - 1) / s.width;
   for (bool c : constant) s.modelled.push_back(!c);
-  return s;
-}
-
-PoseShape PoseShape::make(const FeatureLayout& layout, const std::vector<bool>& constant) {
-  PoseShape s = make(layout.joint_of, constant);
-  if (layout.clock >= 0)
-    for (int k = 0; k < FeatureLayout::kClockSize; ++k) s.modelled[layout.clock + k] = false;
   return s;
 }
 

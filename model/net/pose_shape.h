@@ -7,20 +7,16 @@
 
 namespace motion {
 
-struct FeatureLayout;
-
 struct PoseShape {
   int dim = 0;                    // D
   int width = 0;                  // W
   int positions = 0;              // P
   int joints = 0;                 // J (joints that own features)
   std::vector<int> joint_of;      // D: joint (0..J-1, renumbered densely) of each feature
-  std::vector<bool> modelled;     // D: false for constant channels and the gait clock (read, not predicted)
+  std::vector<bool> modelled;     // D: false for channels constant over the training set
 
   // joint_of as given by FeatureLayout (skeleton joint indices), constant flags from Normalizer.
   static PoseShape make(const std::vector<int>& joint_of, const std::vector<bool>& constant);
-  // The same for a layout; its gait clock features are not modelled.
-  static PoseShape make(const FeatureLayout& layout, const std::vector<bool>& constant);
 };
 
 // Where each feature goes in the (W, P) signal, as the packer and the native engine use it.

@@ -32,7 +32,7 @@ NativeNet load_net(const ModelSpec& spec) {
   if (crc != expected)
     throw ParseError(path + ": CRC-32 " + crc + " does not match the manifest's " + expected +
                      " (file changed or corrupt)");
-  return make_native_net(spec.train.model, PoseShape::make(spec.layout, spec.normalizer.constant),
+  return make_native_net(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant),
                          decode_native_weights(bytes, path), path);
 }
 

@@ -121,7 +121,6 @@ struct Trainer::Impl {
   std::mt19937_64 sampler;       // batch sampling
   Frames train;
   std::optional<RecoveryPool> pool;  // only with train.recovery > 0
-  torch::Tensor clock;           // (D) 1 at the gait clock's features; undefined without a clock
   int step = 0;
   double seconds = 0;            // training time so far (across resumes)
   nlohmann::json last_validation, last_losses;
@@ -139,10 +138,8 @@ struct Trainer::Impl {
     torch::manual_seed(config.seed);
     gen = at::detail::createCPUGenerator(config.seed);
     sampler.seed(config.seed);
-    shape = PoseShape::make(dataset.layout, dataset.normalizer.constant);
+    shape = PoseShape::make(dataset.layout.joint_of, dataset.normalizer.constant);
     vae = MotionVae(config.model, shape);
-    if (dataset.layout.clock >= 0)
-      clock = torch::zeros({shape.dim}).index_fill_(0, torch::arange(dataset.layout.clock, dataset.layout.clock + FeatureLayout::kClockSize), 1.0);
     disc = Discriminator(config.model, shape.dim);
     vae_opt = std::make_unique<torch::optim::Adam>(
         vae->parameters(),
@@ -246,22 +243,19 @@ struct Trainer::Impl {
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
       auto out = vae->forward(cur, prev, style, eps, hidden);
-      // The gait clock is read, not predicted: the generated pose carries the real frame's phase
-      // (for the next step and the discriminators, which would otherwise tell it by its clock).
-      const auto next = clock.defined() ? out.next + target * clock : out.next;
       r.loss_t = r.loss_t + temporal_loss(out.next, target, mask);
       r.loss_kl = r.loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       if (k > 0) from = cur;
-      if (config.w_d > 0) r.loss_adv = r.loss_adv + adversarial_loss(disc->forward(next));
+      if (config.w_d > 0) r.loss_adv = r.loss_adv + adversarial_loss(disc->forward(out.next));
       if (config.w_speed > 0)
-        r.loss_speed = r.loss_speed + speed_loss(vae->packer.rms(next - from),
+        r.loss_speed = r.loss_speed + speed_loss(vae->packer.rms(out.next - from),
                                                  vae->packer.rms(target - real));
-      r.generated.push_back(next);
+      r.generated.push_back(out.next);
       r.real.push_back(target);
       real = target;
       prev = cur;
-      cur = next;
+      cur = out.next;
       hidden = out.hidden;
     }
     r.end_cur = cur.detach();
@@ -625,7 +619,7 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
       replace_file(fs::path(dir) / kPoseDatabaseFile, bytes);
     }
   }
-  MotionVae vae(spec.train.model, PoseShape::make(spec.layout, spec.normalizer.constant));
+  MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
   load_module((fs::path(dir) / "weights.pt").string(), *vae, "vae");
   const std::string bytes = native_weights_bytes(*vae);
   record_native_weights(spec.manifest, bytes);

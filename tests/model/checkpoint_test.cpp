@@ -83,7 +83,7 @@ std::vector<std::vector<float>> run(const Generator& g, int frames, OutputFormat
 TEST_F(CheckpointTest, SaveLoadGivesIdenticalOutputs) {
   // Module level: parameters written and read back give the same forward pass.
   ModelSpec spec = read_model_spec((root_ / "mb").string());
-  const PoseShape shape = PoseShape::make(spec.layout, spec.normalizer.constant);
+  const PoseShape shape = PoseShape::make(spec.layout.joint_of, spec.normalizer.constant);
   MotionVae a(spec.train.model, shape), b(spec.train.model, shape);
   torch::serialize::OutputArchive archive;
   add_module(archive, *a, "vae");

@@ -456,7 +456,7 @@ void expect_generator_matches_validation(TrainConfig c, const std::string& name)
                               seed_clip.clip.frame(static_cast<int>(i) + 2) + spec.layout.dim());
       spec.normalizer.normalize(real);
       for (int d = 0; d < spec.layout.dim(); ++d) {
-        if (spec.normalizer.constant[d] || (spec.layout.clock >= 0 && d >= spec.layout.clock)) continue;
+        if (spec.normalizer.constant[d]) continue;
         sum += (out[i][d] - real[d]) * (out[i][d] - real[d]);
         ++terms;
       }
@@ -489,57 +489,6 @@ TEST(Training, SixDRotationFeaturesMatchTheirValidation) {
   TrainConfig c = testing::tiny_config();
   c.data.rotation = "6d";
   expect_generator_matches_validation(c, "generator_step_6d");
-}
-
-double clock_phase(const ModelSpec& spec, const std::vector<float>& normalised) {
-  const int k = spec.layout.clock;
-  return std::atan2(spec.normalizer.denormalized(k, normalised[k]), spec.normalizer.denormalized(k + 1, normalised[k + 1]));
-}
-
-// The generator runs the clock at the rate of the seed's last step, whatever the network does,
-// from the first frame of a trial too; a pose seed takes the clock of the seed frame nearest to it.
-TEST(Training, GaitClockRunsAtTheSeedsRate) {
-  TrainConfig c = testing::tiny_config("daz");
-  c.data.gait_clock = true;
-  c.steps = 3;
-  const fs::path dir = temp_dir("gait_clock_rate");
-  Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
-  const ModelSpec spec = read_model_spec(dir.string());
-  ASSERT_GE(spec.layout.clock, 0);
-  auto g = load_generator(dir.string(), 1);
-  const SeedClip& clip = spec.seeds.front();
-  auto raw_phase = [&](int f) {
-    const float* x = clip.clip.frame(f) + spec.layout.clock;
-    return std::atan2(x[0], x[1]);
-  };
-  for (int frame : {0, 5}) {
-    Seed s;
-    s.kind = Seed::Kind::kDataset;
-    s.trial = clip.trial;
-    s.frame = frame;
-    SessionState state = g->start(s, 7, 1.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
-    const double start = clock_phase(spec, state.current);
-    EXPECT_NEAR(std::remainder(start - raw_phase(frame), 2 * M_PI), 0, 1e-5);
-    const double rate = std::remainder(raw_phase(frame > 0 ? frame : 1) - raw_phase(frame > 0 ? frame - 1 : 0), 2 * M_PI);
-    ASSERT_GT(rate, 0.05) << "a stride takes more than 4 s";
-    std::vector<SessionState*> batch = {&state};
-    std::vector<std::vector<float>> out;
-    const int steps = 90;
-    for (int i = 0; i < steps; ++i) g->step(batch, out);
-    EXPECT_NEAR(std::remainder(clock_phase(spec, state.current) - start - steps * rate, 2 * M_PI), 0, 1e-3)
-        << "seed frame " << frame;
-  }
-  Seed at_frame;
-  at_frame.kind = Seed::Kind::kDataset;
-  at_frame.trial = clip.trial;
-  at_frame.frame = 5;
-  const SessionState from_trial = g->start(at_frame, 7, 1.0f, StyleMode::kCurrent, OutputFormat::kChannels);
-  const std::vector<float> channels = g->output(from_trial);
-  Seed pose;
-  pose.kind = Seed::Kind::kPose;
-  pose.pose.assign(channels.begin(), channels.end());
-  const SessionState from_pose = g->start(pose, 7, 1.0f, StyleMode::kCurrent, OutputFormat::kChannels);
-  EXPECT_NEAR(std::remainder(clock_phase(spec, from_pose.current) - clock_phase(spec, from_trial.current), 2 * M_PI), 0, 1e-5);
 }
 
 }  // namespace

@@ -86,7 +86,6 @@ TEST(NativeEquality, AdainStepsEqualTorch) { expect_equal_steps(testing::tiny_mo
 TEST(NativeEquality, NoneStepsEqualTorch) { expect_equal_steps(testing::tiny_model("none")); }
 TEST(NativeEquality, GruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru")); }
 TEST(NativeEquality, LstmStepsEqualTorch) { expect_equal_steps(testing::tiny_model("lstm")); }
-TEST(NativeEquality, GaitClockStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", true)); }
 TEST(NativeEquality, ShippedModelStepsEqualTorch) { expect_equal_steps(testing::kShippedModel); }
 
 // A batch larger than the native workspace runs in chunks with the same result.

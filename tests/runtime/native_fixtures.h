@@ -11,13 +11,10 @@ namespace motion::testing {
 
 inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
-// A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this test's temp dir;
-// with `gait_clock`, on daz (whose runs all have a stride phase) with the clock features.
-inline std::string tiny_model(const std::string& variant, bool gait_clock = false) {
-  const std::filesystem::path dir =
-      std::filesystem::path(::testing::TempDir()) / ("native_" + variant + (gait_clock ? "_clock" : ""));
-  TrainConfig c = tiny_config(gait_clock ? "daz" : "mb");
-  c.data.gait_clock = gait_clock;
+// A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this test's temp dir.
+inline std::string tiny_model(const std::string& variant) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("native_" + variant);
+  TrainConfig c = tiny_config();
   c.model.variant = variant;
   c.model.style_bound = 3;  // as the shipped model: the bounded style path runs too
   c.steps = 3;
