@@ -130,28 +130,52 @@ namespace {
 
 typedef float V8 __attribute__((vector_size(32), aligned(4)));
 typedef float V4 __attribute__((vector_size(16), aligned(4)));
+typedef int M8 __attribute__((vector_size(32)));
+typedef int M4 __attribute__((vector_size(16)));
 
 // The first frame of `keys` (K x N, dimension-major) nearest to q (K). Blocks of U vectors of
 // frames keep their distances in registers over all K dimensions instead of storing and
 // reloading N distances per dimension; each frame still sums its dimensions in order with the
-// same operations, so the match is the frame the plain loop finds.
-template <class V>
+// same operations, so the match is the frame the plain loop finds. A block whose sums over the
+// first kPruneRank dimensions (the PCA basis's largest) are all at least the best full distance so
+// far is skipped: a float sum of squares never decreases as terms are added, so none of its frames
+// could win (nor tie first: they come later).
+constexpr size_t kPruneRank = 8;
+
+// Adds dimensions [from, to) of frames n0 .. n0 + U * W to the block's sums.
+template <class V, size_t U>
+__attribute__((always_inline)) inline void add_dimensions(V* acc, const float* keys, size_t N, size_t n0,
+                                                          const float* q, size_t from, size_t to) {
+  constexpr size_t W = sizeof(V) / sizeof(float);
+  for (size_t k = from; k < to; ++k) {
+    const float* column = keys + k * N + n0;
+    for (size_t u = 0; u < U; ++u) {
+      V c;
+      __builtin_memcpy(&c, column + u * W, sizeof(V));
+      const V e = c - q[k];
+      acc[u] += e * e;
+    }
+  }
+}
+
+template <class V, class M>
 __attribute__((always_inline)) inline size_t nearest_in(const float* keys, size_t N, size_t K, const float* q) {
   constexpr size_t W = sizeof(V) / sizeof(float), U = 8, B = W * U;
+  const size_t P = std::min(K, kPruneRank);
   float best = INFINITY;
   size_t best_n = 0;
   size_t n0 = 0;
   for (; n0 + B <= N; n0 += B) {
     V acc[U] = {};
-    for (size_t k = 0; k < K; ++k) {
-      const float* column = keys + k * N + n0;
-      for (size_t u = 0; u < U; ++u) {
-        V c;
-        __builtin_memcpy(&c, column + u * W, sizeof(V));
-        const V e = c - q[k];
-        acc[u] += e * e;
-      }
-    }
+    add_dimensions<V, U>(acc, keys, N, n0, q, 0, P);
+    M below = {};
+    for (size_t u = 0; u < U; ++u) below |= acc[u] < best;
+    int lanes[W];
+    __builtin_memcpy(lanes, &below, sizeof lanes);
+    bool any = false;
+    for (int l : lanes) any |= l != 0;
+    if (!any) continue;
+    add_dimensions<V, U>(acc, keys, N, n0, q, P, K);
     float d[B];
     __builtin_memcpy(d, acc, sizeof d);
     for (size_t i = 0; i < B; ++i)
@@ -169,9 +193,9 @@ __attribute__((always_inline)) inline size_t nearest_in(const float* keys, size_
 }
 
 __attribute__((target("avx2"))) size_t nearest_avx2(const float* keys, size_t N, size_t K, const float* q) {
-  return nearest_in<V8>(keys, N, K, q);
+  return nearest_in<V8, M8>(keys, N, K, q);
 }
-size_t nearest_sse(const float* keys, size_t N, size_t K, const float* q) { return nearest_in<V4>(keys, N, K, q); }
+size_t nearest_sse(const float* keys, size_t N, size_t K, const float* q) { return nearest_in<V4, M4>(keys, N, K, q); }
 
 using NearestKey = size_t (*)(const float*, size_t, size_t, const float*);
 NearestKey pick_nearest_key() {

@@ -3,10 +3,12 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <random>
 
 #include <cblas.h>
 
 #include "model/generate/generator.h"
+#include "model/generate/motion_filters.h"
 #include "model/runtime/native_generator.h"
 #include "model/generate/model_spec.h"
 #include "model/train/trainer.h"
@@ -77,6 +79,33 @@ BENCHMARK(BM_NativeStep)
     ->ArgNames({"batch", "format", "filters"})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
+
+// The projector's nearest-neighbour search alone over the shipped model's pose database: queries
+// are its own frame pairs (a frame, its successor) moved by noise of 0.1 (the normalised features'
+// scale is 1), as a rollout's state is near but not on the training motion.
+void BM_ProjectorSearch(benchmark::State& state) {
+  const motion::ModelSpec spec = motion::read_model_spec(kShippedModel);
+  const motion::PoseDatabase& db = spec.pose_database;
+  const motion::MotionFilters f(spec.train.filters, db, spec.manifest.at("fps").get<double>());
+  const size_t M = db.channels.size(), D = static_cast<size_t>(spec.layout.dim());
+  std::mt19937 rng(1);
+  std::normal_distribution<float> noise(0.0f, 0.1f);
+  std::vector<std::vector<float>> poses(64, std::vector<float>(D, 0.0f)), previous = poses;
+  for (size_t q = 0; q < poses.size(); ++q) {
+    const size_t n = rng() % db.frames();
+    for (size_t m = 0; m < M; ++m) {
+      previous[q][db.channels[m]] = db.poses[n * M + m] + noise(rng);
+      poses[q][db.channels[m]] = db.next[n * M + m] + noise(rng);
+    }
+  }
+  size_t q = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.nearest(poses[q].data(), previous[q].data()));
+    q = (q + 1) % poses.size();
+  }
+  state.counters["frames"] = static_cast<double>(db.frames());
+}
+BENCHMARK(BM_ProjectorSearch)->Unit(benchmark::kMicrosecond);
 
 // The machine's SGEMM peak through the same BLAS the engines call: square n x n products.
 void BM_SgemmPeak(benchmark::State& state) {

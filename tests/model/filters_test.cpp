@@ -107,19 +107,22 @@ size_t plain_nearest(const PoseDatabase& db, const std::vector<float>& pose, con
 }
 
 // Over 3 blocks of 64 frames and a tail of 8: random bases and queries, and queries on a key that
-// frames 20 and 150 share (with the identity basis), where the first must win.
+// frames 20 and 150 share (with the identity basis), where the first must win. Then keys shaped
+// as the projector's (32 PCA dimensions of falling variance along a smooth path, 3,000 frames)
+// and queries near a random frame, where the search skips most blocks after their first
+// dimensions.
 TEST(Filters, NearestIsThePlainScansFirstSmallest) {
-  const size_t M = 3, N = 200;
   std::mt19937 rng(7);
   std::normal_distribution<float> g;
   auto fill = [&](std::vector<float>& v, size_t n) {
     v.resize(n);
     for (float& x : v) x = g(rng);
   };
-  for (bool identity : {false, true}) {
-    const size_t K = identity ? 2 * M : 5;
+  for (int kind : {0, 1, 2}) {
+    const bool identity = kind != 0, pca = kind == 2;
+    const size_t M = pca ? 16 : 3, K = identity ? 2 * M : 5, N = pca ? 3000 : 200;
     PoseDatabase db;
-    db.channels = {1, 4, 6};
+    for (size_t m = 0; m < M; ++m) db.channels.push_back(static_cast<int>(2 * m + 1));
     fill(db.mean, 2 * M);
     fill(db.basis, K * 2 * M);
     fill(db.keys, N * K);
@@ -130,25 +133,33 @@ TEST(Filters, NearestIsThePlainScansFirstSmallest) {
       std::fill(db.basis.begin(), db.basis.end(), 0.0f);
       for (size_t k = 0; k < K; ++k) db.basis[k * 2 * M + k] = 1;
     }
-    std::copy_n(db.keys.begin() + 20 * K, K, db.keys.begin() + 150 * K);
+    if (pca)  // frame n on a loop through dimension k at frequency k + 1, amplitude 1 / (k + 1)
+      for (size_t n = 0; n < N; ++n)
+        for (size_t k = 0; k < K; ++k)
+          db.keys[n * K + k] = std::sin(0.01f * (k + 1) * n + k) / (k + 1) + 0.01f * g(rng);
+    else
+      std::copy_n(db.keys.begin() + 20 * K, K, db.keys.begin() + 150 * K);
     FilterConfig c;
     c.projection = 0.5;
     const MotionFilters f(c, db, 30);
     for (int q = 0; q < 100; ++q) {
-      std::vector<float> pose(8), previous(8);
+      std::vector<float> pose(2 * M + 2), previous(2 * M + 2);
       for (float& x : pose) x = g(rng);
       for (float& x : previous) x = g(rng);
-      if (identity) {  // the key of frames 20 and 150, give or take rounding
+      // With the identity basis the key is (pose, pose - previous) on the channels: put it on a
+      // frame's key (frame 20's, which frame 150 shares; or a random one, give or take 0.05).
+      const size_t target = pca ? rng() % N : 20;
+      if (identity)
         for (size_t m = 0; m < M; ++m) {
-          pose[db.channels[m]] = db.keys[20 * K + m];
-          previous[db.channels[m]] = db.keys[20 * K + m] - db.keys[20 * K + M + m];
+          const float noise = pca ? 0.05f * g(rng) : 0.0f;
+          pose[db.channels[m]] = db.keys[target * K + m] + noise;
+          previous[db.channels[m]] = pose[db.channels[m]] - db.keys[target * K + M + m];
         }
-      }
       const size_t plain = plain_nearest(db, pose, previous);
-      if (identity) {
+      if (kind == 1) {
         ASSERT_EQ(plain, 20u);
       }
-      EXPECT_EQ(f.nearest(pose.data(), previous.data()), plain) << "query " << q;
+      EXPECT_EQ(f.nearest(pose.data(), previous.data()), plain) << "kind " << kind << ", query " << q;
     }
   }
 }
