@@ -115,117 +115,20 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
     throw InvalidArgument("filters: projection is on but the model has no pose database (" +
                           std::string(kPoseDatabaseFile) + ")");
   if (config_.heading_seconds > 0) turn_rate_ = 1.0 / std::max(1.0, config_.heading_seconds * fps);
-  const size_t K = db_.rank(), N = db_.frames(), I = 2 * db_.channels.size();
-  keys_by_dimension_.resize(K * N);
-  for (size_t n = 0; n < N; ++n)
-    for (size_t k = 0; k < K; ++k) keys_by_dimension_[k * N + n] = db_.keys[n * K + k];
-  // Here the basis is held input-major (2M x K), the layout nearest() sums in.
-  std::vector<float> by_input(I * K);
-  for (size_t k = 0; k < K; ++k)
-    for (size_t i = 0; i < I; ++i) by_input[i * K + k] = db_.basis[k * I + i];
-  db_.basis = std::move(by_input);
+  search_ = PoseSearch(db_.basis, db_.keys, db_.rank());
 }
-
-namespace {
-
-typedef float V8 __attribute__((vector_size(32), aligned(4)));
-typedef float V4 __attribute__((vector_size(16), aligned(4)));
-typedef int M8 __attribute__((vector_size(32)));
-typedef int M4 __attribute__((vector_size(16)));
-
-// The first frame of `keys` (K x N, dimension-major) nearest to q (K). Blocks of U vectors of
-// frames keep their distances in registers over all K dimensions instead of storing and
-// reloading N distances per dimension; each frame still sums its dimensions in order with the
-// same operations, so the match is the frame the plain loop finds. A block whose sums over the
-// first kPruneRank dimensions (the PCA basis's largest) are all at least the best full distance so
-// far is skipped: a float sum of squares never decreases as terms are added, so none of its frames
-// could win (nor tie first: they come later).
-constexpr size_t kPruneRank = 8;
-
-// Adds dimensions [from, to) of frames n0 .. n0 + U * W to the block's sums.
-template <class V, size_t U>
-__attribute__((always_inline)) inline void add_dimensions(V* acc, const float* keys, size_t N, size_t n0,
-                                                          const float* q, size_t from, size_t to) {
-  constexpr size_t W = sizeof(V) / sizeof(float);
-  for (size_t k = from; k < to; ++k) {
-    const float* column = keys + k * N + n0;
-    for (size_t u = 0; u < U; ++u) {
-      V c;
-      __builtin_memcpy(&c, column + u * W, sizeof(V));
-      const V e = c - q[k];
-      acc[u] += e * e;
-    }
-  }
-}
-
-template <class V, class M>
-__attribute__((always_inline)) inline size_t nearest_in(const float* keys, size_t N, size_t K, const float* q) {
-  constexpr size_t W = sizeof(V) / sizeof(float), U = 8, B = W * U;
-  const size_t P = std::min(K, kPruneRank);
-  float best = INFINITY;
-  size_t best_n = 0;
-  size_t n0 = 0;
-  for (; n0 + B <= N; n0 += B) {
-    V acc[U] = {};
-    add_dimensions<V, U>(acc, keys, N, n0, q, 0, P);
-    M below = {};
-    for (size_t u = 0; u < U; ++u) below |= acc[u] < best;
-    int lanes[W];
-    __builtin_memcpy(lanes, &below, sizeof lanes);
-    bool any = false;
-    for (int l : lanes) any |= l != 0;
-    if (!any) continue;
-    add_dimensions<V, U>(acc, keys, N, n0, q, P, K);
-    float d[B];
-    __builtin_memcpy(d, acc, sizeof d);
-    for (size_t i = 0; i < B; ++i)
-      if (d[i] < best) best = d[i], best_n = n0 + i;
-  }
-  for (size_t n = n0; n < N; ++n) {
-    float d = 0;
-    for (size_t k = 0; k < K; ++k) {
-      const float e = keys[k * N + n] - q[k];
-      d += e * e;
-    }
-    if (d < best) best = d, best_n = n;
-  }
-  return best_n;
-}
-
-__attribute__((target("avx2"))) size_t nearest_avx2(const float* keys, size_t N, size_t K, const float* q) {
-  return nearest_in<V8, M8>(keys, N, K, q);
-}
-size_t nearest_sse(const float* keys, size_t N, size_t K, const float* q) { return nearest_in<V4, M4>(keys, N, K, q); }
-
-using NearestKey = size_t (*)(const float*, size_t, size_t, const float*);
-NearestKey pick_nearest_key() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") ? nearest_avx2 : nearest_sse;
-}
-const NearestKey nearest_key = pick_nearest_key();
-
-}  // namespace
 
 size_t MotionFilters::nearest(const float* pose, const float* previous) const {
-  const size_t M = db_.channels.size(), K = db_.rank(), N = db_.frames();
-  thread_local std::vector<float> key, projected;
+  const size_t M = db_.channels.size();
+  thread_local std::vector<float> key;
   key.resize(2 * M);
-  projected.resize(K);
   const float w = static_cast<float>(config_.velocity_weight);
   for (size_t m = 0; m < M; ++m) {
     const int c = db_.channels[m];
     key[m] = pose[c] - db_.mean[m];
     key[M + m] = w * (pose[c] - previous[c]) - db_.mean[M + m];
   }
-  // The K sums side by side (each still adds its inputs in order): one chain of 2M dependent
-  // additions per dimension was most of the search's time.
-  std::fill(projected.begin(), projected.end(), 0.0f);
-  for (size_t i = 0; i < 2 * M; ++i) {
-    const float* b = db_.basis.data() + i * K;
-    const float v = key[i];
-    for (size_t k = 0; k < K; ++k) projected[k] += b[k] * v;
-  }
-  return nearest_key(keys_by_dimension_.data(), N, K, projected.data());
+  return search_.nearest(key.data());
 }
 
 void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/generate/pose_search.h"
 #include "model/runtime/native_weights.h"
 
 namespace motion {
@@ -96,7 +97,7 @@ class MotionFilters {
  private:
   FilterConfig config_;
   PoseDatabase db_;
-  std::vector<float> keys_by_dimension_;  // db_.keys transposed, K x N: the search's layout
+  PoseSearch search_;  // over db_.keys
   double turn_rate_ = 0;  // weight of the newest heading change in the running mean
 };
 
