@@ -61,6 +61,14 @@ struct FootState {
   double drop = 0;    // how far the body is lowered, following `lowest`
 };
 
+// The database frame the projector follows (filters.projection_interval): its index (-1: none
+// yet), output frames since that frame's time (below the database's stride), and since it was
+// last searched.
+struct ProjectorState {
+  int64_t frame = -1;
+  int offset = 0, age = 0;
+};
+
 // One session's state: everything needed to produce its next frame. Small and copyable, so a
 // client reconnecting elsewhere can continue from its last pose.
 struct SessionState {
@@ -69,6 +77,7 @@ struct SessionState {
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
   double heading = 0;            // integrated root heading, radians about the up axis
   double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)
+  ProjectorState projector;      // filters.projection_interval
   std::vector<float> shown;      // the pose the output shows (filters.output_smoothing), else empty
   FootState feet;                // filters.foot_lock_halflife
   double position[2] = {0, 0};   // integrated root planar position, file units

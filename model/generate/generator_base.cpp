@@ -119,7 +119,8 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
   if (filters_.active()) {
     thread_local std::vector<float> filtered;  // grows once per thread, then reused
     filtered.assign(next, next + D);
-    filters_.apply(s.previous.data(), s.current.data(), filtered.data(), s.turn_mean, spec_.normalizer);
+    filters_.apply(s.previous.data(), s.current.data(), filtered.data(), s.turn_mean, s.projector,
+                   spec_.normalizer);
     s.previous.swap(s.current);
     s.current.assign(filtered.begin(), filtered.end());
   } else {

@@ -22,6 +22,8 @@ void FilterConfig::validate() const {
     fail(fmt::format("projection_rank {} out of range [1, 256]", projection_rank));
   if (projection_stride < 1 || projection_stride > 64)
     fail(fmt::format("projection_stride {} out of range [1, 64]", projection_stride));
+  if (projection_interval < 0 || projection_interval > 3600)
+    fail(fmt::format("projection_interval {} out of range [0, 3600]", projection_interval));
   if (!(heading_seconds >= 0 && heading_seconds <= 3600))
     fail(fmt::format("heading_seconds {} out of range [0, 3600]", heading_seconds));
   if (!(foot_lock_halflife >= 0 && foot_lock_halflife <= 10))
@@ -39,6 +41,7 @@ void to_json(nlohmann::json& j, const FilterConfig& c) {
        {"velocity_weight", c.velocity_weight},
        {"projection_rank", c.projection_rank},
        {"projection_stride", c.projection_stride},
+       {"projection_interval", c.projection_interval},
        {"heading_seconds", c.heading_seconds},
        {"foot_lock_halflife", c.foot_lock_halflife},
        {"contact_height", c.contact_height},
@@ -55,6 +58,7 @@ void from_json(const nlohmann::json& j, FilterConfig& c) {
   get("velocity_weight", c.velocity_weight);
   get("projection_rank", c.projection_rank);
   get("projection_stride", c.projection_stride);
+  get("projection_interval", c.projection_interval);
   get("heading_seconds", c.heading_seconds);
   get("foot_lock_halflife", c.foot_lock_halflife);
   get("contact_height", c.contact_height);
@@ -64,24 +68,30 @@ void from_json(const nlohmann::json& j, FilterConfig& c) {
 std::vector<NativeTensor> encode_pose_database(const PoseDatabase& db) {
   const int64_t M = db.channels.size(), K = db.rank(), N = db.frames();
   std::vector<float> channels(db.channels.begin(), db.channels.end());
-  return {{"channels", {M}, channels},
-          {"mean", {2 * M}, db.mean},
-          {"basis", {K, 2 * M}, db.basis},
-          {"keys", {N, K}, db.keys},
-          {"poses", {N, M}, db.poses},
-          {"next", {N, M}, db.next}};
+  std::vector<NativeTensor> tensors = {{"channels", {M}, channels},
+                                       {"mean", {2 * M}, db.mean},
+                                       {"basis", {K, 2 * M}, db.basis},
+                                       {"keys", {N, K}, db.keys},
+                                       {"poses", {N, M}, db.poses},
+                                       {"next", {N, M}, db.next}};
+  if (!db.clip.empty()) tensors.push_back({"clip", {N}, std::vector<float>(db.clip.begin(), db.clip.end())});
+  return tensors;
 }
 
 PoseDatabase decode_pose_database(const std::vector<NativeTensor>& tensors, int feature_dim,
                                   const std::string& where) {
-  auto find = [&](const std::string& name, size_t rank) -> const NativeTensor& {
+  auto find_optional = [&](const std::string& name, size_t rank) -> const NativeTensor* {
     for (const NativeTensor& t : tensors)
       if (t.name == name) {
         if (t.shape.size() != rank)
           throw ParseError(fmt::format("{}: tensor '{}' has {} dimensions, expected {}", where, name,
                                        t.shape.size(), rank));
-        return t;
+        return &t;
       }
+    return nullptr;
+  };
+  auto find = [&](const std::string& name, size_t rank) -> const NativeTensor& {
+    if (const NativeTensor* t = find_optional(name, rank)) return *t;
     throw ParseError(where + ": no tensor '" + name + "'");
   };
   const NativeTensor &channels = find("channels", 1), &mean = find("mean", 1),
@@ -105,6 +115,15 @@ PoseDatabase decode_pose_database(const std::vector<NativeTensor>& tensors, int 
   db.keys = keys.values;
   db.poses = poses.values;
   db.next = next.values;
+  if (const NativeTensor* clip = find_optional("clip", 1)) {
+    if (clip->shape[0] != N)
+      throw ParseError(fmt::format("{}: tensor 'clip' has {} frames, the keys {}", where, clip->shape[0], N));
+    for (float c : clip->values) {
+      if (!(c >= 0 && c < 1e7f) || c != std::floor(c))
+        throw ParseError(fmt::format("{}: clip number {} is not a whole number in [0, 1e7)", where, c));
+      db.clip.push_back(static_cast<int>(c));
+    }
+  }
   return db;
 }
 
@@ -114,8 +133,30 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
   if (config_.projection > 0 && db_.frames() == 0)
     throw InvalidArgument("filters: projection is on but the model has no pose database (" +
                           std::string(kPoseDatabaseFile) + ")");
+  if (config_.projection > 0 && config_.projection_interval > 1 && db_.clip.empty())
+    throw InvalidArgument(std::string("filters: projection_interval needs the clip of each frame in ") +
+                          kPoseDatabaseFile + ", which this model's has not; rebuild it with "
+                          "`motion-train export DIR --filters CONFIG`");
   if (config_.heading_seconds > 0) turn_rate_ = 1.0 / std::max(1.0, config_.heading_seconds * fps);
-  search_ = PoseSearch(db_.basis, db_.keys, db_.rank());
+  const size_t N = db_.frames(), K = db_.rank();
+  if (config_.projection > 0 && config_.projection_interval > 1) {
+    std::vector<int> after(N, 0);  // stored frames after each frame in its clip
+    for (size_t f = N - 1; f-- > 0;)
+      if (db_.clip[f + 1] == db_.clip[f]) after[f] = after[f + 1] + 1;
+    const int need = (config_.projection_interval + config_.projection_stride - 1) / config_.projection_stride;
+    for (size_t f = 0; f < N; ++f)
+      if (after[f] >= need) searched_.push_back(static_cast<uint32_t>(f));
+    if (searched_.empty())
+      throw InvalidArgument(fmt::format("filters: projection_interval {} is longer than every clip of the pose "
+                                        "database (the longest follows for {} frames)", config_.projection_interval,
+                                        *std::max_element(after.begin(), after.end()) * config_.projection_stride));
+    std::vector<float> keys;
+    for (uint32_t f : searched_) keys.insert(keys.end(), db_.keys.begin() + f * K, db_.keys.begin() + (f + 1) * K);
+    search_ = PoseSearch(db_.basis, keys, K);
+  } else {
+    for (size_t f = 0; f < N; ++f) searched_.push_back(static_cast<uint32_t>(f));
+    search_ = PoseSearch(db_.basis, db_.keys, K);
+  }
 }
 
 size_t MotionFilters::nearest(const float* pose, const float* previous) const {
@@ -128,7 +169,7 @@ size_t MotionFilters::nearest(const float* pose, const float* previous) const {
     key[m] = pose[c] - db_.mean[m];
     key[M + m] = w * (pose[c] - previous[c]) - db_.mean[M + m];
   }
-  return search_.nearest(key.data());
+  return searched_[search_.nearest(key.data())];
 }
 
 void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {
@@ -141,22 +182,46 @@ void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& sho
   for (size_t d = 0; d < pose.size(); ++d) shown[d] += (1 - keep) * (pose[d] - shown[d]);
 }
 
+void MotionFilters::project(const float* before, const float* cur, float* next,
+                            ProjectorState& followed) const {
+  const size_t M = db_.channels.size();
+  const int64_t N = static_cast<int64_t>(db_.frames()), stride = config_.projection_stride;
+  // Following: one output frame on from the followed frame's time, into the next stored frame
+  // of its clip once `stride` frames have passed.
+  bool search = config_.projection_interval == 0 || followed.frame < 0 ||
+                followed.age + 1 >= config_.projection_interval;
+  if (!search) {
+    ++followed.age;
+    if (++followed.offset == stride) followed = {followed.frame + 1, 0, followed.age};
+    const int64_t f = followed.frame;
+    // Between two stored frames the target interpolates toward the one after: it must exist.
+    const bool continues = followed.offset == 0 ? f < N && db_.clip[f] == db_.clip[f - 1]
+                                                : f + 1 < N && db_.clip[f + 1] == db_.clip[f];
+    search = !continues;
+  }
+  if (search) followed = {static_cast<int64_t>(nearest(cur, before)), 0, 0};
+  // The real frame after the followed frame's time + offset: its successor (offset 0), else
+  // between that successor (time + 1) and the next stored frame (time + stride).
+  const float* after = db_.next.data() + followed.frame * M;
+  const float* later = followed.offset ? db_.poses.data() + (followed.frame + 1) * M : after;
+  const float a = followed.offset ? static_cast<float>(followed.offset) / static_cast<float>(stride - 1) : 0.0f;
+  const float pull = static_cast<float>(config_.projection);
+  for (size_t m = 0; m < M; ++m) {
+    float& v = next[db_.channels[m]];
+    const float target = after[m] + a * (later[m] - after[m]);
+    v += pull * (target - v);
+  }
+}
+
 void MotionFilters::apply(const float* before, const float* cur, float* next, double& turn_mean,
-                          const Normalizer& normalizer) const {
+                          ProjectorState& followed, const Normalizer& normalizer) const {
   const size_t D = normalizer.mean.size();
   if (config_.smoothing > 0) {
     const float keep = static_cast<float>(config_.smoothing);
     for (size_t d = 0; d < D; ++d)
       next[d] = cur[d] + (1 - keep) * (next[d] - cur[d]) + keep * (cur[d] - before[d]);
   }
-  if (config_.projection > 0) {
-    const float* target = db_.next.data() + nearest(cur, before) * db_.channels.size();
-    const float pull = static_cast<float>(config_.projection);
-    for (size_t m = 0; m < db_.channels.size(); ++m) {
-      float& v = next[db_.channels[m]];
-      v += pull * (target[m] - v);
-    }
-  }
+  if (config_.projection > 0) project(before, cur, next, followed);
   if (config_.heading_seconds > 0) {
     const size_t h = FeatureLayout::kHeadingChange;
     const double turn = normalizer.denormalized(h, next[h]);

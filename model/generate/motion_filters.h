@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/generate/generator.h"
 #include "model/generate/pose_search.h"
 #include "model/runtime/native_weights.h"
 
@@ -35,6 +36,13 @@ struct FilterConfig {
   double velocity_weight = 1;
   int projection_rank = 32;
   int projection_stride = 2;
+  // Frames from one search of the projector to the next (0 or 1: every frame). Between them
+  // it follows its match: it pulls toward the real frames after the match in turn, as motion
+  // matching plays its clip on (the frames between two stored ones interpolated), so a state
+  // cannot settle where the network's step and the pull cancel: the target keeps moving. Only
+  // frames with that many frames of their clip after them are searched (a clip's end would
+  // otherwise be a match to settle on).
+  int projection_interval = 0;
   // Time constant of the heading-drift correction (0: off): the heading change the network
   // predicts, minus its own running mean over this many seconds, so a constant turn fades while
   // turns of a few seconds stay.
@@ -60,7 +68,9 @@ inline constexpr char kPoseDatabaseFile[] = "projection.native";
 
 // The projector's training poses (normalised features), written in the native weights format
 // (docs/NATIVE_WEIGHTS.md) as tensors "channels" (M), "mean" (2M), "basis" (K x 2M), "keys"
-// (N x K), "poses" (N x M) and "next" (N x M, each frame's successor).
+// (N x K), "poses" (N x M), "next" (N x M, each frame's successor) and "clip" (N, each frame's
+// clip; consecutive frames of a clip are projection_stride frames apart). "clip" is optional
+// (databases written before it have none) and needed only by projection_interval.
 struct PoseDatabase {
   std::vector<int> channels;   // feature index of each searched and pulled channel
   std::vector<float> mean;     // of the key (pose, velocity_weight x change), 2M
@@ -68,6 +78,7 @@ struct PoseDatabase {
   std::vector<float> keys;     // every frame's key in that basis, N x K
   std::vector<float> poses;    // every frame's searched channels, N x M
   std::vector<float> next;     // the same channels of the frame after it, N x M
+  std::vector<int> clip;       // N clip numbers, or empty
   size_t rank() const { return channels.empty() ? 0 : basis.size() / (2 * channels.size()); }
   size_t frames() const { return rank() ? keys.size() / rank() : 0; }
 };
@@ -87,17 +98,21 @@ class MotionFilters {
   // Moves `shown` (D values; empty: starts at `pose`) toward the state's new pose.
   void show(const std::vector<float>& pose, std::vector<float>& shown) const;
   // Filters the network's next pose `next` (normalised, D values) of a state whose last two poses
-  // are `before` and `cur`; `turn_mean` is the state's running mean heading change (radians per frame),
-  // updated. Allocation-free.
+  // are `before` and `cur`; `turn_mean` (the state's running mean heading change, radians per
+  // frame) and `followed` are the state's, updated. Allocation-free.
   void apply(const float* before, const float* cur, float* next, double& turn_mean,
-             const Normalizer& normalizer) const;
-  // Index of the database frame nearest to the key of (pose, pose - previous).
+             ProjectorState& followed, const Normalizer& normalizer) const;
+  // Index of the searched database frame nearest to the key of (pose, pose - previous).
   size_t nearest(const float* pose, const float* previous) const;
 
  private:
+  // Pulls `next` toward the real frame after the state's (searched, or followed on).
+  void project(const float* before, const float* cur, float* next, ProjectorState& followed) const;
+
   FilterConfig config_;
   PoseDatabase db_;
-  PoseSearch search_;  // over db_.keys
+  PoseSearch search_;  // over the keys of the searched frames
+  std::vector<uint32_t> searched_;  // their database frames (all, unless projection_interval > 1)
   double turn_rate_ = 0;  // weight of the newest heading change in the running mean
 };
 

@@ -19,8 +19,10 @@ PoseDatabase build_pose_database(const Dataset& dataset, const FilterConfig& fil
   const int64_t M = db.channels.size();
   const float w = static_cast<float>(filters.velocity_weight);
   std::vector<float> keys;
+  int clip_number = 0;
   for (const FeatureClip& clip : dataset.train) {
     if (clip.phase != 0) continue;
+    ++clip_number;
     std::vector<float> v(clip.values);
     z.normalize(v);
     for (int t = 1; t + 1 < clip.frames; t += filters.projection_stride) {
@@ -29,6 +31,7 @@ PoseDatabase build_pose_database(const Dataset& dataset, const FilterConfig& fil
       for (int c : db.channels) db.next.push_back(n[c]);
       for (int c : db.channels) keys.push_back(x[c]);
       for (int c : db.channels) keys.push_back(w * (x[c] - p[c]));
+      db.clip.push_back(clip_number);
     }
   }
   const int64_t N = db.poses.size() / std::max<int64_t>(M, 1);

@@ -39,10 +39,11 @@ TEST(Filters, SmoothingKeepsASteadyStepAndDampsJitter) {
   const Normalizer z = identity(8);
   std::vector<float> before(8, 0), cur(8, 1), next(8, 2);
   double turn = 0;
-  f.apply(before.data(), cur.data(), next.data(), turn, z);
+  ProjectorState followed;
+  f.apply(before.data(), cur.data(), next.data(), turn, followed, z);
   for (float v : next) EXPECT_FLOAT_EQ(v, 2);  // the network's own step, kept
   std::vector<float> jitter(8, 0);               // a step back after a step forward
-  f.apply(before.data(), cur.data(), jitter.data(), turn, z);
+  f.apply(before.data(), cur.data(), jitter.data(), turn, followed, z);
   for (float v : jitter) EXPECT_FLOAT_EQ(v, 1);  // half of -1 and half of +1
 }
 
@@ -54,16 +55,17 @@ TEST(Filters, HeadingCorrectionRemovesASteadyTurnAndKeepsAShortOne) {
   const size_t h = FeatureLayout::kHeadingChange;
   std::vector<float> before(8, 0), cur(8, 0), next(8, 0);
   double mean = 0, heading = 0;
+  ProjectorState followed;
   for (int t = 0; t < 30 * 60; ++t) {  // a minute of 0.01 rad per frame (17 deg/s)
     next[h] = 0.01f;
-    f.apply(before.data(), cur.data(), next.data(), mean, z);
+    f.apply(before.data(), cur.data(), next.data(), mean, followed, z);
     if (t >= 30 * 50) heading += next[h];
   }
   EXPECT_NEAR(mean, 0.01, 1e-5);
   EXPECT_LT(std::abs(heading), 0.01 * 300 * 0.01);  // the last 10 s turn < 1% of the raw turn
   // A turn of one frame passes almost whole (the mean of 60 frames moves by a 60th).
   next[h] = 0.2f;
-  f.apply(before.data(), cur.data(), next.data(), mean, z);
+  f.apply(before.data(), cur.data(), next.data(), mean, followed, z);
   EXPECT_NEAR(next[h], 0.2 - 0.01 - (0.2 - 0.01) / 60, 1e-5);
 }
 
@@ -82,6 +84,83 @@ TEST(Filters, BadConfigsAreRefusedByName) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("pose database"), std::string::npos) << e.what();
   }
+}
+
+// Two clips stored every third frame, one channel whose value is the clip's time (clip 0: 1, 4,
+// 7, 10; clip 1: 101, 104, ...), searched by (pose, pose change) with the identity basis.
+PoseDatabase clock_database() {
+  PoseDatabase db;
+  db.channels = {0};
+  db.mean = {0, 0};
+  db.basis = {1, 0, 0, 1};
+  for (int clip : {0, 1})
+    for (int t = 1; t <= 10; t += 3) {
+      const float v = static_cast<float>(100 * clip + t);
+      db.keys.insert(db.keys.end(), {v, 1});
+      db.poses.push_back(v);
+      db.next.push_back(v + 1);
+      db.clip.push_back(clip);
+    }
+  return db;
+}
+
+// A network that stands still (its next pose is its current one), fully pulled: searched every
+// frame, the state settles on its match's successor (the glide of docs/MODEL.md, "Session 16");
+// following, it plays the clip on frame by frame, interpolated between stored frames, and
+// searches again after projection_interval frames among frames that far from their clip's end.
+TEST(Filters, FollowingPlaysTheMatchedClipOn) {
+  const Normalizer z = identity(4);
+  for (int interval : {0, 6}) {
+    FilterConfig c;
+    c.projection = 1;
+    c.projection_stride = 3;
+    c.projection_interval = interval;
+    const MotionFilters f(c, clock_database(), 30);
+    std::vector<float> before(4, 0), cur(4, 0), next(4);
+    cur[0] = 1;
+    double turn = 0;
+    ProjectorState followed;
+    std::vector<float> shown;
+    for (int t = 0; t < 12; ++t) {
+      next = cur;
+      f.apply(before.data(), cur.data(), next.data(), turn, followed, z);
+      shown.push_back(next[0]);
+      before = cur;
+      cur = next;
+    }
+    if (interval == 0)
+      EXPECT_EQ(shown, std::vector<float>(12, 2));
+    else  // 6 frames on, a search finds time 4 (not 7: too near its clip's end to be searched)
+      EXPECT_EQ(shown, (std::vector<float>{2, 3, 4, 5, 6, 7, 5, 6, 7, 8, 9, 10}));
+  }
+}
+
+TEST(Filters, FollowingNeedsEachFramesClip) {
+  FilterConfig c;
+  c.projection = 0.5;
+  c.projection_interval = 10;
+  PoseDatabase db = clock_database();
+  db.clip.clear();
+  try {
+    MotionFilters(c, db, 30);
+    FAIL() << "following without clip numbers must be refused";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("projection_interval"), std::string::npos) << e.what();
+  }
+  // An interval longer than every clip leaves nothing to search.
+  c.projection_interval = 100;
+  try {
+    MotionFilters(c, clock_database(), 30);
+    FAIL() << "an interval no clip can follow must be refused";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("projection_interval 100"), std::string::npos) << e.what();
+  }
+  // A written database reads back with its clips; a clip tensor of the wrong length is refused.
+  std::vector<NativeTensor> tensors = encode_pose_database(clock_database());
+  EXPECT_EQ(decode_pose_database(tensors, 4, "db").clip, clock_database().clip);
+  tensors.back().values.pop_back();
+  tensors.back().shape = {7};
+  EXPECT_THROW(decode_pose_database(tensors, 4, "db"), ParseError);
 }
 
 // One tiny daz model trained with every filter on, shared by the tests below.
@@ -207,6 +286,11 @@ TEST_F(TrainedFilters, CheckpointHoldsTheDatabaseOfTheTrainingSplit) {
   for (const FeatureClip& c : ds.train)
     if (c.phase == 0 && c.frames > 2) expected += (c.frames - 2 + 2) / 3;
   EXPECT_EQ(db.frames(), expected);
+  // Each frame's clip, numbered in order: one number per phase-0 train clip.
+  ASSERT_EQ(db.clip.size(), db.frames());
+  EXPECT_TRUE(std::is_sorted(db.clip.begin(), db.clip.end()));
+  EXPECT_EQ(db.clip.back() - db.clip.front() + 1,
+            std::count_if(ds.train.begin(), ds.train.end(), [](const FeatureClip& c) { return c.phase == 0 && c.frames > 2; }));
   // The root's path is never pulled, constant channels are not searched.
   for (int c : db.channels) {
     EXPECT_FALSE(c >= FeatureLayout::kPathBegin && c < FeatureLayout::kPathBegin + FeatureLayout::kPathSize);
