@@ -150,41 +150,74 @@ void leaky_relu(float* x, int n) {
 
 void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
                 const float* beta) {
+  // Samples in chunks, each chunk's channels in memory order: one sample's values are C rows
+  // apart, so visiting a sample at a time read a new cache line per channel. Each sample's terms
+  // are still added in the order channel, position, so the result is the same.
+  constexpr int kChunk = 64;
   const size_t row = static_cast<size_t>(batch) * length;
-  for (int b = 0; b < batch; ++b) {
-    double sum = 0, sq = 0;
+  const double count = static_cast<double>(channels) * length;
+  for (int b0 = 0; b0 < batch; b0 += kChunk) {
+    const int nb = std::min(kChunk, batch - b0);
+    double mean[kChunk] = {}, sq[kChunk] = {};
+    auto values = [&](int c, int b) { return x + c * row + static_cast<size_t>(b0 + b) * length; };
     for (int c = 0; c < channels; ++c)
-      for (int l = 0; l < length; ++l) sum += x[c * row + b * length + l];
-    const double mean = sum / (static_cast<double>(channels) * length);
-    for (int c = 0; c < channels; ++c)
-      for (int l = 0; l < length; ++l) {
-        const double d = x[c * row + b * length + l] - mean;
-        sq += d * d;
+      for (int b = 0; b < nb; ++b) {
+        const float* v = values(c, b);
+        for (int l = 0; l < length; ++l) mean[b] += v[l];
       }
-    const double inv = 1.0 / std::sqrt(sq / (static_cast<double>(channels) * length) + 1e-5);
-    for (int c = 0; c < channels; ++c) {
-      float* v = x + c * row + b * length;
-      for (int l = 0; l < length; ++l)
-        v[l] = static_cast<float>((v[l] - mean) * inv) * gamma[c] + beta[c];
-    }
+    for (int b = 0; b < nb; ++b) mean[b] /= count;
+    for (int c = 0; c < channels; ++c)
+      for (int b = 0; b < nb; ++b) {
+        const float* v = values(c, b);
+        for (int l = 0; l < length; ++l) {
+          const double d = v[l] - mean[b];
+          sq[b] += d * d;
+        }
+      }
+    for (int b = 0; b < nb; ++b) sq[b] = 1.0 / std::sqrt(sq[b] / count + 1e-5);  // now 1 / sd
+    for (int c = 0; c < channels; ++c)
+      for (int b = 0; b < nb; ++b) {
+        float* v = values(c, b);
+        for (int l = 0; l < length; ++l) v[l] = static_cast<float>((v[l] - mean[b]) * sq[b]) * gamma[c] + beta[c];
+      }
   }
 }
 
+namespace {
+
+// Rows r0 .. r0+R-1 of adaptive_norm side by side: each row's sums run in its own order, as one
+// row alone would, while the R chains of additions hide each other's latency.
+template <int R>
+inline void adaptive_norm_rows(float* h, size_t r0, int batch, int length, const float* gamma,
+                               const float* beta, const float* mu_hat, const float* sigma_hat) {
+  float* v[R];
+  float sum[R] = {}, sq[R] = {}, mean[R];
+  for (int k = 0; k < R; ++k) v[k] = h + (r0 + k) * length;
+  for (int l = 0; l < length; ++l)
+    for (int k = 0; k < R; ++k) sum[k] += v[k][l];
+  for (int k = 0; k < R; ++k) mean[k] = sum[k] / static_cast<float>(length);
+  for (int l = 0; l < length; ++l)
+    for (int k = 0; k < R; ++k) sq[k] += (v[k][l] - mean[k]) * (v[k][l] - mean[k]);
+  for (int k = 0; k < R; ++k) {
+    const size_t r = r0 + k;
+    const int c = static_cast<int>(r / batch);
+    const float sd = std::sqrt(std::max(sq[k] / static_cast<float>(length), 1e-12f));
+    const float scale = gamma[c] / (sd + 1e-5f);
+    const float g = sigma_hat ? sigma_hat[r] : 1.0f;
+    const float m = mu_hat ? mu_hat[r] : 0.0f;
+    for (int l = 0; l < length; ++l) v[k][l] = g * ((v[k][l] - mean[k]) * scale + beta[c]) + m;
+  }
+}
+
+}  // namespace
+
 void adaptive_norm(float* h, int channels, int batch, int length, const float* gamma,
                    const float* beta, const float* mu_hat, const float* sigma_hat) {
-  for (int c = 0; c < channels; ++c)
-    for (int b = 0; b < batch; ++b) {
-      float* v = h + (static_cast<size_t>(c) * batch + b) * length;
-      float sum = 0, sq = 0;
-      for (int l = 0; l < length; ++l) sum += v[l];
-      const float mean = sum / static_cast<float>(length);
-      for (int l = 0; l < length; ++l) sq += (v[l] - mean) * (v[l] - mean);
-      const float sd = std::sqrt(std::max(sq / static_cast<float>(length), 1e-12f));
-      const float scale = gamma[c] / (sd + 1e-5f);
-      const float g = sigma_hat ? sigma_hat[c * batch + b] : 1.0f;
-      const float m = mu_hat ? mu_hat[c * batch + b] : 0.0f;
-      for (int l = 0; l < length; ++l) v[l] = g * ((v[l] - mean) * scale + beta[c]) + m;
-    }
+  // Row r = c * batch + b holds channel c of sample b; mu_hat and sigma_hat are indexed alike.
+  const size_t rows = static_cast<size_t>(channels) * batch;
+  size_t r = 0;
+  for (; r + 4 <= rows; r += 4) adaptive_norm_rows<4>(h, r, batch, length, gamma, beta, mu_hat, sigma_hat);
+  for (; r < rows; ++r) adaptive_norm_rows<1>(h, r, batch, length, gamma, beta, mu_hat, sigma_hat);
 }
 
 static float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
