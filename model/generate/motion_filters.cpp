@@ -188,8 +188,9 @@ void MotionFilters::project(const float* before, const float* cur, float* next,
   const int64_t N = static_cast<int64_t>(db_.frames()), stride = config_.projection_stride;
   // Following: one output frame on from the followed frame's time, into the next stored frame
   // of its clip once `stride` frames have passed.
-  bool search = config_.projection_interval == 0 || followed.frame < 0 ||
-                followed.age + 1 >= config_.projection_interval;
+  // A state that follows nothing of this database (new, or from another model) searches.
+  bool search = config_.projection_interval == 0 || followed.frame < 0 || followed.frame >= N ||
+                followed.offset >= stride || followed.age + 1 >= config_.projection_interval;
   if (!search) {
     ++followed.age;
     if (++followed.offset == stride) followed = {followed.frame + 1, 0, followed.age};

@@ -128,6 +128,13 @@ TEST(Filters, FollowingPlaysTheMatchedClipOn) {
       before = cur;
       cur = next;
     }
+    // A state following what this database lacks (another model's frame or offset) searches.
+    for (ProjectorState stranger : {ProjectorState{1000, 0, 0}, ProjectorState{1, 7, 0}}) {
+      next = cur;
+      f.apply(before.data(), cur.data(), next.data(), turn, stranger, z);
+      EXPECT_EQ(stranger.frame, static_cast<int64_t>(f.nearest(cur.data(), before.data())));
+      EXPECT_EQ(stranger.offset, 0);
+    }
     if (interval == 0)
       EXPECT_EQ(shown, std::vector<float>(12, 2));
     else  // 6 frames on, a search finds time 4 (not 7: too near its clip's end to be searched)
