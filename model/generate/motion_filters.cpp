@@ -144,17 +144,18 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
     for (size_t f = N - 1; f-- > 0;)
       if (db_.clip[f + 1] == db_.clip[f]) after[f] = after[f + 1] + 1;
     const int need = (config_.projection_interval + config_.projection_stride - 1) / config_.projection_stride;
+    std::vector<float> keys;
     for (size_t f = 0; f < N; ++f)
-      if (after[f] >= need) searched_.push_back(static_cast<uint32_t>(f));
+      if (after[f] >= need) {
+        searched_.push_back(static_cast<uint32_t>(f));
+        keys.insert(keys.end(), db_.keys.begin() + f * K, db_.keys.begin() + (f + 1) * K);
+      }
     if (searched_.empty())
       throw InvalidArgument(fmt::format("filters: projection_interval {} is longer than every clip of the pose "
                                         "database (the longest follows for {} frames)", config_.projection_interval,
                                         *std::max_element(after.begin(), after.end()) * config_.projection_stride));
-    std::vector<float> keys;
-    for (uint32_t f : searched_) keys.insert(keys.end(), db_.keys.begin() + f * K, db_.keys.begin() + (f + 1) * K);
     search_ = PoseSearch(db_.basis, keys, K);
   } else {
-    for (size_t f = 0; f < N; ++f) searched_.push_back(static_cast<uint32_t>(f));
     search_ = PoseSearch(db_.basis, db_.keys, K);
   }
 }
@@ -169,7 +170,8 @@ size_t MotionFilters::nearest(const float* pose, const float* previous) const {
     key[m] = pose[c] - db_.mean[m];
     key[M + m] = w * (pose[c] - previous[c]) - db_.mean[M + m];
   }
-  return searched_[search_.nearest(key.data())];
+  const size_t found = search_.nearest(key.data());
+  return searched_.empty() ? found : searched_[found];
 }
 
 void MotionFilters::show(const std::vector<float>& pose, std::vector<float>& shown) const {
@@ -186,12 +188,12 @@ void MotionFilters::project(const float* before, const float* cur, float* next,
                             ProjectorState& followed) const {
   const size_t M = db_.channels.size();
   const int64_t N = static_cast<int64_t>(db_.frames()), stride = config_.projection_stride;
-  // Following: one output frame on from the followed frame's time, into the next stored frame
-  // of its clip once `stride` frames have passed.
   // A state that follows nothing of this database (new, or from another model) searches.
   bool search = config_.projection_interval == 0 || followed.frame < 0 || followed.frame >= N ||
                 followed.offset >= stride || followed.age + 1 >= config_.projection_interval;
   if (!search) {
+    // One output frame on from the followed frame's time, into the next stored frame of its clip
+    // once `stride` frames have passed.
     ++followed.age;
     if (++followed.offset == stride) followed = {followed.frame + 1, 0, followed.age};
     const int64_t f = followed.frame;

@@ -112,7 +112,7 @@ class MotionFilters {
   FilterConfig config_;
   PoseDatabase db_;
   PoseSearch search_;  // over the keys of the searched frames
-  std::vector<uint32_t> searched_;  // their database frames (all, unless projection_interval > 1)
+  std::vector<uint32_t> searched_;  // their database frames; empty: all, in order
   double turn_rate_ = 0;  // weight of the newest heading change in the running mean
 };
 

@@ -158,7 +158,7 @@ void layer_norm(float* x, int channels, int batch, int length, const float* gamm
   const double count = static_cast<double>(channels) * length;
   for (int b0 = 0; b0 < batch; b0 += kChunk) {
     const int nb = std::min(kChunk, batch - b0);
-    double mean[kChunk] = {}, sq[kChunk] = {};
+    double mean[kChunk] = {}, sq[kChunk] = {}, inv[kChunk];
     auto values = [&](int c, int b) { return x + c * row + static_cast<size_t>(b0 + b) * length; };
     for (int c = 0; c < channels; ++c)
       for (int b = 0; b < nb; ++b) {
@@ -174,11 +174,11 @@ void layer_norm(float* x, int channels, int batch, int length, const float* gamm
           sq[b] += d * d;
         }
       }
-    for (int b = 0; b < nb; ++b) sq[b] = 1.0 / std::sqrt(sq[b] / count + 1e-5);  // now 1 / sd
+    for (int b = 0; b < nb; ++b) inv[b] = 1.0 / std::sqrt(sq[b] / count + 1e-5);
     for (int c = 0; c < channels; ++c)
       for (int b = 0; b < nb; ++b) {
         float* v = values(c, b);
-        for (int l = 0; l < length; ++l) v[l] = static_cast<float>((v[l] - mean[b]) * sq[b]) * gamma[c] + beta[c];
+        for (int l = 0; l < length; ++l) v[l] = static_cast<float>((v[l] - mean[b]) * inv[b]) * gamma[c] + beta[c];
       }
   }
 }
