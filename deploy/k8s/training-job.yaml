@@ -1,4 +1,5 @@
-# Trains a new model version into the shared models root; activate it afterwards with
+# Trains a new model version into the shared models root by the shipped model's recipe (the image
+# holds models/default.toml); activate it afterwards with
 #   motionctl --server <replica> models activate v2   (on every replica)
 apiVersion: batch/v1
 kind: Job
@@ -13,7 +14,8 @@ spec:
         - name: motion-train
           image: motion-server:latest
           command: ["motion-train"]
-          args: ["--data", "/data/cmu", "--out", "/models/v2", "--threads", "4"]
+          args: ["--config", "/etc/motion/models/default.toml", "--data", "/data/cmu", "--out", "/models/v2",
+                 "--threads", "4"]
           env:
             - {name: OMP_NUM_THREADS, value: "4"}
           resources:

@@ -25,8 +25,7 @@ nlohmann::json build_evaluator(const EvaluatorBuildConfig& config, const Progres
   if (config.window < 2 || config.test_stride < 1 || !(config.fps > 0))
     throw InvalidArgument("train-evaluator: window must be >= 2, test stride >= 1 and fps > 0");
   const auto start = std::chrono::steady_clock::now();
-  const LabelledData data = load_labelled_data(config.data_root, config.release, config.labels, config.split_seed,
-                                               config.fps, config.test_fraction);
+  const LabelledData data = load_labelled_data(config.data_root, config.release, config.labels, config.fps, config.split);
   const Skeleton& sk = data.layout.skeleton;
   FeatureNetworkConfig nc;
   nc.joints = static_cast<int>(sk.joints.size());
@@ -61,8 +60,13 @@ nlohmann::json build_evaluator(const EvaluatorBuildConfig& config, const Progres
   const nlohmann::json extra = {
       {"version", config.version},
       {"data", {{"release", config.release}, {"labels", config.labels}, {"fps", config.fps},
-                {"split_seed", config.split_seed}, {"test_fraction", config.test_fraction},
-                {"split", "walk/run split as a walk/run Dataset with this seed; other labels split among themselves"},
+                {"split_seed", config.split.split_seed}, {"test_fraction", config.split.test_fraction},
+                {"validation_fraction", config.split.validation_fraction},
+                {"test_subjects", config.split.test_subjects},
+                {"validation_subjects", config.split.validation_subjects},
+                {"exclude_subjects", config.split.exclude_subjects},
+                {"split", "walk/run split as a walk/run Dataset with these knobs; other labels split among themselves; "
+                          "test_trials are every held-out trial (validation and test)"},
                 {"train_trials", data.train_trials}, {"test_trials", data.test_trials}}},
       {"training", {{"steps", config.training.steps}, {"batch", config.training.batch},
                     {"learning_rate", config.training.learning_rate}, {"seed", config.training.seed},

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/data/dataset.h"
 #include "model/eval/evaluator_training.h"
 
 namespace motion::eval {
@@ -20,8 +21,7 @@ struct EvaluatorBuildConfig {
   double fps = 30;
   int window = 32;
   int test_stride = 8;       // frames between test windows
-  double test_fraction = 0.2;
-  uint64_t split_seed = 1;
+  DatasetConfig split;       // only its split knobs: a model's [data] table (load_labelled_data)
   EvaluatorTrainingConfig training;
 };
 

@@ -55,8 +55,7 @@ FootJoints foot_joints_for(const Skeleton& sk) {
 }
 
 LabelledData load_labelled_data(const std::string& data_root, const std::string& release,
-                                const std::vector<std::string>& labels, uint64_t split_seed, double fps,
-                                double test_fraction) {
+                                const std::vector<std::string>& labels, double fps, const DatasetConfig& split) {
   if (labels.size() < 2) throw InvalidArgument("evaluator data: needs at least 2 labels");
   // Two groups, each split by its own Dataset: walk/run (as the models split them) and the rest.
   // The locomotion group is always loaded as {walk, run}: the split's seeded shuffle runs over
@@ -75,22 +74,29 @@ LabelledData load_labelled_data(const std::string& data_root, const std::string&
     config.release = release;
     config.labels = *group;
     config.fps = fps;
-    config.split_seed = split_seed;
-    config.test_fraction = test_fraction;
+    config.split_seed = split.split_seed;
+    config.test_fraction = split.test_fraction;
+    config.validation_fraction = split.validation_fraction;
+    config.test_subjects = split.test_subjects;
+    config.validation_subjects = split.validation_subjects;
+    config.exclude_subjects = split.exclude_subjects;
     const Dataset ds = Dataset::load(config);
     if (out.layout.names.empty()) out.layout = ds.layout;
     else if (ds.layout.names != out.layout.names)
       throw ParseError("evaluator data: the labels' trials use different skeletons");
-    for (auto* split : {&ds.train, &ds.test}) {
-      auto clips = position_clips(ds.layout, *split, fps);
-      auto& dst = split == &ds.train ? out.train : out.test;
+    for (const auto* part : {&ds.train, &ds.validation, &ds.test}) {
+      auto clips = position_clips(ds.layout, *part, fps);
+      auto& dst = part == &ds.train ? out.train : out.test;
       for (auto& c : clips)
         if (wanted(c.label)) dst.push_back(std::move(c));
     }
     for (const IndexRow& row : ds.rows) {
       if (!wanted(row.label)) continue;
-      const bool test = std::binary_search(ds.test_trials.begin(), ds.test_trials.end(), row.trial);
-      (test ? out.test_trials : out.train_trials).push_back(row.trial);
+      if (std::binary_search(ds.train_trials.begin(), ds.train_trials.end(), row.trial))
+        out.train_trials.push_back(row.trial);
+      else if (std::binary_search(ds.validation_trials.begin(), ds.validation_trials.end(), row.trial) ||
+               std::binary_search(ds.test_trials.begin(), ds.test_trials.end(), row.trial))
+        out.test_trials.push_back(row.trial);
     }
   }
   for (const std::string& l : labels) {

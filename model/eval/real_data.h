@@ -24,10 +24,12 @@ WindowFrame window_frame_for(const Skeleton& skeleton);
 // Toe (or foot) joints of a skeleton by name; InvalidArgument when none is found.
 FootJoints foot_joints_for(const Skeleton& skeleton);
 
-// The feature network's data: clips of the given labels from `release`, split by trial. Walk and
-// run are split exactly as a walk/run-only Dataset with the same seed splits them (the models'
-// split), so the evaluator never trains on a model's test trials; the other labels are split
-// among themselves with the same seed.
+// The feature network's data: clips of the given labels from `release`, split by trial with the
+// split knobs of `split` (a model's [data] table: fractions, held-out and excluded subjects, seed;
+// its release, labels and fps are not read). Walk and run are split exactly as a walk/run-only
+// Dataset with those knobs splits them (the models' split), so the evaluator trains on none of a
+// model's validation or test trials; the other labels are split among themselves the same way.
+// `test` holds every held-out clip (validation and test).
 struct LabelledData {
   FeatureLayout layout;
   std::vector<std::string> labels;
@@ -35,7 +37,6 @@ struct LabelledData {
   std::vector<std::string> train_trials, test_trials;
 };
 LabelledData load_labelled_data(const std::string& data_root, const std::string& release,
-                                const std::vector<std::string>& labels, uint64_t split_seed, double fps,
-                                double test_fraction);
+                                const std::vector<std::string>& labels, double fps, const DatasetConfig& split);
 
 }  // namespace motion::eval

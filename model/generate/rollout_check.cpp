@@ -114,6 +114,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
   // Real statistics over the test seed clips: speed, and per-channel range (normalised units).
   std::vector<float> lo(D, std::numeric_limits<float>::max()), hi(D, -std::numeric_limits<float>::max());
   double speed_sum = 0, speed_frames = 0, drift_sum = 0, frames = 0;
+  std::map<std::string, std::pair<double, double>> label_speed;  // label -> (sum, frames)
   report.real_root_height_min = std::numeric_limits<double>::max();
   report.real_root_height_max = -std::numeric_limits<double>::max();
   for (const SeedClip& s : spec.seeds) {
@@ -121,6 +122,8 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     speed_sum += body.speed * (s.clip.frames - 1);
     report.real_foot_height += body.foot_height * s.clip.frames;
     speed_frames += s.clip.frames - 1;
+    label_speed[s.label].first += body.speed * (s.clip.frames - 1);
+    label_speed[s.label].second += s.clip.frames - 1;
     std::vector<float> v(s.clip.values);
     spec.normalizer.normalize(v);
     for (size_t i = 0; i < v.size(); ++i) {
@@ -139,6 +142,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
     }
   }
   report.real_speed = speed_sum / std::max(1.0, speed_frames);
+  for (const auto& [label, sum] : label_speed) report.real_label_speed[label] = sum.first / std::max(1.0, sum.second);
   report.real_drift = drift_sum / std::max(1.0, frames);
   report.real_foot_height /= std::max(1.0, frames);
   // The real range is that of all real frames the checkpoint describes: the test seeds and,
@@ -209,7 +213,7 @@ RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions&
       r.tail_turn_rate = path.turn_rate;
       r.tail_root_height = path.height;
     }
-    r.frozen = r.tail_speed < 0.5 * report.real_speed;
+    r.frozen = r.tail_speed < 0.5 * report.real_label_speed.at(r.label);
   }
   return report;
 }

@@ -3,6 +3,7 @@
 // bar, models/README.md): no freezing (mean joint speed over the last frames at least half the
 // real mean) and no explosion (every feature channel inside the real range, train and test,
 // widened by 50%).
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +42,9 @@ struct RolloutResult {
 
 struct RolloutReport {
   double real_speed = 0;         // m/s over the seed (test) clips
+  // m/s over the seed clips of each label: a rollout is frozen under half its seed label's (a
+  // walk is not held to the pooled speed of walks and runs)
+  std::map<std::string, double> real_label_speed;
   double real_drift = 0;         // mean |normalised feature| over the seed clips
   double real_root_speed = 0;    // m/s, mean over the seed clips
   double real_turn_rate = 0;     // deg/s, mean over the seed clips of their net turn rate

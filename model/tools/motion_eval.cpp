@@ -11,6 +11,7 @@
 #include <ATen/Parallel.h>
 
 #include "model/data/error.h"
+#include "model/data/toml_file.h"
 #include "model/eval/bars.h"
 #include "model/eval/evaluation.h"
 #include "model/eval/evaluator_builder.h"
@@ -90,7 +91,12 @@ int main(int argc, char** argv) {
   train->add_option("--fps", build.fps, "frames per second of the windows")->check(CLI::PositiveNumber);
   train->add_option("--window", build.window, "window length in frames")->check(CLI::Range(2, 10000));
   train->add_option("--test-stride", build.test_stride, "frames between test windows")->check(CLI::Range(1, 10000));
-  train->add_option("--split-seed", build.split_seed, "seed of the trial split (the models' split)");
+  std::string split_like;
+  auto* split_seed_opt = train->add_option("--split-seed", build.split.split_seed, "seed of the trial split (the models' split)");
+  train->add_option("--split-like", split_like,
+                    "training config (models/default.toml) whose [data] split knobs to hold out: fractions, "
+                    "held-out and excluded subjects, seed")
+      ->excludes(split_seed_opt);
   train->add_option("--steps", build.training.steps, "optimiser steps")->check(CLI::Range(1, 10000000));
   train->add_option("--batch", build.training.batch, "windows per step")->check(CLI::Range(1, 65536));
   train->add_option("--lr", build.training.learning_rate, "Adam learning rate")->check(CLI::PositiveNumber);
@@ -101,7 +107,7 @@ int main(int argc, char** argv) {
   ProtocolConfig protocol;
   std::string evaluator_dir = "models/evaluator", data_root, json_path, md_path;
   auto add_protocol = [&](CLI::App* cmd) {
-    cmd->add_option("--evaluator", evaluator_dir, "feature network directory");
+    cmd->add_option("--evaluator", evaluator_dir, "feature network directory (default models/evaluator-RELEASE when it exists, else models/evaluator)");
     cmd->add_option("--data", data_root, "folder holding index.tsv (default: the model's, or ../shared/data/cmu)");
     cmd->add_option("--replications", protocol.replications, "replications with fresh samples")->check(CLI::Range(1, 1000));
     cmd->add_option("--samples", protocol.samples, "sequences per replication")->check(CLI::Range(2, 100000));
@@ -170,10 +176,28 @@ int main(int argc, char** argv) {
   gate_cmd->add_option("--report", v2.report_json, "check this report.json instead of rolling out");
 
   CLI11_PARSE(app, argc, argv);
+  // The evaluator of a release (models/evaluator is mb's, models/evaluator-daz daz's) unless one was named.
+  const auto use_release_evaluator = [&](const CLI::App* cmd, const std::string& release) {
+    const std::string dir = "models/evaluator-" + release;
+    if (cmd->count("--evaluator") == 0 && std::filesystem::exists(dir)) evaluator_dir = dir;
+  };
   try {
     at::set_num_threads(threads);
     const auto mode = ProgressReporter::parse_mode(progress_mode);
     if (*train) {
+      if (!split_like.empty()) {
+        const nlohmann::json config = read_toml_file(split_like);
+        DatasetConfig d;
+        try {
+          config.value("data", nlohmann::json::object()).get_to(d);
+        } catch (const std::exception& e) {
+          throw InvalidArgument(split_like + ": " + e.what());
+        }
+        if (d.release != build.release)
+          throw InvalidArgument(split_like + ": its [data] release is '" + d.release + "', the evaluator's --release '" +
+                                build.release + "'");
+        build.split = d;
+      }
       ProgressReporter reporter(mode, "train-evaluator");
       const nlohmann::json manifest = build_evaluator(build, std::ref(reporter));
       reporter({{"event", "done"}, {"out", build.out_dir}, {"test", manifest["test"]}});
@@ -202,10 +226,7 @@ int main(int argc, char** argv) {
         if (report.is_discarded() || !report.contains("per_label"))
           throw ParseError(v2.report_json + ": not a motion-eval report");
       } else {
-        // The evaluator of the model's release (models/evaluator is mb's) unless one was named.
-        const auto* cmd = *report_cmd ? report_cmd : gate_cmd;
-        const std::string release_evaluator = "models/evaluator-" + read_model_record(v2.model, data_root).data.release;
-        if (cmd->count("--evaluator") == 0 && std::filesystem::exists(release_evaluator)) evaluator_dir = release_evaluator;
+        use_release_evaluator(*report_cmd ? report_cmd : gate_cmd, read_model_record(v2.model, data_root).data.release);
         const std::optional<FeatureNetwork> net =
             std::filesystem::exists(evaluator_dir) ? std::optional<FeatureNetwork>(FeatureNetwork::load(evaluator_dir))
                                                    : std::nullopt;
@@ -238,6 +259,8 @@ int main(int argc, char** argv) {
     }
     if (*evaluate || *floor) {
       ProgressReporter reporter(mode, "load");
+      if (*evaluate) use_release_evaluator(evaluate, read_model_record(model_dirs.front(), data_root).data.release);
+      else use_release_evaluator(floor, floor_data.release);
       const FeatureNetwork net = FeatureNetwork::load(evaluator_dir);
       nlohmann::json context = {{"protocol", to_json(protocol)}, {"evaluator", evaluator_summary(net, evaluator_dir)}};
       std::vector<EvaluationResult> rows;

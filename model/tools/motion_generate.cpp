@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
       o.rng_seed = seed;
       o.joint_limits = !no_joint_limits;
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
-      nlohmann::json j = {{"real_speed", report.real_speed}, {"real_drift", report.real_drift},
+      nlohmann::json j = {{"real_speed", report.real_speed}, {"real_label_speed", report.real_label_speed},
+                          {"real_drift", report.real_drift},
                           {"real_root_speed", report.real_root_speed}, {"real_turn_rate", report.real_turn_rate},
                           {"real_root_height_min", report.real_root_height_min},
                           {"real_root_height_max", report.real_root_height_max},

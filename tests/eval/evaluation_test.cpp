@@ -13,7 +13,7 @@ namespace {
 const char* kModel = MOTION_SOURCE_DIR "/models/default";
 
 struct Fixture {
-  FeatureNetwork net = FeatureNetwork::load(MOTION_SOURCE_DIR "/models/evaluator");
+  FeatureNetwork net = FeatureNetwork::load(MOTION_SOURCE_DIR "/models/evaluator-daz");
   ProtocolConfig config = [] {
     ProtocolConfig c;
     c.replications = 2;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "model/data/error.h"
+#include "model/data/toml_file.h"
 #include "model/eval/evaluator_builder.h"
 #include "model/eval/evaluator_training.h"
 #include "model/eval/real_data.h"
@@ -21,7 +22,7 @@ namespace {
 const std::vector<std::string> kLabels = {"walk", "climb", "dance"};
 
 const LabelledData& data() {
-  static const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", kLabels, 1, 30, 0.2);
+  static const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", kLabels, 30, DatasetConfig{});
   return d;
 }
 
@@ -118,7 +119,7 @@ TEST(FeatureNetwork, ShippedEvaluatorTellsWalkFromRunOnTheModelsTestSplit) {
   EXPECT_EQ(net.config().window, 32);
   EXPECT_EQ(net.config().fps, 30);
   // The walk/run test trials it recorded are the models' split (a walk/run Dataset, seed 1).
-  const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", {"walk", "run"}, 1, 30, 0.2);
+  const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "mb", {"walk", "run"}, 30, DatasetConfig{});
   const auto recorded = net.manifest().at("data").at("test_trials").get<std::vector<std::string>>();
   for (const std::string& t : d.test_trials)
     EXPECT_TRUE(std::count(recorded.begin(), recorded.end(), t)) << t;
@@ -134,6 +135,26 @@ TEST(FeatureNetwork, ShippedEvaluatorTellsWalkFromRunOnTheModelsTestSplit) {
     std::printf("%s recall %.3f over %d windows\n", label, recall, int(r.windows_per_label[i]));
     EXPECT_GT(recall, 0.8) << label;
   }
+}
+
+// The daz feature network holds out what the shipped model holds out: trained on none of its
+// validation or test trials (FID on validation would be measured in a space fitted to them), and
+// the split it records is the one its recipe's [data] table gives.
+TEST(FeatureNetwork, DazEvaluatorNeverSawTheShippedModelsHeldOutTrials) {
+  const FeatureNetwork net = FeatureNetwork::load(MOTION_SOURCE_DIR "/models/evaluator-daz");
+  std::ifstream in(MOTION_SOURCE_DIR "/models/default/manifest.json");
+  const nlohmann::json model = nlohmann::json::parse(in);
+  ASSERT_EQ(model.at("config").at("data").at("release"), "daz");
+  const auto recorded = net.manifest().at("data").at("train_trials").get<std::vector<std::string>>();
+  for (const char* part : {"validation_trials", "test_trials"}) {
+    const auto held_out = model.at("split").at(part).get<std::vector<std::string>>();
+    ASSERT_FALSE(held_out.empty()) << part;
+    for (const std::string& t : held_out) EXPECT_FALSE(std::count(recorded.begin(), recorded.end(), t)) << part << " " << t;
+  }
+  DatasetConfig split;
+  read_toml_file(MOTION_SOURCE_DIR "/models/default.toml").at("data").get_to(split);
+  const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "daz", net.config().labels, 30, split);
+  EXPECT_EQ(d.train_trials, recorded);
 }
 
 }  // namespace

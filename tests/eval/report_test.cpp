@@ -149,15 +149,17 @@ TEST(Bars, ChecksAgainstTheRealFloorOfEachLabel) {
   EXPECT_TRUE(check_one({"c", "", BarTest::kBelowCopy, 0}).pass);
 }
 
-// End to end on the shipped model: report writes its files and numbers; gate passes loose bars,
-// fails a bar the model cannot meet with exit 1, and refuses a validation split the model lacks.
+// End to end on the shipped model, from validation seeds (CI never reads the test split): report
+// writes its files and numbers; gate passes loose bars and fails a bar the model cannot meet with
+// exit 1.
 TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   TempDir dir;
   const std::string out = dir.file("report");
-  const json r = quick_report("--model " + kSource + "/models/default --evaluator " + kSource + "/models/evaluator", out);
+  const json r = quick_report("--split validation --model " + kSource + "/models/default --evaluator " + kSource +
+                                    "/models/evaluator-daz", out);
   ASSERT_TRUE(r.is_object());
   std::string log;
-  EXPECT_EQ(r["split"], "test");
+  EXPECT_EQ(r["split"], "validation");
   EXPECT_EQ(r["rollouts"], 4);
   EXPECT_EQ(r["frames"], 600);
   for (const char* label : {"walk", "run"}) {
@@ -167,8 +169,8 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
     EXPECT_GE(p["real_clips"].get<int>(), 1) << label;
     EXPECT_TRUE(p["real"]["jerk_mps3"]["mean"].is_number()) << label;
     EXPECT_EQ(p["posture_windows"].size(), 4u) << label;  // 0-4, 4-10, 10-20 s, last 10%
-    // Real motion stands on the ground it defines.
-    EXPECT_LT(p["real"]["hover_m"]["mean"].get<double>(), 0.05) << label;
+    // Real motion stands on the ground it defines (a run's flight phases lift both feet).
+    EXPECT_LT(p["real"]["hover_m"]["mean"].get<double>(), std::string(label) == "run" ? 0.1 : 0.05) << label;
   }
   ASSERT_TRUE(r["distribution"].contains("points")) << r["distribution"].dump();
   EXPECT_EQ(r["distribution"]["points"].back()["at_s"].get<double>(), 600 / 30.0 - 1 / 30.0);
@@ -193,26 +195,26 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
                                       kSource + "/tests/eval/quick_gate.toml", log), 0) << log;
   EXPECT_NE(log.find("21 of 21 bars pass"), std::string::npos) << log;
 
-  EXPECT_EQ(test::run_tool(kTool, "report --quick --split validation --model " + kSource + "/models/default --data " +
-                                      MOTION_DATA_DIR "/cmu",
-                           log), 2) << log;
-  EXPECT_NE(log.find("trained without a validation split"), std::string::npos) << log;
   EXPECT_EQ(test::run_tool(kTool, "report --quick --split training --model " + kSource + "/models/default", log), 2) << log;
   EXPECT_NE(log.find("split must be validation, test or train"), std::string::npos) << log;
 }
 
 // A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation
-// split, reported on that split with the daz feature network: the whole path a new model takes.
+// split, reported on that split with the daz feature network: the whole path a new model takes;
+// one trained without a validation split is refused a validation report.
 TEST(ReportCli, QuickValidationReportOfATinyDazModel) {
   TempDir dir;
   const std::string model = dir.file("daz-model");
-  const std::string config = dir.file("tiny.toml",
-      "[data]\nrelease = \"daz\"\nlabels = [\"walk\", \"run\"]\nvalidation_fraction = 0.2\n"
-      "[model]\nlatent = 8\nencoder_channels = [8, 8, 8, 8, 8]\ndecoder_channels = [8, 8, 8, 8, 8, 8, 8]\n"
-      "discriminator_hidden = [8]\n[train]\nbatch = 8\nsteps = 20\nthreads = 1\nval_every = 20\nlog_every = 10\n");
-  std::string log;
-  ASSERT_EQ(test::run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", "--progress json --config " + config +
-                                      " --data " MOTION_DATA_DIR "/cmu --out " + model, log), 0) << log;
+  const auto train_tiny = [&](const std::string& validation_fraction, const std::string& out) {
+    const std::string config = dir.file("tiny" + validation_fraction + ".toml",
+        "[data]\nrelease = \"daz\"\nlabels = [\"walk\", \"run\"]\nvalidation_fraction = " + validation_fraction +
+        "\n[model]\nlatent = 8\nencoder_channels = [8, 8, 8, 8, 8]\ndecoder_channels = [8, 8, 8, 8, 8, 8, 8]\n"
+        "discriminator_hidden = [8]\n[train]\nbatch = 8\nsteps = 20\nthreads = 1\nval_every = 20\nlog_every = 10\n");
+    std::string log;
+    EXPECT_EQ(test::run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", "--progress json --config " + config +
+                                        " --data " MOTION_DATA_DIR "/cmu --out " + out, log), 0) << log;
+  };
+  train_tiny("0.2", model);
   const json r = quick_report("--split validation --model " + model + " --evaluator " + kSource + "/models/evaluator-daz",
                               dir.file("report"));
   ASSERT_TRUE(r.is_object());
@@ -225,7 +227,14 @@ TEST(ReportCli, QuickValidationReportOfATinyDazModel) {
         << s["trial"] << " is not a validation trial";
   EXPECT_TRUE(r["per_label"]["walk"]["real"]["hover_m"]["median"].is_number());
   ASSERT_TRUE(r["distribution"].contains("points")) << r["distribution"].dump();
-  EXPECT_EQ(r["distribution"]["evaluator"], "evaluator-daz-v1");
+  EXPECT_EQ(r["distribution"]["evaluator"], "evaluator-daz-v2");
+
+  const std::string no_validation = dir.file("no-validation");
+  train_tiny("0.0", no_validation);
+  std::string log;
+  EXPECT_EQ(test::run_tool(kTool, "report --quick --split validation --model " + no_validation + " --data " +
+                                      MOTION_DATA_DIR "/cmu", log), 2) << log;
+  EXPECT_NE(log.find("trained without a validation split"), std::string::npos) << log;
 }
 
 }  // namespace

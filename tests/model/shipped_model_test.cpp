@@ -48,10 +48,14 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
   EXPECT_LT(report.real_turn_rate, 30.0);
   EXPECT_GT(report.real_root_height_min, 0.5);  // the hips of a standing adult, in metres
   EXPECT_LT(report.real_root_height_max, 1.2);
-  EXPECT_LT(std::abs(report.real_foot_height), 0.05);  // real feet are on the ground
+  // Real feet are on the ground: the lowest joint is a toe (mb) or an ankle (daz, whose feet end
+  // in End Sites), 0-15 cm above it.
+  EXPECT_GT(report.real_foot_height, -0.05);
+  EXPECT_LT(report.real_foot_height, 0.15);
+  for (const char* label : {"walk", "run"}) EXPECT_GT(report.real_label_speed.at(label), 0.1) << label;
   for (const auto& r : report.results) {
     EXPECT_TRUE(r.finite) << r.trial;
-    EXPECT_GT(r.tail_speed, 0.1 * report.real_speed) << r.trial;  // it still moves
+    EXPECT_GT(r.tail_speed, 0.1 * report.real_label_speed.at(r.label)) << r.trial;  // it still moves
     EXPECT_TRUE(std::isfinite(r.tail_drift) && r.tail_drift > 0) << r.trial;
     EXPECT_TRUE(std::isfinite(r.tail_turn_rate) && r.tail_root_speed > 0) << r.trial;
     // It travels like the test clips instead of turning on the spot (session 5's models: 120-210).

@@ -4,7 +4,10 @@ change of a position channel in the file's units). The mean, not the largest, ro
 one Euler channel of real capture flips by ~175 degrees near gimbal lock while the pose barely
 moves."""
 import csv
+import json
 import os
+
+SHIPPED_MANIFEST = os.path.join(os.path.dirname(__file__), "..", "..", "models", "default", "manifest.json")
 
 
 def read_bvh(path):
@@ -47,9 +50,13 @@ def largest_steps(names, rows):
     return max(s[0] for s in steps), max(s[1] for s in steps)
 
 
-def real_largest_steps(data_dir, fps, labels=("walk", "run"), release="mb"):
-    """The largest steps of the real motion the model learnt (index.tsv rows of `release` with
-    `labels`), resampled to `fps` by taking every n-th frame; frame 0 (a T-pose) is dropped."""
+def real_largest_steps(data_dir, fps, labels=("walk", "run"), release=None):
+    """The largest steps of the real motion the model learnt (index.tsv rows of `release`, by
+    default the shipped model's, with `labels`), resampled to `fps` by taking every n-th frame;
+    frame 0 (a T-pose) is dropped."""
+    if release is None:
+        with open(SHIPPED_MANIFEST) as f:
+            release = json.load(f)["config"]["data"]["release"]
     rot = pos = 0.0
     with open(os.path.join(data_dir, "cmu", "index.tsv")) as f:
         rows = [r for r in csv.DictReader(f, delimiter="\t")
