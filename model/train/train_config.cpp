@@ -22,8 +22,6 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
         knob("w_kl", &C::w_kl, "KL weight").at_least(0),
         knob("w_d", &C::w_d, "adversarial weight").at_least(0),
         knob("w_speed", &C::w_speed, "joint-speed matching weight (not in the paper)").at_least(0),
-        knob("w_window", &C::w_window, "weight of the discriminator on rollout windows (not in the paper)")
-            .at_least(0),
         knob("kl_warmup", &C::kl_warmup, "steps of linear KL warm-up").at_least(0),
         knob("free_bits", &C::free_bits, "KL floor per latent dimension (nats)").at_least(0),
         knob("clip_grad", &C::clip_grad, "gradient-norm clip (0: off)").at_least(0),
@@ -74,7 +72,7 @@ const std::vector<Knob<TrainConfig>>& all_train_config_knobs() {
 // Deleted after they measured worse (docs/MODEL.md, "Removed knobs"); old manifests carry them.
 static const std::vector<RemovedKnob>& removed_train_knobs() {
   static const std::vector<RemovedKnob> removed = {
-      {"w_accel", 0.0}, {"gan", "probability"}, {"recovery_ignore", nlohmann::json::array()}};
+      {"w_accel", 0.0}, {"gan", "probability"}, {"recovery_ignore", nlohmann::json::array()}, {"w_window", 0.0}};
   return removed;
 }
 
@@ -85,7 +83,6 @@ void TrainConfig::validate() const {
   if (const std::string why = check_knobs(all_train_config_knobs(), *this); !why.empty()) fail(why);
   if (!(lr_vae_final >= 0 && lr_vae_final <= lr_vae))
     fail(fmt::format("lr_vae_final {} out of range [0, lr_vae {}]", lr_vae_final, lr_vae));
-  if (w_window > 0 && rollout < 2) fail("w_window needs rollout >= 2 (a window of generated poses)");
 }
 
 void to_json(nlohmann::json& j, const TrainConfig& c) {

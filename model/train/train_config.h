@@ -62,9 +62,6 @@ struct TrainConfig {
   // of a rollout step and of the real step (normalised units); counters the damping an MSE
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
   double w_speed = 0;
-  // Least-squares adversarial weight of a discriminator on the rollout's whole window of
-  // generated poses against the real clip's (not in the paper; 0: off; docs/MODEL.md, session 5).
-  double w_window = 0;
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
   double clip_grad = 1.0;         // gradient-norm clipping of every optimiser (0: off)

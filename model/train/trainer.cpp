@@ -17,7 +17,6 @@
 
 #include "model/data/error.h"
 #include "model/net/motion_vae.h"
-#include "model/net/window_discriminator.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
 #include "model/train/pose_database.h"
@@ -115,8 +114,7 @@ struct Trainer::Impl {
   PoseShape shape;
   MotionVae vae{nullptr};
   Discriminator disc{nullptr};
-  WindowDiscriminator window_disc{nullptr};  // only with train.w_window > 0
-  std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt, window_opt;
+  std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt;
   at::Generator gen;             // all of training's torch randomness
   std::mt19937_64 sampler;       // batch sampling
   Frames train;
@@ -146,11 +144,6 @@ struct Trainer::Impl {
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
     disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
                                                     torch::optim::AdamOptions(config.lr_disc));
-    if (config.w_window > 0) {
-      window_disc = WindowDiscriminator(shape.dim);
-      window_opt = std::make_unique<torch::optim::Adam>(window_disc->parameters(),
-                                                        torch::optim::AdamOptions(config.lr_disc));
-    }
     train = make_frames(dataset.train, dataset.normalizer, config.rollout);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
@@ -280,22 +273,15 @@ struct Trainer::Impl {
     optimizer.step();
   }
 
-  // Eq. 8 and the terms not in the paper, averaged over the rollout's steps, then one VAE step and
-  // one step of each discriminator on the rollout's real and (detached) generated poses.
+  // Eq. 8 and the joint-speed term, averaged over the rollout's steps, then one VAE step and one
+  // discriminator step on the rollout's real and (detached) generated poses.
   nlohmann::json optimise_losses(Rollout& r) {
     const int K = config.rollout;
     const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
                loss_speed = r.loss_speed / K;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
-    // The rollout's generated window against the real clip it should have followed, (B, K, D).
-    torch::Tensor fake_window, real_window, loss_window = torch::zeros({});
-    if (window_disc) {
-      fake_window = torch::stack(r.generated, 1);
-      real_window = torch::stack(r.real, 1);
-      loss_window = adversarial_loss(window_disc->forward(fake_window));
-    }
     const auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
-                      config.w_speed * loss_speed + config.w_window * loss_window;
+                      config.w_speed * loss_speed;
     optimise(*vae_opt, loss, vae->parameters());
     const auto d_loss = discriminator_loss(disc->forward(torch::cat(r.real)),
                                            disc->forward(torch::cat(r.generated).detach()));
@@ -303,13 +289,6 @@ struct Trainer::Impl {
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
                              {"loss_speed", loss_speed.item<double>()}};
-    if (window_disc) {
-      const auto window_d_loss = discriminator_loss(window_disc->forward(real_window),
-                                                    window_disc->forward(fake_window.detach()));
-      optimise(*window_opt, window_d_loss, window_disc->parameters());
-      losses["loss_window"] = loss_window.item<double>();
-      losses["loss_window_d"] = window_d_loss.item<double>();
-    }
     return losses;
   }
 
@@ -404,13 +383,6 @@ struct Trainer::Impl {
       if (pool) {
         state.write("pool_cur", pool->cur());
         state.write("pool_prev", pool->prev());
-      }
-      if (window_disc) {
-        torch::serialize::OutputArchive window_weights, window_state;
-        window_disc->save(window_weights);
-        window_opt->save(window_state);
-        state.write("window_disc", window_weights);
-        state.write("window_opt", window_state);
       }
       state.save_to((fs::path(tmp) / "trainer.pt").string());
       std::ofstream(fs::path(tmp) / "trainer.json")
@@ -509,14 +481,6 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& dir,
     if (impl->pool && archive.try_read("pool_cur", pool_cur) && archive.try_read("pool_prev", pool_prev))
       impl->pool->restore(pool_cur, pool_prev, state.value("pool_size", int64_t{0}),
                           state.value("pool_next", int64_t{0}));
-    // Likewise a run saved without the window discriminator starts with a new one.
-    torch::serialize::InputArchive window_weights, window_state;
-    if (impl->window_disc && archive.try_read("window_disc", window_weights) &&
-        archive.try_read("window_opt", window_state)) {
-      impl->window_disc->load(window_weights);
-      impl->window_opt->load(window_state);
-      set_options(*impl->window_opt, impl->config.lr_disc);
-    }
   } catch (const c10::Error& e) {
     throw ParseError(trainer_pt + ": " + std::string(e.what_without_backtrace()).substr(0, 200));
   }

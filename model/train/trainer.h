@@ -28,7 +28,7 @@ class Trainer {
                                          const std::function<void(TrainConfig&)>& adjust = {});
   // Starts a fine-tuning run from the weights in `dir`, which need no trainer state (a shipped
   // model has none): its data, model and seed as resume(), its step count and training time go
-  // on; the optimisers, the recovery pool and the window discriminator start new, the random
+  // on; the optimisers and the recovery pool start new, the random
   // streams from seed + step.
   static std::unique_ptr<Trainer> fine_tune(const std::string& dir,
                                             const std::function<void(TrainConfig&)>& adjust = {});

@@ -7,7 +7,6 @@
 #include "model/data/error.h"
 #include "model/data/features.h"
 #include "model/net/motion_vae.h"
-#include "model/net/window_discriminator.h"
 
 namespace motion {
 namespace {
@@ -160,19 +159,6 @@ TEST(Discriminator, JudgesThePoseAsAProbability) {
   EXPECT_EQ(p.sizes(), (std::vector<int64_t>{4, 1}));
   EXPECT_GE(p.min().item<float>(), 0);
   EXPECT_LE(p.max().item<float>(), 1);
-}
-
-// One score per window whatever its length, and it depends on the order of the poses (a shuffled
-// walk is not a walk), which a discriminator of single poses cannot see.
-TEST(WindowDiscriminator, ScoresWholeWindowsInOrder) {
-  const PoseShape s = mb_6d_shape();
-  WindowDiscriminator d(s.dim);
-  torch::NoGradGuard no_grad;
-  const auto window = torch::randn({5, 16, s.dim});
-  EXPECT_EQ(d(window).sizes(), (std::vector<int64_t>{5, 1}));
-  EXPECT_EQ(d(torch::randn({2, 3, s.dim})).sizes(), (std::vector<int64_t>{2, 1}));
-  EXPECT_FALSE(torch::allclose(d(window), d(window.flip(1))));
-  EXPECT_THROW(d(torch::randn({2, 1, s.dim})), c10::Error);
 }
 
 TEST(AdaptiveBlock, MatchesHandComputedEquation7) {

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <tuple>
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
@@ -141,10 +140,9 @@ TEST(Training, SameSeedIsBitIdentical) {
   EXPECT_NE(a.validate(), d.validate());
 }
 
-// With recovery the pool of rollout end states is trainer state too, and with w_window the
-// window discriminator and its optimiser: they must survive the resume. Parameters: recovery,
-// w_window.
-class ResumeTraining : public ::testing::TestWithParam<std::tuple<double, double>> {};
+// With recovery the pool of rollout end states is trainer state too: it must survive the resume.
+// Parameter: recovery.
+class ResumeTraining : public ::testing::TestWithParam<double> {};
 
 TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   TrainConfig c = testing::tiny_config();
@@ -152,9 +150,9 @@ TEST_P(ResumeTraining, EqualsUninterruptedRun) {
   c.rollout = 2;
   c.style_dropout = 0.5;
   c.input_noise = 0.05;
-  std::tie(c.recovery, c.w_window) = GetParam();
+  c.recovery = GetParam();
   c.recovery_pool = 3 * c.batch;  // wraps round within the run
-  const std::string name = "resume" + std::to_string(c.recovery) + "_" + std::to_string(c.w_window);
+  const std::string name = "resume" + std::to_string(c.recovery);
   const fs::path whole = temp_dir(name + "whole"), part = temp_dir(name + "part"),
                  resumed = temp_dir(name + "resumed");
   const Dataset data = Dataset::load(c.data);
@@ -192,38 +190,7 @@ TEST(Training, StopRequestCheckpointsAndResumesExactly) {
   EXPECT_EQ(fingerprint(whole), fingerprint(part));
 }
 
-INSTANTIATE_TEST_SUITE_P(TrainerState, ResumeTraining,
-                         ::testing::Values(std::make_tuple(0.0, 0.0), std::make_tuple(0.5, 0.0),
-                                           std::make_tuple(0.0, 1.0)));
-
-// The window discriminator reports both its terms, can be added to a run saved without it (a
-// fine-tuning stage), and needs a window to judge.
-TEST(Training, WindowDiscriminatorTrainsAndCanJoinARunSavedWithoutIt) {
-  TrainConfig c = testing::tiny_config();
-  c.rollout = 4;
-  c.steps = 10;
-  const fs::path plain = temp_dir("window_plain"), tuned = temp_dir("window_tuned");
-  Trainer(c, Dataset::load(c.data)).run(plain.string(), nullptr);
-  auto stage = Trainer::resume(plain.string(), [](TrainConfig& t) {
-    t.steps = 20;
-    t.w_window = 1;
-  });
-  const nlohmann::json first = stage->train_step();
-  EXPECT_FALSE(read_model_spec(plain.string()).manifest.at("training").at("losses").contains("loss_window"));
-  for (const char* key : {"loss_window", "loss_window_d"}) {
-    EXPECT_TRUE(std::isfinite(first.at(key).get<double>())) << key;
-    EXPECT_GT(first.at(key).get<double>(), 0) << key;
-  }
-  stage->run(tuned.string(), nullptr);
-  const auto losses = read_model_spec(tuned.string()).manifest.at("training").at("losses");
-  EXPECT_LT(losses.at("loss_window_d").get<double>(), first.at("loss_window_d").get<double>());
-  EXPECT_NE(fingerprint(plain), fingerprint(tuned));
-  c.w_window = -1;
-  EXPECT_THROW(c.validate(), InvalidArgument);
-  c.w_window = 1;
-  c.rollout = 1;
-  EXPECT_THROW(c.validate(), InvalidArgument);
-}
+INSTANTIATE_TEST_SUITE_P(TrainerState, ResumeTraining, ::testing::Values(0.0, 0.5));
 
 // Recovery rows start from the model's own states and report how far those are from the data.
 TEST(Training, RecoveryReportsItsPoolsDistanceAndBadSettingsAreRejected) {
@@ -408,12 +375,15 @@ TEST(Training, RemovedKnobsAreAcceptedOnlyAtTheirOldDefault) {
   j["train"]["w_accel"] = 0.0;
   j["train"]["gan"] = "probability";
   j["train"]["recovery_ignore"] = nlohmann::json::array();
+  j["train"]["w_window"] = 0.0;
   j["model"]["conditional"] = false;
   j["model"]["condition_size"] = 64;
   j["model"]["discriminator_input"] = "pose";
   EXPECT_EQ(nlohmann::json(j.get<TrainConfig>()), nlohmann::json(c));
   const std::string error = train_key_error(c, "w_accel", 30);
   EXPECT_NE(error.find("train.w_accel was removed"), std::string::npos) << error;
+  const std::string window_error = train_key_error(c, "w_window", 0.5);
+  EXPECT_NE(window_error.find("train.w_window was removed"), std::string::npos) << window_error;
   j["model"]["conditional"] = true;
   const std::string model_error = invalid_argument_message([&] { j.get<TrainConfig>(); });
   EXPECT_NE(model_error.find("model.conditional was removed"), std::string::npos) << model_error;
