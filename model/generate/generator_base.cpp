@@ -38,7 +38,7 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
   info_.version = std::filesystem::path(spec_.dir).filename().string();
   if (info_.version.empty() || info_.version == ".")
     info_.version = std::filesystem::absolute(spec_.dir).parent_path().filename().string();
-  info_.variant = spec_.train.model.variant;
+  info_.variant = choice_name(spec_.train.model.variant);
   info_.bvh_hierarchy = bvh_hierarchy(sk);
   for (const Joint& j : sk.joints) {
     info_.joint_names.push_back(j.name);

@@ -97,7 +97,7 @@ ModelSpec read_model_spec(const std::string& dir) {
   } catch (const InvalidArgument& e) {
     throw ParseError(path + ": " + e.what());
   }
-  if (field<std::string>(m, "variant", path) != spec.train.model.variant)
+  if (field<std::string>(m, "variant", path) != choice_name(spec.train.model.variant))
     throw ParseError(path + ": 'variant' disagrees with config.model.variant");
   Skeleton skeleton = skeleton_from_json(field<nlohmann::json>(m, "skeleton", path));
   if (field<std::vector<std::string>>(m, "channels", path) != skeleton.channel_names())

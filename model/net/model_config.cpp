@@ -9,8 +9,7 @@ namespace motion {
 const std::vector<Knob<ModelConfig>>& model_knobs() {
   using C = ModelConfig;
   static const std::vector<Knob<C>> table = {
-      knob("variant", &C::variant, "adain | none | gru | lstm (paper table 3)")
-          .run_scope().one_of({"adain", "none", "gru", "lstm"}),
+      knob("variant", &C::variant, "adain | none | gru | lstm (paper table 3)").run_scope(),
       knob("latent", &C::latent, "latent size").run_scope().range(1, 4096),
       knob("encoder_channels", &C::encoder_channels, "widths of the 5 downsampling blocks").run_scope(),
       knob("decoder_channels", &C::decoder_channels, "widths of the 7 adaptive blocks").run_scope(),
@@ -21,17 +20,15 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
       knob("discriminator_hidden", &C::discriminator_hidden, "widths of the discriminator's layers").run_scope(),
       knob("previous_pose", &C::previous_pose, "encoder also reads x_t - x_t-1 (true/false)").run_scope(),
       knob("residual", &C::residual, "x_hat = x_t + decoder output (true/false)").run_scope(),
-      knob("style_stats", &C::style_stats, "style statistics: joint | pose").run_scope().one_of({"joint", "pose"}),
+      knob("style_stats", &C::style_stats, "style statistics: joint | pose").run_scope(),
       knob("style_bound", &C::style_bound, "squash the style input to b * tanh(s / b) (0: off)")
           .run_scope().range(0, 100),
       knob("root_path", &C::root_path,
            "state (the root's heading change and displacement are read and added to, like every "
-           "feature) | output (only predicted); may change on --resume")
-          .one_of({"state", "output"}),
+           "feature) | output (only predicted); may change on --resume"),
       knob("root_height", &C::root_height,
            "state (the root's height is read and added to) | output (only predicted, from the "
-           "body); may change on --resume")
-          .one_of({"state", "output"}),
+           "body); may change on --resume"),
   };
   return table;
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Sizes and switches of the network (torch-free, stored in manifest.json). Defaults are the
 // shipped model's; docs/MODEL.md gives the measurements behind each choice.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -10,8 +11,29 @@
 
 namespace motion {
 
+// The network of paper table 3: adaptive blocks (the paper's), plain instance norm, or plain with
+// a GRU / LSTM cell between z and the decoder.
+enum class Variant { kAdain, kNone, kGru, kLstm };
+// Statistics of the style input: per joint (eq. 3-4) or one mean / std over the whole pose.
+enum class StyleStats { kJoint, kPose };
+// A root feature read from the state like every feature, or only predicted (output).
+enum class RootMode { kState, kOutput };
+
+template <>
+struct Choices<Variant> {
+  static constexpr std::array<const char*, 4> names{"adain", "none", "gru", "lstm"};
+};
+template <>
+struct Choices<StyleStats> {
+  static constexpr std::array<const char*, 2> names{"joint", "pose"};
+};
+template <>
+struct Choices<RootMode> {
+  static constexpr std::array<const char*, 2> names{"state", "output"};
+};
+
 struct ModelConfig {
-  std::string variant = "adain";     // adain | none | gru | lstm (paper table 3)
+  Variant variant = Variant::kAdain;  // paper table 3
   int latent = 32;                   // size of z
   std::vector<int> encoder_channels = {32, 48, 64, 96, 128};        // the 5 downsampling blocks
   std::vector<int> decoder_channels = {96, 96, 64, 64, 48, 48, 32};  // the 7 adaptive blocks
@@ -20,25 +42,25 @@ struct ModelConfig {
   std::vector<int> discriminator_hidden = {128, 64};
   bool previous_pose = true;         // encoder reads x_t and x_t - x_t-1 (session = two poses)
   bool residual = true;              // x_hat_t+1 = x_t + decoder output
-  std::string style_stats = "joint";  // joint: per-joint mean/std (eq. 3-4); pose: one mean/std
+  StyleStats style_stats = StyleStats::kJoint;
   // When > 0, the style input is squashed to bound * tanh(s / bound) (normalised units) before its
   // statistics are taken: with style = the current pose, sigma_hat grows with the pose, so an
   // unbounded style path feeds the pose back multiplicatively (docs/MODEL.md, "Measured").
   double style_bound = 0;
-  // The root's path (heading change and planar displacement, features 4-6): "state" reads it
-  // from x_t and x_t-1 like every feature (and, residual, adds to it); "output" only predicts it:
+  // The root's path (heading change and planar displacement, features 4-6): state reads it
+  // from x_t and x_t-1 like every feature (and, residual, adds to it); output only predicts it:
   // zeroed in the input and the style, predicted absolutely, so a drift of the turn rate is not
   // fed back and integrated (docs/MODEL.md, session 6). Weights are the same shape either way,
   // so a resumed run may switch it.
-  std::string root_path = "state";
-  // The root's height (feature 0), the same two readings: "output" predicts it from the body (and
+  RootMode root_path = RootMode::kState;
+  // The root's height (feature 0), the same two readings: output predicts it from the body (and
   // the latent) without reading it, so it cannot random-walk away from the legs' reach.
-  std::string root_height = "state";
+  RootMode root_height = RootMode::kState;
 
-  bool recurrent() const { return variant == "gru" || variant == "lstm"; }
+  bool recurrent() const { return variant == Variant::kGru || variant == Variant::kLstm; }
   // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.
   int state_size() const {
-    return variant == "gru" ? recurrent_hidden : variant == "lstm" ? 2 * recurrent_hidden : 0;
+    return variant == Variant::kGru ? recurrent_hidden : variant == Variant::kLstm ? 2 * recurrent_hidden : 0;
   }
   // Throws InvalidArgument naming the bad field.
   void validate() const;

@@ -42,7 +42,7 @@ DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int po
     throw InvalidArgument("model config: decoder_length " + std::to_string(c.decoder_length) +
                           " cannot reach " + std::to_string(positions) +
                           " positions with 6 upsampling blocks");
-  const bool styled = c.variant == "adain";
+  const bool styled = c.variant == Variant::kAdain;
   int length = c.decoder_length;
   project = register_module("project",
                             nn::Linear(input_size, c.decoder_channels[0] * c.decoder_length));
@@ -92,16 +92,16 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     : config(c), packer(shape) {
   c.validate();
   seen = torch::ones({shape.dim});
-  if (c.root_path == "output") seen.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
-  if (c.root_height == "output") seen[FeatureLayout::kHeight] = 0;
+  if (c.root_path == RootMode::kOutput) seen.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
+  if (c.root_height == RootMode::kOutput) seen[FeatureLayout::kHeight] = 0;
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
   encoder = register_module("encoder", Encoder(c, in_channels, shape.positions, c.latent));
-  const int style_size = c.style_stats == "pose" ? 1 : shape.joints;
+  const int style_size = c.style_stats == StyleStats::kPose ? 1 : shape.joints;
   int decoder_input = c.latent;
-  if (c.variant == "gru") {
+  if (c.variant == Variant::kGru) {
     gru = register_module("gru", nn::GRUCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
-  } else if (c.variant == "lstm") {
+  } else if (c.variant == Variant::kLstm) {
     lstm = register_module("lstm", nn::LSTMCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
   }
@@ -121,11 +121,11 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   std::tie(out.mu, out.logvar) = encoder(input);
   torch::Tensor z = out.mu + torch::exp(0.5 * out.logvar) * eps;
   const int64_t B = cur.size(0);
-  if (config.variant == "gru") {
+  if (config.variant == Variant::kGru) {
     auto h = hidden.defined() ? hidden : torch::zeros({B, state_size()});
     out.hidden = gru(z, h);
     z = out.hidden;
-  } else if (config.variant == "lstm") {
+  } else if (config.variant == Variant::kLstm) {
     const int64_t H = config.recurrent_hidden;
     auto state = hidden.defined() ? hidden : torch::zeros({B, state_size()});
     auto [h, c] = lstm(z, std::make_tuple(state.narrow(1, 0, H), state.narrow(1, H, H)));
@@ -136,7 +136,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   const auto bounded = config.style_bound > 0
                            ? config.style_bound * torch::tanh(seen_style / config.style_bound)
                            : seen_style;
-  auto [style_mu, style_sigma] = packer.stats(bounded, config.style_stats == "pose");
+  auto [style_mu, style_sigma] = packer.stats(bounded, config.style_stats == StyleStats::kPose);
   auto delta = packer.unpack(decoder(z, style_mu, style_sigma));
   out.next = (config.residual ? seen_cur + delta : delta) * packer.mask();
   return out;

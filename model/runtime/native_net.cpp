@@ -104,7 +104,7 @@ NativeDecoder make_decoder(TensorSource& src, const ModelConfig& c, int input_si
     d.lengths[i] = length;
     d.gamma[i] = src.take(block + ".gamma", {ch[i]});
     d.beta[i] = src.take(block + ".beta", {ch[i]});
-    if (c.variant == "adain") {
+    if (c.variant == Variant::kAdain) {
       d.style_row[i] = d.to_mu.out;
       for (auto [layer, name] : {std::pair{&d.to_mu, ".to_mu"}, std::pair{&d.to_sigma, ".to_sigma"}}) {
         const Dense one = src.dense(block + name, ch[i], style_size);
@@ -210,7 +210,7 @@ void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* 
     x[i] = bound > 0 ? bound * std::tanh(v / bound) : v;
     sq[i] = x[i] * x[i];
   }
-  if (net.config.style_stats == "pose") {
+  if (net.config.style_stats == StyleStats::kPose) {
     for (int b = 0; b < B; ++b) {
       double sum = 0, var = 0;
       for (int d = 0; d < D; ++d) sum += x[b * D + d];
@@ -236,7 +236,7 @@ void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* 
 
 void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
   const NativeDecoder& d = net.decoder;
-  const bool styled = net.config.variant == "adain";
+  const bool styled = net.config.variant == Variant::kAdain;
   float *x = ws.a.data(), *y = ws.b.data(), *col = ws.col.data();
   dense(d.project, ws.z.data(), B, col);
   const int C0 = d.channels[0], L0 = d.lengths[0];
@@ -291,9 +291,9 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
   net.shape = shape;
   net.slots = pose_slots(shape);
   net.seen.assign(shape.dim, 1.0f);
-  if (config.root_path == "output")
+  if (config.root_path == RootMode::kOutput)
     std::fill_n(net.seen.begin() + FeatureLayout::kPathBegin, FeatureLayout::kPathSize, 0.0f);
-  if (config.root_height == "output") net.seen[FeatureLayout::kHeight] = 0;
+  if (config.root_height == RootMode::kOutput) net.seen[FeatureLayout::kHeight] = 0;
   net.mask.assign(shape.modelled.begin(), shape.modelled.end());
   net.mean_matrix.assign(static_cast<size_t>(shape.dim) * shape.joints, 0.0f);
   for (int j = 0; j < shape.joints; ++j)
@@ -304,8 +304,8 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
   net.encoder = make_encoder(src, config, in_channels, shape.positions);
   int decoder_input = config.latent;
   if (config.recurrent()) {
-    const int gates = (config.variant == "gru" ? 3 : 4) * config.recurrent_hidden;
-    const std::string cell = config.variant;
+    const int gates = (config.variant == Variant::kGru ? 3 : 4) * config.recurrent_hidden;
+    const std::string cell = choice_name(config.variant);
     net.rnn_ih.out = net.rnn_hh.out = gates;
     net.rnn_ih.in = config.latent;
     net.rnn_hh.in = config.recurrent_hidden;
@@ -318,7 +318,7 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     decoder_input = config.recurrent_hidden;
   }
   net.decoder = make_decoder(src, config, decoder_input, shape.width, shape.positions,
-                             config.style_stats == "pose" ? 1 : shape.joints);
+                             config.style_stats == StyleStats::kPose ? 1 : shape.joints);
   src.check_all_used();
   return net;
 }
@@ -386,7 +386,7 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
       }
     dense(net.rnn_ih, z, B, ws.gi.data());
     dense(net.rnn_hh, ws.hidden.data(), B, ws.gh.data());
-    if (cfg.variant == "gru")
+    if (cfg.variant == Variant::kGru)
       gru_update(ws.gi.data(), ws.gh.data(), H, B, ws.hidden.data());
     else
       lstm_update(ws.gi.data(), ws.gh.data(), H, B, ws.hidden.data(), ws.cell.data());

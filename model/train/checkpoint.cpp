@@ -64,7 +64,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
   nlohmann::json manifest = {
       {"limits", {{"min", lo}, {"max", hi}}},
       {"format", kManifestFormat},
-      {"variant", config.model.variant},
+      {"variant", choice_name(config.model.variant)},
       {"config", config},
       {"skeleton", skeleton_to_json(layout.skeleton)},
       {"bvh_hierarchy", bvh_hierarchy(layout.skeleton)},

@@ -84,7 +84,7 @@ void expect_shapes(const ModelConfig& c, const PoseShape& s, const std::vector<i
   EXPECT_EQ(vae->encoder->lengths, enc_lengths);
   EXPECT_EQ(vae->decoder->lengths, dec_lengths);
   // Decoder block by block.
-  auto [smu, ssigma] = vae->packer.stats(x, c.style_stats == "pose");
+  auto [smu, ssigma] = vae->packer.stats(x, c.style_stats == StyleStats::kPose);
   auto d = torch::randn({B, c.decoder_channels[0], c.decoder_length});
   for (int i = 0; i < 7; ++i) {
     d = vae->decoder->adaptive[i](d, smu, ssigma);
@@ -135,13 +135,13 @@ TEST(MotionVae, NonDefaultConfigShapes) {
   c.decoder_length = 2;
   c.previous_pose = false;
   c.residual = false;
-  c.style_stats = "pose";
+  c.style_stats = StyleStats::kPose;
   // daz: 7 + 42 * 3 features -> 45 positions; 2 -> 3 -> 5 -> 9 -> 17 -> 33 -> 65, cropped to 45.
   expect_shapes(c, daz_shape(), {23, 12, 6, 3, 2}, {2, 3, 5, 9, 17, 33, 65});
 }
 
 TEST(MotionVae, RecurrentVariantShapes) {
-  for (const char* v : {"gru", "lstm", "none"}) {
+  for (Variant v : {Variant::kGru, Variant::kLstm, Variant::kNone}) {
     ModelConfig c;
     c.variant = v;
     c.recurrent_hidden = 16;
@@ -203,7 +203,7 @@ TEST(MotionVae, StyleInputChangesOnlyAdainOutput) {
   auto x = torch::randn({3, s.dim}), other = torch::randn({3, s.dim}), eps = torch::zeros({3, c.latent});
   MotionVae adain(c, s);
   EXPECT_FALSE(torch::allclose(adain->forward(x, x, x, eps).next, adain->forward(x, x, other, eps).next));
-  c.variant = "none";
+  c.variant = Variant::kNone;
   MotionVae none(c, s);
   EXPECT_TRUE(torch::equal(none->forward(x, x, x, eps).next, none->forward(x, x, other, eps).next));
 }
@@ -232,40 +232,35 @@ void expect_span_not_read(void (*set)(ModelConfig&), int begin, int size) {
 
 // root_path "output": the root's heading change and displacement (features 4-6).
 TEST(MotionVae, OutputRootPathIsNotRead) {
-  expect_span_not_read([](ModelConfig& c) { c.root_path = "output"; }, FeatureLayout::kPathBegin,
+  expect_span_not_read([](ModelConfig& c) { c.root_path = RootMode::kOutput; }, FeatureLayout::kPathBegin,
                        FeatureLayout::kPathSize);
 }
 
 // root_height "output": the root's height (feature 0).
 TEST(MotionVae, OutputRootHeightIsNotRead) {
-  expect_span_not_read([](ModelConfig& c) { c.root_height = "output"; }, FeatureLayout::kHeight, 1);
+  expect_span_not_read([](ModelConfig& c) { c.root_height = RootMode::kOutput; }, FeatureLayout::kHeight, 1);
 }
 
 TEST(ModelConfig, RejectsBadValuesByName) {
+  // A choice spelt wrong is refused with the allowed ones, naming the key.
+  for (const auto& [key, bad] : {std::pair{"variant", "transformer"}, {"root_path", "input"}, {"root_height", "input"},
+                                 {"style_stats", "frame"}}) {
+    nlohmann::json j = ModelConfig{};
+    j[key] = bad;
+    try {
+      j.get<ModelConfig>();
+      ADD_FAILURE() << key << " '" << bad << "' was accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(key) + " '" + bad + "' is not one of"), std::string::npos)
+          << e.what();
+    }
+  }
   ModelConfig c;
-  c.variant = "transformer";
-  EXPECT_THROW(
-      {
-        try {
-          c.validate();
-        } catch (const std::exception& e) {
-          EXPECT_NE(std::string(e.what()).find("transformer"), std::string::npos);
-          throw;
-        }
-      },
-      std::exception);
-  c = ModelConfig{};
   c.decoder_channels = {8, 8};
   EXPECT_THROW(c.validate(), std::exception);
   c = ModelConfig{};
   c.decoder_length = 1;
   EXPECT_THROW(c.validate(), std::exception);
-  c = ModelConfig{};
-  c.root_path = "input";
-  EXPECT_THROW(c.validate(), InvalidArgument);
-  c = ModelConfig{};
-  c.root_height = "input";
-  EXPECT_THROW(c.validate(), InvalidArgument);
 }
 
 }  // namespace

@@ -47,14 +47,14 @@ class VariantTraining : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(VariantTraining, CutsTemporalLoss) {
   TrainConfig c = testing::tiny_config();
-  c.model.variant = GetParam();
+  c.model.variant = parse_choice<Variant>(GetParam(), "variant");
   c.model.residual = false;  // start far from the target so the cut is unambiguous
   c.steps = 300;
   c.log_every = 30;
   auto [first, last] = first_and_last_loss(c, temp_dir(GetParam()));
   // Without style input the decoder must rebuild the pose from the noisy z alone, which a tiny
   // network learns slowly (docs/MODEL.md): a smaller but still clear cut is asserted.
-  EXPECT_LT(last, (c.model.variant == "adain" ? 0.5 : 0.9) * first) << "first " << first << " last " << last;
+  EXPECT_LT(last, (c.model.variant == Variant::kAdain ? 0.5 : 0.9) * first) << "first " << first << " last " << last;
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, VariantTraining, ::testing::Values("adain", "none", "gru", "lstm"));
@@ -358,11 +358,11 @@ TEST(Training, ResumeMayChangeTrainSettingsOnly) {
   // The model settings a stage may switch: the weights keep their shapes.
   const fs::path switched = temp_dir("stage2_root_path");
   Trainer::resume(part.string(), [](TrainConfig& t) {
-    t.model.root_path = "output";
-    t.model.root_height = "output";
+    t.model.root_path = RootMode::kOutput;
+    t.model.root_height = RootMode::kOutput;
   })->run(switched.string(), nullptr);
-  EXPECT_EQ(read_model_spec(switched.string()).train.model.root_path, "output");
-  EXPECT_EQ(read_model_spec(switched.string()).train.model.root_height, "output");
+  EXPECT_EQ(read_model_spec(switched.string()).train.model.root_path, RootMode::kOutput);
+  EXPECT_EQ(read_model_spec(switched.string()).train.model.root_height, RootMode::kOutput);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.data.rotation = "6d"; }), InvalidArgument);
   EXPECT_THROW(Trainer::resume(part.string(), [](TrainConfig& t) { t.batch = 0; }), InvalidArgument);
 }
@@ -444,8 +444,8 @@ TEST(Training, GeneratorStepMatchesTheTrainersValidation) {
 TEST(Training, ShippedOptionsMatchTheirValidation) {
   TrainConfig c = testing::tiny_config();
   c.model.style_bound = 3;
-  c.model.root_path = "output";
-  c.model.root_height = "output";
+  c.model.root_path = RootMode::kOutput;
+  c.model.root_height = RootMode::kOutput;
   c.input_noise_mode = NoiseMode::kShared;
   c.sampling = Sampling::kTrials;
   c.recovery = 0.5;

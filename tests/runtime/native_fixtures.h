@@ -15,7 +15,7 @@ inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/mode
 inline std::string tiny_model(const std::string& variant) {
   const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("native_" + variant);
   TrainConfig c = tiny_config();
-  c.model.variant = variant;
+  c.model.variant = parse_choice<Variant>(variant, "variant");
   c.model.style_bound = 3;  // as the shipped model: the bounded style path runs too
   c.steps = 3;
   Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
