@@ -237,5 +237,21 @@ TEST(ReportCli, QuickValidationReportOfATinyDazModel) {
   EXPECT_NE(log.find("trained without a validation split"), std::string::npos) << log;
 }
 
+// train-evaluator --split-like takes a training config's split: a config of another release, a
+// misspelt key or a missing file is refused by name before any data is read.
+TEST(EvaluatorCli, SplitLikeRefusesABadConfigByName) {
+  TempDir dir;
+  const std::string args = "train-evaluator --release daz --labels walk,run --steps 1 --out " + dir.file("ev") +
+                           " --data " MOTION_DATA_DIR "/cmu --split-like ";
+  std::string log;
+  const std::string mb = dir.file("mb.toml", "[data]\nrelease = \"mb\"\n");
+  EXPECT_EQ(test::run_tool(kTool, args + mb, log), 2) << log;
+  EXPECT_NE(log.find("its [data] release is 'mb', the evaluator's --release 'daz'"), std::string::npos) << log;
+  EXPECT_EQ(test::run_tool(kTool, args + dir.file("typo.toml", "[data]\nrelese = \"daz\"\n"), log), 2) << log;
+  EXPECT_NE(log.find("unknown key 'data.relese'"), std::string::npos) << log;
+  EXPECT_EQ(test::run_tool(kTool, args + dir.file("missing.toml"), log), 3) << log;
+  EXPECT_FALSE(fs::exists(dir.file("ev")));
+}
+
 }  // namespace
 }  // namespace motion::eval
