@@ -1,5 +1,6 @@
 #include "model/train/checkpoint.h"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -39,6 +40,21 @@ static std::string git_commit() {
 
 static std::string label_of(const FeatureClip& clip) { return clip.label; }
 
+// Floats as JSON numbers that print as the float's shortest decimal ("0.03171", where the float
+// widened to double prints "0.03170999884605408"; nlohmann's printer is shortest for nearly every
+// double) and read back as the same float.
+static nlohmann::json float_array(const std::vector<float>& values) {
+  nlohmann::json out = nlohmann::json::array();
+  char text[32];
+  for (float v : values) {
+    const char* end = std::to_chars(text, text + sizeof text, v).ptr;
+    double shortest = v;
+    std::from_chars(text, end, shortest);
+    out.push_back(shortest);
+  }
+  return out;
+}
+
 nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) {
   const FeatureLayout& layout = dataset.layout;
   nlohmann::json seeds = nlohmann::json::array();
@@ -48,7 +64,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
     std::vector<float> rounded(clip.values);
     for (float& v : rounded) v = std::round(v * 1e5f) / 1e5f;
     seeds.push_back({{"trial", clip.trial}, {"label", label_of(clip)}, {"frames", clip.frames},
-                     {"features", rounded}});
+                     {"features", float_array(rounded)}});
   }
   std::vector<int> constant(dataset.normalizer.constant.begin(), dataset.normalizer.constant.end());
   const size_t D = layout.names.size();
@@ -62,7 +78,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
     }
   }
   nlohmann::json manifest = {
-      {"limits", {{"min", lo}, {"max", hi}}},
+      {"limits", {{"min", float_array(lo)}, {"max", float_array(hi)}}},
       {"format", kManifestFormat},
       {"variant", choice_name(config.model.variant)},
       {"config", config},
@@ -79,7 +95,8 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
          "channels in file order; radians, unwrapped; normalised per channel"}}},
       {"fps", config.data.fps},
       {"normalizer",
-       {{"mean", dataset.normalizer.mean}, {"std", dataset.normalizer.std}, {"constant", constant}}},
+       {{"mean", float_array(dataset.normalizer.mean)}, {"std", float_array(dataset.normalizer.std)},
+        {"constant", constant}}},
       {"split",
        {{"seed", config.data.split_seed},
         {"test_fraction", config.data.test_fraction},

@@ -115,6 +115,27 @@ TEST_F(CheckpointTest, ManifestRecordsTheBuildsCommit) {
   EXPECT_TRUE(commit.size() == 40 || commit.substr(40) == "-dirty") << commit;
 }
 
+// The manifest's floats (seed clips, normaliser, limits) print as short decimals and read back as
+// the same floats: the seeds' 1e-5 rounding keeps the file small.
+TEST_F(CheckpointTest, ManifestFloatsAreShortAndReadBackExactly) {
+  TrainConfig c = testing::tiny_config("mb");
+  const Dataset data = Dataset::load(c.data);
+  const ModelSpec spec = read_model_spec((root_ / "mb").string());
+  EXPECT_EQ(spec.normalizer.mean, data.normalizer.mean);
+  EXPECT_EQ(spec.normalizer.std, data.normalizer.std);
+  const nlohmann::json m = manifest(root_ / "mb");
+  // nlohmann's printer gives the shortest round-trip decimal for nearly every double (a few print 17
+  // digits); each float widened to double printed 17-19 characters.
+  const nlohmann::json& features = m.at("seeds").at(0).at("features");
+  const double chars_per_value = static_cast<double>(features.dump().size()) / features.size();
+  EXPECT_LT(chars_per_value, 10.0);
+  // The seed reads back as the writer's float: the test clip rounded to 1e-5.
+  const std::vector<float>& clip = data.test.front().values;
+  ASSERT_EQ(spec.seeds.front().clip.values.size(), clip.size());
+  for (size_t i = 0; i < clip.size(); ++i)
+    ASSERT_EQ(spec.seeds.front().clip.values[i], std::round(clip[i] * 1e5f) / 1e5f) << i;
+}
+
 TEST_F(CheckpointTest, MissingFilesAreNamed) {
   EXPECT_NE(load_error<NotFound>(root_ / "no_such_model").find("does not exist"), std::string::npos);
   const fs::path no_manifest = copy_of("mb", "no_manifest");
