@@ -133,13 +133,13 @@ MotionFilters::MotionFilters(FilterConfig config, PoseDatabase db, double fps)
   if (config_.projection > 0 && db_.frames() == 0)
     throw InvalidArgument("filters: projection is on but the model has no pose database (" +
                           std::string(kPoseDatabaseFile) + ")");
-  if (config_.projection > 0 && config_.projection_interval > 1 && db_.clip.empty())
-    throw InvalidArgument(std::string("filters: projection_interval needs the clip of each frame in ") +
-                          kPoseDatabaseFile + ", which this model's has not; rebuild it with "
-                          "`motion-train export DIR --filters CONFIG`");
   if (config_.heading_seconds > 0) turn_rate_ = 1.0 / std::max(1.0, config_.heading_seconds * fps);
   const size_t N = db_.frames(), K = db_.rank();
   if (config_.projection > 0 && config_.projection_interval > 1) {
+    if (db_.clip.empty())
+      throw InvalidArgument(std::string("filters: projection_interval needs the clip of each frame in ") +
+                            kPoseDatabaseFile + ", which this model's has not; rebuild it with "
+                            "`motion-train export DIR --filters CONFIG`");
     std::vector<int> after(N, 0);  // stored frames after each frame in its clip
     for (size_t f = N - 1; f-- > 0;)
       if (db_.clip[f + 1] == db_.clip[f]) after[f] = after[f + 1] + 1;

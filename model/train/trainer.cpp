@@ -100,7 +100,7 @@ struct Batch {
 };
 
 // What a rollout of a batch produced: the VAE's loss terms summed over its steps, each step's
-// generated and real x_t+k+1 for the discriminators, and its end state for the recovery pool.
+// generated and real x_t+k+1 for the discriminator, and its end state for the recovery pool.
 struct Rollout {
   torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                 loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
