@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <cblas.h>
+#include <immintrin.h>
 
 namespace motion {
 
@@ -17,18 +18,18 @@ void prepare_dense(Dense& layer) {
 
 namespace {
 
-// Vectors of W floats, unaligned: a block of kDenseBlock outputs is kDenseBlock / W of them.
+// Vectors of W floats, unaligned.
 typedef float V16 __attribute__((vector_size(64), aligned(4)));
 typedef float V8 __attribute__((vector_size(32), aligned(4)));
 typedef float V4 __attribute__((vector_size(16), aligned(4)));
 
-// Columns j0 .. j0+C-1 of outputs o0 .. o0+kDenseBlock-1, accumulated in K x C x H registers
-// while the inputs stream past; with K = 2 even and odd inputs sum apart, so a block with few
-// columns still has enough independent multiply-add chains to hide their latency.
-template <class V, int C, int K>
+// Columns j0 .. j0+C-1 of outputs o0 .. o0+H*W-1, accumulated in K x C x H registers while the
+// inputs stream past; with K = 2 even and odd inputs sum apart, so a block with few columns
+// still has enough independent multiply-add chains to hide their latency.
+template <class V, int H, int C, int K>
 __attribute__((always_inline)) inline void dense_block(const Dense& layer, int padded, const float* x, int n,
                                                        int o0, int j0, float* y) {
-  constexpr int W = sizeof(V) / sizeof(float), H = kDenseBlock / W;
+  constexpr int W = sizeof(V) / sizeof(float);
   V acc[K][C][H] = {};
   auto step = [&](int k, int i) __attribute__((always_inline)) {
     const float* wi = layer.weight_t.data() + static_cast<size_t>(i) * padded + o0;
@@ -46,60 +47,139 @@ __attribute__((always_inline)) inline void dense_block(const Dense& layer, int p
   for (int k = 1; k < K; ++k)
     for (int j = 0; j < C; ++j)
       for (int h = 0; h < H; ++h) acc[0][j][h] += acc[k][j][h];
-  const int outs = std::min(kDenseBlock, layer.out - o0);
+  const int outs = std::min(H * W, layer.out - o0);
   for (int o = 0; o < outs; ++o)
     for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[0][j][o / W][o % W] + layer.bias[o0 + o];
 }
 
+// The last `left` (< T + 1) columns in one block, with two partial sums when the block would have
+// fewer than 8 chains.
+template <class V, int H, int T>
+__attribute__((always_inline)) inline void dense_tail(const Dense& layer, int padded, const float* x, int n,
+                                                      int o0, int j0, int left, float* y) {
+  if constexpr (T > 0) {
+    if (left == T) return dense_block<V, H, T, (H * T < 8 ? 2 : 1)>(layer, padded, x, n, o0, j0, y);
+    dense_tail<V, H, T - 1>(layer, padded, x, n, o0, j0, left, y);
+  }
+}
+
+template <class V, int H, int C>
+__attribute__((always_inline)) inline void dense_rows(const Dense& layer, int padded, const float* x, int n,
+                                                      int o0, float* y) {
+  int j0 = 0;
+  for (; j0 + C <= n; j0 += C) dense_block<V, H, C, 1>(layer, padded, x, n, o0, j0, y);
+  dense_tail<V, H, C - 1>(layer, padded, x, n, o0, j0, n - j0, y);
+}
+
 // Small n: SGEMM's packing of W costs more than the product itself. Each instruction set gets
-// its own vector width and column count, so accumulators and weights fit its registers (a
-// 16-float vector on AVX2 was lowered piecewise, mostly to xmm: 655 us per batch-1 step, 5x the
-// AVX2 kernel below; docs/PERFORMANCE.md). The last n % C columns go in one block, not one
-// block per column (which read the weights once per column with two chains each).
-template <class V, int C>
+// its own vector width, outputs per block (up to HMax vectors: weight_t is padded to 16 outputs)
+// and column count, so accumulators and weights fit its registers (a 16-float vector on AVX2 was
+// lowered piecewise, mostly to xmm: 655 us per batch-1 step, 5x the AVX2 kernel below;
+// docs/PERFORMANCE.md). The last n % C columns go in one block, not one block per column (which
+// read the weights once per column with two chains each).
+template <class V, int HMax, int C>
 __attribute__((always_inline)) inline void dense_small_with(const Dense& layer, const float* x, int n, float* y) {
-  static_assert(C <= 8, "one tail case per remainder below");
+  constexpr int W = sizeof(V) / sizeof(float);
+  static_assert(kDenseBlock % W == 0 && HMax * W % kDenseBlock == 0, "blocks end on the padding");
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
-  for (int o0 = 0; o0 < layer.out; o0 += kDenseBlock) {
-    int j0 = 0;
-    for (; j0 + C <= n; j0 += C) dense_block<V, C, 1>(layer, padded, x, n, o0, j0, y);
-    switch (n - j0) {
-      case 0: break;
-      case 1: dense_block<V, 1, 2>(layer, padded, x, n, o0, j0, y); break;
-      case 2: dense_block<V, 2, 2>(layer, padded, x, n, o0, j0, y); break;
-      case 3: dense_block<V, 3, 2>(layer, padded, x, n, o0, j0, y); break;
-      case 4: dense_block<V, 4, 1>(layer, padded, x, n, o0, j0, y); break;
-      case 5: dense_block<V, 5, 1>(layer, padded, x, n, o0, j0, y); break;
-      case 6: dense_block<V, 6, 1>(layer, padded, x, n, o0, j0, y); break;
-      default: dense_block<V, 7, 1>(layer, padded, x, n, o0, j0, y); break;
-    }
+  for (int o0 = 0; o0 < layer.out;) {
+    const int h = std::min(HMax, (padded - o0) / W);
+    if constexpr (HMax >= 4) if (h == 4) dense_rows<V, 4, C>(layer, padded, x, n, o0, y);
+    if constexpr (HMax >= 3) if (h == 3) dense_rows<V, 3, C>(layer, padded, x, n, o0, y);
+    if constexpr (HMax >= 2) if (h == 2) dense_rows<V, 2, C>(layer, padded, x, n, o0, y);
+    if (h == 1) dense_rows<V, 1, C>(layer, padded, x, n, o0, y);
+    o0 += h * W;
   }
 }
 __attribute__((target("avx512f"))) void dense_small_avx512(const Dense& l, const float* x, int n, float* y) {
-  dense_small_with<V16, 8>(l, x, n, y);
+  dense_small_with<V16, 4, 6>(l, x, n, y);
 }
 __attribute__((target("avx2,fma"))) void dense_small_avx2(const Dense& l, const float* x, int n, float* y) {
-  dense_small_with<V8, 6>(l, x, n, y);
+  dense_small_with<V8, 2, 6>(l, x, n, y);
 }
-void dense_small_sse(const Dense& l, const float* x, int n, float* y) { dense_small_with<V4, 2>(l, x, n, y); }
+void dense_small_sse(const Dense& l, const float* x, int n, float* y) { dense_small_with<V4, 4, 2>(l, x, n, y); }
 
-using DenseSmall = void (*)(const Dense&, const float*, int, float*);
-DenseSmall pick_dense_small() {
+using DenseKernel = void (*)(const Dense&, const float*, int, float*);
+DenseKernel pick_dense_small() {
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return dense_small_avx512;
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return dense_small_avx2;
   return dense_small_sse;
 }
-const DenseSmall dense_small = pick_dense_small();
+const DenseKernel dense_small = pick_dense_small();
+
+// Large n on AVX-512. OpenBLAS 0.3.21 takes this CPU (AMD Zen 5) for a Haswell and runs AVX2
+// kernels at half the core's peak. Columns go in panels of 48: a panel's rows of x, up to
+// kPanelDepth inputs at a time, are copied into one contiguous block (x's rows are B*L floats
+// apart, a stride that maps them onto a few cache sets), and every block of 8 outputs passes over
+// it with 8 x 3 accumulators, the 8 weights of an input broadcast from weight_t.
+constexpr int kPanel = 48, kPanelDepth = 128;
+
+__attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, int padded, const float* panel,
+                                                           int k0, int depth, int n, int j0, int cols, float* y) {
+  const __mmask16 last = static_cast<__mmask16>((1u << ((cols - 1) % 16 + 1)) - 1);
+  const int vectors = (cols + 15) / 16;
+  auto mask = [&](int v) { return v + 1 < vectors ? static_cast<__mmask16>(0xffff) : (v + 1 == vectors ? last : 0); };
+  for (int o0 = 0; o0 < layer.out; o0 += 8) {
+    const int rows = std::min(8, layer.out - o0);
+    __m512 acc[8][3];
+    for (int r = 0; r < 8; ++r)
+      for (int v = 0; v < 3; ++v)
+        acc[r][v] = r >= rows ? _mm512_setzero_ps()
+                    : k0 == 0 ? _mm512_set1_ps(layer.bias[o0 + r])
+                              : _mm512_maskz_loadu_ps(mask(v), y + static_cast<size_t>(o0 + r) * n + j0 + 16 * v);
+    const float* w = layer.weight_t.data() + static_cast<size_t>(k0) * padded + o0;
+    const float* xi = panel;
+    for (int i = 0; i < depth; ++i, w += padded, xi += kPanel) {
+      const __m512 x0 = _mm512_loadu_ps(xi), x1 = _mm512_loadu_ps(xi + 16), x2 = _mm512_loadu_ps(xi + 32);
+      for (int r = 0; r < 8; ++r) {
+        const __m512 wr = _mm512_set1_ps(w[r]);
+        acc[r][0] = _mm512_fmadd_ps(wr, x0, acc[r][0]);
+        acc[r][1] = _mm512_fmadd_ps(wr, x1, acc[r][1]);
+        acc[r][2] = _mm512_fmadd_ps(wr, x2, acc[r][2]);
+      }
+    }
+    for (int r = 0; r < rows; ++r)
+      for (int v = 0; v < vectors; ++v)
+        _mm512_mask_storeu_ps(y + static_cast<size_t>(o0 + r) * n + j0 + 16 * v, mask(v), acc[r][v]);
+  }
+}
+
+__attribute__((target("avx512f"))) void dense_large_avx512(const Dense& layer, const float* x, int n, float* y) {
+  alignas(64) thread_local float panel[kPanelDepth * kPanel];  // static storage: nothing allocated per call
+  const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
+  for (int j0 = 0; j0 < n; j0 += kPanel) {
+    const int cols = std::min(kPanel, n - j0);
+    for (int k0 = 0; k0 < layer.in; k0 += kPanelDepth) {
+      const int depth = std::min(kPanelDepth, layer.in - k0);
+      for (int i = 0; i < depth; ++i) {
+        const float* row = x + static_cast<size_t>(k0 + i) * n + j0;
+        float* to = panel + i * kPanel;
+        std::copy_n(row, cols, to);
+        std::fill(to + cols, to + kPanel, 0.0f);
+      }
+      dense_panel_avx512(layer, padded, panel, k0, depth, n, j0, cols, y);
+    }
+  }
+}
+
+// Elsewhere SGEMM, bias first.
+void dense_large_blas(const Dense& layer, const float* x, int n, float* y) {
+  for (int o = 0; o < layer.out; ++o) std::fill(y + static_cast<size_t>(o) * n, y + static_cast<size_t>(o + 1) * n, layer.bias[o]);
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, layer.out, n, layer.in, 1.0f,
+              layer.weight.data(), layer.in, x, n, 1.0f, y, n);
+}
+
+DenseKernel pick_dense_large() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") ? dense_large_avx512 : dense_large_blas;
+}
+const DenseKernel dense_large = pick_dense_large();
 
 }  // namespace
 
 void dense(const Dense& layer, const float* x, int n, float* y) {
-  if (n < kSmallDenseColumns) return dense_small(layer, x, n, y);
-  // Larger n: SGEMM, bias first.
-  for (int o = 0; o < layer.out; ++o) std::fill(y + static_cast<size_t>(o) * n, y + static_cast<size_t>(o + 1) * n, layer.bias[o]);
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, layer.out, n, layer.in, 1.0f,
-              layer.weight.data(), layer.in, x, n, 1.0f, y, n);
+  (n < kSmallDenseColumns ? dense_small : dense_large)(layer, x, n, y);
 }
 
 // Rows are short (3 to 33 positions): a call to memmove per row costs more than the copy, so

@@ -1,0 +1,56 @@
+// dense(), the product every layer runs, against a plain double-precision loop on shapes that
+// reach every kernel path: the small-n blocks and their tails, the large-n panels with a masked
+// last vector, several panel depths, and output counts that end inside a register block.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "model/runtime/native_layers.h"
+
+namespace motion {
+namespace {
+
+Dense random_layer(int out, int in, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  Dense d;
+  d.out = out;
+  d.in = in;
+  d.weight.resize(static_cast<size_t>(out) * in);
+  d.bias.resize(out);
+  for (float& w : d.weight) w = u(rng);
+  for (float& b : d.bias) b = u(rng);
+  prepare_dense(d);
+  return d;
+}
+
+TEST(NativeLayers, DenseEqualsAPlainProductOnEveryPath) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int out : {1, 6, 13, 16, 40, 64, 100}) {
+    for (int in : {1, 5, 36, 129, 300}) {
+      const Dense d = random_layer(out, in, rng);
+      for (int n : {1, 2, 3, 7, 17, 63, 64, 65, 96, 113, 200}) {
+        std::vector<float> x(static_cast<size_t>(in) * n), y(static_cast<size_t>(out) * n + 1, 42.0f);
+        for (float& v : x) v = u(rng);
+        dense(d, x.data(), n, y.data());
+        double worst = 0;
+        for (int o = 0; o < out; ++o)
+          for (int j = 0; j < n; ++j) {
+            double want = d.bias[o], size = std::abs(d.bias[o]);
+            for (int i = 0; i < in; ++i) {
+              want += static_cast<double>(d.weight[o * in + i]) * x[i * n + j];
+              size += std::abs(static_cast<double>(d.weight[o * in + i]) * x[i * n + j]);
+            }
+            // Float rounding grows with the terms' sizes, not with the (cancelling) sum's.
+            worst = std::max(worst, std::abs(y[o * n + j] - want) / size);
+          }
+        EXPECT_LE(worst, 1e-6) << out << "x" << in << " on " << n << " columns";
+        EXPECT_EQ(y.back(), 42.0f) << "wrote past the output, " << out << "x" << in << " n " << n;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace motion
