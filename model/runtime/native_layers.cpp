@@ -145,19 +145,67 @@ __attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, i
   }
 }
 
-__attribute__((target("avx512f"))) void dense_large_avx512(const Dense& layer, const float* x, int n, float* y) {
+// Fills a panel with rows k0 .. k0+depth-1 of a matrix's columns j0 .. j0+cols-1, zero beyond cols.
+struct MatrixRows {
+  const float* x;
+  int n;
+  void begin(int, int) {}
+  void fill(float* panel, int k0, int depth, int j0, int cols) const {
+    for (int i = 0; i < depth; ++i) {
+      float* to = panel + i * kPanel;
+      std::copy_n(x + static_cast<size_t>(k0 + i) * n + j0, cols, to);
+      std::fill(to + cols, to + kPanel, 0.0f);
+    }
+  }
+};
+
+// The same rows of im2col3's columns, read from the signal itself. Stride 1: row 3c + k is
+// channel c shifted by k - 1 with zeros at each sample's ends, three masked loads per row.
+// Stride 2: a gather through offsets computed once per panel.
+struct ConvRows {
+  const float* x;
+  int batch, length, stride, out_length;
+  __mmask16 masks[3][3];  // stride 1: [tap][vector] lanes inside the sample and the panel
+  int offsets[3][kPanel];  // stride 2: [tap][column] within a channel's row, -1 for padding
+
+  __attribute__((target("avx512f"))) void begin(int j0, int cols) {
+    for (int k = 0; k < 3; ++k) {
+      for (int v = 0; v < 3; ++v) masks[k][v] = 0;
+      for (int t = 0; t < kPanel; ++t) {
+        const int j = j0 + t, b = j / out_length, l = j % out_length, from = l * stride + k - 1;
+        const bool inside = t < cols && from >= 0 && from < length;
+        if (inside) masks[k][t / 16] = static_cast<__mmask16>(masks[k][t / 16] | (1u << (t % 16)));
+        offsets[k][t] = inside ? b * length + from : -1;
+      }
+    }
+  }
+  __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int) const {
+    const size_t row = static_cast<size_t>(batch) * length;
+    for (int i = 0; i < depth; ++i) {
+      const int c = (k0 + i) / 3, k = (k0 + i) % 3;
+      const float* xc = x + c * row;
+      float* to = panel + i * kPanel;
+      if (stride == 1) {
+        // Lane t reads xc[j0 + t + k - 1]; masked lanes are not read, so the ends are safe.
+        for (int v = 0; v < 3; ++v)
+          _mm512_storeu_ps(to + 16 * v, _mm512_maskz_loadu_ps(masks[k][v], xc + j0 + 16 * v + k - 1));
+      } else {
+        for (int t = 0; t < kPanel; ++t) to[t] = offsets[k][t] >= 0 ? xc[offsets[k][t]] : 0.0f;
+      }
+    }
+  }
+};
+
+template <class Rows>
+__attribute__((target("avx512f"))) void dense_large_avx512(const Dense& layer, Rows rows, int n, float* y) {
   alignas(64) thread_local float panel[kPanelDepth * kPanel];  // static storage: nothing allocated per call
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
   for (int j0 = 0; j0 < n; j0 += kPanel) {
     const int cols = std::min(kPanel, n - j0);
+    rows.begin(j0, cols);
     for (int k0 = 0; k0 < layer.in; k0 += kPanelDepth) {
       const int depth = std::min(kPanelDepth, layer.in - k0);
-      for (int i = 0; i < depth; ++i) {
-        const float* row = x + static_cast<size_t>(k0 + i) * n + j0;
-        float* to = panel + i * kPanel;
-        std::copy_n(row, cols, to);
-        std::fill(to + cols, to + kPanel, 0.0f);
-      }
+      rows.fill(panel, k0, depth, j0, cols);
       dense_panel_avx512(layer, padded, panel, k0, depth, n, j0, cols, y);
     }
   }
@@ -170,16 +218,27 @@ void dense_large_blas(const Dense& layer, const float* x, int n, float* y) {
               layer.weight.data(), layer.in, x, n, 1.0f, y, n);
 }
 
-DenseKernel pick_dense_large() {
+bool has_avx512() {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") ? dense_large_avx512 : dense_large_blas;
+  return __builtin_cpu_supports("avx512f");
 }
-const DenseKernel dense_large = pick_dense_large();
+const bool kAvx512 = has_avx512();
 
 }  // namespace
 
 void dense(const Dense& layer, const float* x, int n, float* y) {
-  (n < kSmallDenseColumns ? dense_small : dense_large)(layer, x, n, y);
+  if (n < kSmallDenseColumns) return dense_small(layer, x, n, y);
+  if (kAvx512) return dense_large_avx512(layer, MatrixRows{x, n}, n, y);
+  dense_large_blas(layer, x, n, y);
+}
+
+void conv3(const Dense& layer, const float* x, int batch, int length, int stride, int out_length,
+           float* col, float* y) {
+  const int n = batch * out_length;
+  if (n >= kSmallDenseColumns && kAvx512)
+    return dense_large_avx512(layer, ConvRows{x, batch, length, stride, out_length, {}, {}}, n, y);
+  im2col3(x, layer.in / 3, batch, length, stride, out_length, col);
+  dense(layer, col, n, y);
 }
 
 // Rows are short (3 to 33 positions): a call to memmove per row costs more than the copy, so

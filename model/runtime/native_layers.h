@@ -26,6 +26,11 @@ void prepare_dense(Dense& layer);
 
 // y (out, n) = W x (in, n) + b.
 void dense(const Dense& layer, const float* x, int n, float* y);
+// y (out, B*Lout) = a k=3, padding 1 convolution of x (C, B*L) with `stride`: dense() over
+// im2col3's columns, which go through `col` (3C, B*Lout) only where the kernel does not read the
+// signal itself.
+void conv3(const Dense& layer, const float* x, int batch, int length, int stride, int out_length,
+           float* col, float* y);
 // Columns of a k=3, padding 1 convolution with `stride`: col (3C, B*Lout) from x (C, B*L).
 void im2col3(const float* x, int channels, int batch, int length, int stride, int out_length,
              float* col);

@@ -173,8 +173,7 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
   int length = positions;
   for (int i = 0; i < 5; ++i) {
     const int L = e.lengths[i], C = e.channels[i], n = B * L;
-    im2col3(x, e.down[i].in / 3, B, length, 2, L, ws.col.data());
-    dense(e.down[i], ws.col.data(), n, a);
+    conv3(e.down[i], x, B, length, 2, L, ws.col.data(), a);
     layer_norm(a, C, B, L, e.gamma[i].data(), e.beta[i].data());
     leaky_relu(a, C * n);
     dense(e.features[i][0], a, n, t1);
@@ -253,15 +252,13 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
     adaptive_norm(x, C, B, L, d.gamma[i].data(), d.beta[i].data(),
                   styled ? ws.mu_hat.data() + row : nullptr,
                   styled ? ws.sigma_hat.data() + row : nullptr);
-    im2col3(x, C, B, L, 1, L, col);
-    dense(d.conv[i], col, n, y);
+    conv3(d.conv[i], x, B, L, 1, L, col, y);
     leaky_relu(y, C * n);
     std::swap(x, y);
     if (i == 6) break;
     const int out = d.channels[i + 1];
     if (d.up_stride[i] == 1) {
-      im2col3(x, C, B, L, 1, L, col);
-      dense(d.up[i], col, n, y);
+      conv3(d.up[i], x, B, L, 1, L, col, y);
       leaky_relu(y, out * n);
     } else {
       dense(d.up[i], x, n, col);

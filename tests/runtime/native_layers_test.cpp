@@ -52,5 +52,45 @@ TEST(NativeLayers, DenseEqualsAPlainProductOnEveryPath) {
   }
 }
 
+// conv3() against the convolution written out: k=3, padding 1, stride 1 and 2, over batches whose
+// columns end inside a panel, cross panels between samples, and stay under the small-n limit.
+TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int stride : {1, 2}) {
+    for (auto [channels, out] : {std::pair{4, 13}, std::pair{48, 32}, std::pair{50, 8}}) {
+      const Dense d = random_layer(out, 3 * channels, rng);
+      for (int batch : {1, 3, 16}) {
+        for (int length : {2, 5, 23, 65}) {
+          const int out_length = stride == 1 ? length : (length - 1) / 2 + 1, n = batch * out_length;
+          std::vector<float> x(static_cast<size_t>(channels) * batch * length), col(3 * x.size());
+          std::vector<float> y(static_cast<size_t>(out) * n + 1, 42.0f);
+          for (float& v : x) v = u(rng);
+          conv3(d, x.data(), batch, length, stride, out_length, col.data(), y.data());
+          double worst = 0;
+          for (int o = 0; o < out; ++o)
+            for (int b = 0; b < batch; ++b)
+              for (int l = 0; l < out_length; ++l) {
+                double want = d.bias[o], size = std::abs(d.bias[o]);
+                for (int c = 0; c < channels; ++c)
+                  for (int k = 0; k < 3; ++k) {
+                    const int from = l * stride + k - 1;
+                    if (from < 0 || from >= length) continue;
+                    const double term = static_cast<double>(d.weight[(o * channels + c) * 3 + k]) *
+                                        x[(static_cast<size_t>(c) * batch + b) * length + from];
+                    want += term;
+                    size += std::abs(term);
+                  }
+                worst = std::max(worst, std::abs(y[o * n + b * out_length + l] - want) / size);
+              }
+          EXPECT_LE(worst, 1e-6) << "stride " << stride << ", " << channels << " -> " << out
+                                 << " channels, batch " << batch << ", length " << length;
+          EXPECT_EQ(y.back(), 42.0f);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace motion
