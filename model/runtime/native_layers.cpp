@@ -4,7 +4,11 @@
 #include <cmath>
 
 #include <cblas.h>
+// GCC 12's AVX-512 intrinsics warn -Wmaybe-uninitialized inside their own header (GCC bug 105593).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
+#pragma GCC diagnostic pop
 
 namespace motion {
 
@@ -17,6 +21,12 @@ void prepare_dense(Dense& layer) {
 }
 
 namespace {
+
+bool has_avx512() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f");
+}
+const bool kAvx512 = has_avx512();
 
 // Vectors of W floats, unaligned.
 typedef float V16 __attribute__((vector_size(64), aligned(4)));
@@ -218,12 +228,6 @@ void dense_large_blas(const Dense& layer, const float* x, int n, float* y) {
               layer.weight.data(), layer.in, x, n, 1.0f, y, n);
 }
 
-bool has_avx512() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f");
-}
-const bool kAvx512 = has_avx512();
-
 }  // namespace
 
 void dense(const Dense& layer, const float* x, int n, float* y) {
@@ -348,10 +352,46 @@ inline void adaptive_norm_rows(float* h, size_t r0, int batch, int length, const
   }
 }
 
+// AVX-512 for rows of 16 positions or more (the rows of 17, 33 and 65 hold most of the values,
+// which the scalar chains above took one at a time): full vectors, then the row's last positions
+// one by one. No access crosses into the next row: a masked store that spans it stalls the next
+// row's loads until the store retires (measured 2x slower than the scalar rows).
+__attribute__((target("avx512f"))) void adaptive_norm_avx512(float* h, int channels, int batch, int length,
+                                                             const float* gamma, const float* beta,
+                                                             const float* mu_hat, const float* sigma_hat) {
+  const int full = length / 16 * 16;
+  const float count = static_cast<float>(length);
+  for (int c = 0; c < channels; ++c)
+    for (int b = 0; b < batch; ++b) {
+      const size_t r = static_cast<size_t>(c) * batch + b;
+      float* v = h + r * length;
+      __m512 sum = _mm512_setzero_ps();
+      for (int l = 0; l < full; l += 16) sum = _mm512_add_ps(sum, _mm512_loadu_ps(v + l));
+      float total = _mm512_reduce_add_ps(sum);
+      for (int l = full; l < length; ++l) total += v[l];
+      const float mean = total / count;
+      const __m512 mv = _mm512_set1_ps(mean);
+      __m512 sq = _mm512_setzero_ps();
+      for (int l = 0; l < full; l += 16) {
+        const __m512 d = _mm512_sub_ps(_mm512_loadu_ps(v + l), mv);
+        sq = _mm512_fmadd_ps(d, d, sq);
+      }
+      float squares = _mm512_reduce_add_ps(sq);
+      for (int l = full; l < length; ++l) squares += (v[l] - mean) * (v[l] - mean);
+      const float sd = std::sqrt(std::max(squares / count, 1e-12f));
+      const float scale = gamma[c] / (sd + 1e-5f), g = sigma_hat ? sigma_hat[r] : 1.0f, m = mu_hat ? mu_hat[r] : 0.0f;
+      const __m512 sv = _mm512_set1_ps(scale), bv = _mm512_set1_ps(beta[c]), gv = _mm512_set1_ps(g), m_v = _mm512_set1_ps(m);
+      for (int l = 0; l < full; l += 16)
+        _mm512_storeu_ps(v + l, _mm512_fmadd_ps(gv, _mm512_fmadd_ps(_mm512_sub_ps(_mm512_loadu_ps(v + l), mv), sv, bv), m_v));
+      for (int l = full; l < length; ++l) v[l] = g * ((v[l] - mean) * scale + beta[c]) + m;
+    }
+}
+
 }  // namespace
 
 void adaptive_norm(float* h, int channels, int batch, int length, const float* gamma,
                    const float* beta, const float* mu_hat, const float* sigma_hat) {
+  if (kAvx512 && length >= 16) return adaptive_norm_avx512(h, channels, batch, length, gamma, beta, mu_hat, sigma_hat);
   // Row r = c * batch + b holds channel c of sample b; mu_hat and sigma_hat are indexed alike.
   const size_t rows = static_cast<size_t>(channels) * batch;
   size_t r = 0;
