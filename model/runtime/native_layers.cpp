@@ -171,22 +171,26 @@ struct MatrixRows {
 
 // The same rows of im2col3's columns, read from the signal itself. Stride 1: row 3c + k is
 // channel c shifted by k - 1 with zeros at each sample's ends, three masked loads per row.
-// Stride 2: a gather through offsets computed once per panel.
+// Stride 2: masked gathers through offsets computed once per panel.
 struct ConvRows {
   const float* x;
   int batch, length, stride, out_length;
-  __mmask16 masks[3][3];  // stride 1: [tap][vector] lanes inside the sample and the panel
-  int offsets[3][kPanel];  // stride 2: [tap][column] within a channel's row, -1 for padding
+  __mmask16 masks[3][3];   // [tap][vector]: lanes inside the sample and the panel
+  int offsets[3][kPanel];  // stride 2: [tap][column] within a channel's row (under the masks)
 
   __attribute__((target("avx512f"))) void begin(int j0, int cols) {
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3; ++k)
       for (int v = 0; v < 3; ++v) masks[k][v] = 0;
-      for (int t = 0; t < kPanel; ++t) {
-        const int j = j0 + t, b = j / out_length, l = j % out_length, from = l * stride + k - 1;
+    // Column j0 + t is position l of sample b, stepped along (a division per column was 10% of a
+    // batch-256 step).
+    for (int t = 0, b = j0 / out_length, l = j0 % out_length; t < kPanel; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const int from = l * stride + k - 1;
         const bool inside = t < cols && from >= 0 && from < length;
         if (inside) masks[k][t / 16] = static_cast<__mmask16>(masks[k][t / 16] | (1u << (t % 16)));
-        offsets[k][t] = inside ? b * length + from : -1;
+        offsets[k][t] = inside ? b * length + from : 0;
       }
+      if (++l == out_length) l = 0, ++b;
     }
   }
   __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int) const {
@@ -200,7 +204,10 @@ struct ConvRows {
         for (int v = 0; v < 3; ++v)
           _mm512_storeu_ps(to + 16 * v, _mm512_maskz_loadu_ps(masks[k][v], xc + j0 + 16 * v + k - 1));
       } else {
-        for (int t = 0; t < kPanel; ++t) to[t] = offsets[k][t] >= 0 ? xc[offsets[k][t]] : 0.0f;
+        for (int v = 0; v < 3; ++v) {
+          const __m512i at = _mm512_loadu_si512(offsets[k] + 16 * v);
+          _mm512_storeu_ps(to + 16 * v, _mm512_mask_i32gather_ps(_mm512_setzero_ps(), masks[k][v], at, xc, 4));
+        }
       }
     }
   }
