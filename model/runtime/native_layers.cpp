@@ -298,39 +298,38 @@ void leaky_relu(float* x, int n) {
   for (int i = 0; i < n; ++i) x[i] = std::max(x[i], 0.2f * x[i]);  // branch-free: vectorises
 }
 
+// Every pass runs along the (C, B*L) rows, which vectorises: the channels' sums per column first,
+// then each sample's few columns added up (one sample at a time over C rows of a few positions
+// was a chain of scalar additions per sample).
+__attribute__((target_clones("avx512f", "default")))
 void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
-                const float* beta) {
-  // Samples in chunks, each chunk's channels in memory order: one sample's values are C rows
-  // apart, so visiting a sample at a time read a new cache line per channel. Each sample's terms
-  // are still added in the order channel, position, so the result is the same.
-  constexpr int kChunk = 64;
-  const size_t row = static_cast<size_t>(batch) * length;
+                const float* beta, float* scratch) {
+  const size_t n = static_cast<size_t>(batch) * length;
   const double count = static_cast<double>(channels) * length;
-  for (int b0 = 0; b0 < batch; b0 += kChunk) {
-    const int nb = std::min(kChunk, batch - b0);
-    double mean[kChunk] = {}, sq[kChunk] = {}, inv[kChunk];
-    auto values = [&](int c, int b) { return x + c * row + static_cast<size_t>(b0 + b) * length; };
-    for (int c = 0; c < channels; ++c)
-      for (int b = 0; b < nb; ++b) {
-        const float* v = values(c, b);
-        for (int l = 0; l < length; ++l) mean[b] += v[l];
-      }
-    for (int b = 0; b < nb; ++b) mean[b] /= count;
-    for (int c = 0; c < channels; ++c)
-      for (int b = 0; b < nb; ++b) {
-        const float* v = values(c, b);
-        for (int l = 0; l < length; ++l) {
-          const double d = v[l] - mean[b];
-          sq[b] += d * d;
-        }
-      }
-    for (int b = 0; b < nb; ++b) inv[b] = 1.0 / std::sqrt(sq[b] / count + 1e-5);
-    for (int c = 0; c < channels; ++c)
-      for (int b = 0; b < nb; ++b) {
-        float* v = values(c, b);
-        for (int l = 0; l < length; ++l) v[l] = static_cast<float>((v[l] - mean[b]) * inv[b]) * gamma[c] + beta[c];
-      }
-  }
+  float* mean = scratch;       // per column: the channels' sum, then its sample's mean
+  float* inv = scratch + n;    // per column: the squared deviations' sum, then 1 / sd
+  // Per sample, the columns' sums become the value of every column.
+  auto per_sample = [&](float* column, auto&& f) {
+    for (int b = 0; b < batch; ++b) {
+      float* c = column + static_cast<size_t>(b) * length;
+      double sum = 0;
+      for (int l = 0; l < length; ++l) sum += c[l];
+      std::fill_n(c, length, static_cast<float>(f(sum)));
+    }
+  };
+  std::fill_n(mean, n, 0.0f);
+  for (int c = 0; c < channels; ++c)
+    for (size_t j = 0; j < n; ++j) mean[j] += x[c * n + j];
+  per_sample(mean, [&](double sum) { return sum / count; });
+  std::fill_n(inv, n, 0.0f);
+  for (int c = 0; c < channels; ++c)
+    for (size_t j = 0; j < n; ++j) {
+      const float d = x[c * n + j] - mean[j];
+      inv[j] += d * d;
+    }
+  per_sample(inv, [&](double sum) { return 1.0 / std::sqrt(sum / count + 1e-5); });
+  for (int c = 0; c < channels; ++c)
+    for (size_t j = 0; j < n; ++j) x[c * n + j] = (x[c * n + j] - mean[j]) * inv[j] * gamma[c] + beta[c];
 }
 
 namespace {

@@ -40,8 +40,9 @@ void transpose_conv3_gather(const float* t, int out, int batch, int length, cons
                             float* y);
 void leaky_relu(float* x, int n);  // slope 0.2
 // GroupNorm with one group: per sample over all C*L values, eps 1e-5, then per-channel affine.
+// scratch: 2*B*L floats.
 void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
-                const float* beta);
+                const float* beta, float* scratch);
 // Equation 7: per sample and channel over positions, (h - mean) / (sd + 1e-5) * gamma + beta,
 // then, when mu_hat and sigma_hat (C, B) are given, sigma_hat * that + mu_hat.
 void adaptive_norm(float* h, int channels, int batch, int length, const float* gamma,

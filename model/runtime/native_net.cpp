@@ -174,7 +174,7 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
   for (int i = 0; i < 5; ++i) {
     const int L = e.lengths[i], C = e.channels[i], n = B * L;
     conv3(e.down[i], x, B, length, 2, L, ws.col.data(), a);
-    layer_norm(a, C, B, L, e.gamma[i].data(), e.beta[i].data());
+    layer_norm(a, C, B, L, e.gamma[i].data(), e.beta[i].data(), ws.col.data());
     leaky_relu(a, C * n);
     dense(e.features[i][0], a, n, t1);
     leaky_relu(t1, C * n);
