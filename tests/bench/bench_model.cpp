@@ -10,6 +10,7 @@
 #include "model/generate/generator.h"
 #include "model/generate/motion_filters.h"
 #include "model/runtime/native_generator.h"
+#include "model/runtime/native_layers.h"
 #include "model/generate/model_spec.h"
 #include "model/train/trainer.h"
 
@@ -107,7 +108,9 @@ void BM_ProjectorSearch(benchmark::State& state) {
 }
 BENCHMARK(BM_ProjectorSearch)->Unit(benchmark::kMicrosecond);
 
-// The machine's SGEMM peak through the same BLAS the engines call: square n x n products.
+// The machine's SGEMM peak through the same BLAS the engines call: square n x n products. On this
+// CPU (AMD Zen 5) OpenBLAS 0.3.21 runs its Haswell (AVX2) kernels, half the core's peak; with
+// OPENBLAS_CORETYPE=SKYLAKEX set it runs AVX-512 ones, the BLAS peak of the roofline.
 void BM_SgemmPeak(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   std::vector<float> a(n * n, 0.5f), b(n * n, 0.25f), c(n * n);
@@ -120,6 +123,24 @@ void BM_SgemmPeak(benchmark::State& state) {
                                                benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SgemmPeak)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same square products through the engine's own kernel (model/runtime: dense()).
+void BM_DensePeak(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  motion::Dense layer;
+  layer.out = layer.in = n;
+  layer.weight.assign(static_cast<size_t>(n) * n, 0.5f);
+  layer.bias.assign(n, 0.0f);
+  motion::prepare_dense(layer);
+  std::vector<float> x(static_cast<size_t>(n) * n, 0.25f), y(x.size());
+  for (auto _ : state) {
+    motion::dense(layer, x.data(), n, y.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.counters["FLOPS"] = benchmark::Counter(2.0 * n * n * n * state.iterations(),
+                                               benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DensePeak)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
