@@ -36,39 +36,66 @@ NativeNet load_net(const ModelSpec& spec) {
                          decode_native_weights(bytes, path), path);
 }
 
+// The buffers of one step in flight: the network's workspace and the batch's packed inputs.
+struct StepBuffers {
+  StepBuffers(const NativeNet& net, int max_batch) : ws(net, max_batch) {
+    const size_t B = max_batch, D = net.shape.dim;
+    for (std::vector<float>* v : {&cur, &prev, &style, &next}) v->assign(B * D, 0.0f);
+    eps.assign(B * net.config.latent, 0.0f);
+    hidden.assign(B * std::max(net.config.state_size(), 1), 0.0f);
+  }
+  NativeWorkspace ws;
+  std::vector<float> cur, prev, style, eps, hidden, next;
+};
+
+// Steps from several threads (the server's step loops) run side by side, each on buffers of its
+// own: a step takes a free set, or makes one when all are in use (so a new set is allocated only
+// when more steps than ever before run at once), and gives it back.
 class NativeGenerator : public GeneratorBase {
  public:
   NativeGenerator(ModelSpec spec, bool joint_limits, int max_batch, bool filters)
       : GeneratorBase(std::move(spec), joint_limits, filters), net_(load_net(this->spec())),
-        ws_(net_, max_batch) {
-    const size_t B = max_batch, D = net_.shape.dim;
-    for (std::vector<float>* v : {&cur_, &prev_, &style_, &next_}) v->assign(B * D, 0.0f);
-    eps_.assign(B * net_.config.latent, 0.0f);
-    hidden_.assign(B * std::max(net_.config.state_size(), 1), 0.0f);
+        max_batch_(max_batch) {
+    free_.push_back(std::make_unique<StepBuffers>(net_, max_batch_));
   }
 
   void step(const std::vector<SessionState*>& states,
             std::vector<std::vector<float>>& out) const override {
     out.resize(states.size());
-    const std::lock_guard<std::mutex> lock(mutex_);  // one workspace: one step at a time
+    std::unique_ptr<StepBuffers> buffers = take();
+    StepBuffers& s = *buffers;
     const int64_t D = net_.shape.dim, H = net_.config.state_size();
-    for (size_t begin = 0; begin < states.size(); begin += ws_.max_batch) {
-      const int B = static_cast<int>(std::min<size_t>(ws_.max_batch, states.size() - begin));
+    for (size_t begin = 0; begin < states.size(); begin += max_batch_) {
+      const int B = static_cast<int>(std::min<size_t>(max_batch_, states.size() - begin));
       for (int b = 0; b < B; ++b)
-        gather(*states[begin + b], b, cur_.data(), prev_.data(), style_.data(), eps_.data(),
-               hidden_.data());
-      native_forward(net_, ws_, B, cur_.data(), prev_.data(), style_.data(), eps_.data(),
-                     hidden_.data(), next_.data());
+        gather(*states[begin + b], b, s.cur.data(), s.prev.data(), s.style.data(), s.eps.data(),
+               s.hidden.data());
+      native_forward(net_, s.ws, B, s.cur.data(), s.prev.data(), s.style.data(), s.eps.data(),
+                     s.hidden.data(), s.next.data());
       for (int b = 0; b < B; ++b)
-        finish(*states[begin + b], next_.data() + b * D, hidden_.data() + b * H, out[begin + b]);
+        finish(*states[begin + b], s.next.data() + b * D, s.hidden.data() + b * H, out[begin + b]);
     }
+    const std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(buffers));
   }
 
  private:
+  std::unique_ptr<StepBuffers> take() const {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) {
+        std::unique_ptr<StepBuffers> b = std::move(free_.back());
+        free_.pop_back();
+        return b;
+      }
+    }
+    return std::make_unique<StepBuffers>(net_, max_batch_);
+  }
+
   NativeNet net_;
+  const int max_batch_;
   mutable std::mutex mutex_;
-  mutable NativeWorkspace ws_;
-  mutable std::vector<float> cur_, prev_, style_, eps_, hidden_, next_;
+  mutable std::vector<std::unique_ptr<StepBuffers>> free_;
 };
 
 }  // namespace

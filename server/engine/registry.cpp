@@ -47,13 +47,12 @@ LoadedModel::~LoadedModel() {
   spdlog::info("model {} unloaded", version);
 }
 
-ModelRegistry::ModelRegistry(std::string root, int max_batch, int blas_threads, int warmup_batch,
-                             Metrics* metrics)
+ModelRegistry::ModelRegistry(std::string root, int max_batch, int warmup_batch, Metrics* metrics)
     : root_(std::move(root)),
       max_batch_(max_batch),
       warmup_batch_(warmup_batch),
       metrics_(metrics) {
-  set_blas_threads(blas_threads);
+  set_blas_threads(1);
 }
 
 std::vector<VersionStatus> ModelRegistry::list() const {

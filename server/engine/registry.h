@@ -38,10 +38,10 @@ struct VersionStatus {
 class ModelRegistry {
  public:
   // `max_batch`: the largest step the engine's buffers are sized for (the scheduler's batch);
-  // `blas_threads`: threads of the engine's matrix products (process-wide, OpenBLAS);
-  // `warmup_batch`: states per warm-up step after loading.
-  ModelRegistry(std::string root, int max_batch, int blas_threads, int warmup_batch,
-                Metrics* metrics);
+  // `warmup_batch`: states per warm-up step after loading. The engine's matrix products run on
+  // the step thread that calls them (OpenBLAS, where the engine uses it, is set to one thread):
+  // a server uses its cores through the scheduler's step loops.
+  ModelRegistry(std::string root, int max_batch, int warmup_batch, Metrics* metrics);
 
   // Version directories (those holding a manifest.json), sorted, rescanned on each call.
   std::vector<VersionStatus> list() const;

@@ -36,16 +36,16 @@ Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, Session
     : model_(std::move(model)), options_(options), sink_(std::move(sink)),
       state_(std::move(state)) {}
 
-Scheduler::Scheduler(int max_batch, double max_queue_delay_ms, Metrics* metrics)
+StepLoop::StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics)
     : max_batch_(static_cast<size_t>(std::max(1, max_batch))),
       max_delay_(std::chrono::duration_cast<Clock::duration>(
           std::chrono::duration<double, std::milli>(max_queue_delay_ms))),
       metrics_(metrics),
       thread_([this] { run(); }) {}
 
-Scheduler::~Scheduler() { stop(); }
+StepLoop::~StepLoop() { stop(); }
 
-void Scheduler::stop() {
+void StepLoop::stop() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
@@ -54,9 +54,7 @@ void Scheduler::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }
-
-void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
+void StepLoop::add(const std::vector<std::shared_ptr<Session>>& sessions) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
@@ -74,12 +72,12 @@ void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
   cv_.notify_all();
 }
 
-void Scheduler::remove(const Session* s) {
+void StepLoop::remove(const Session* s) {
   std::lock_guard<std::mutex> lock(mu_);
   sessions_.erase(s);
 }
 
-void Scheduler::writable(const Session* s) {
+void StepLoop::writable(const Session* s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sessions_.find(s);
@@ -90,13 +88,13 @@ void Scheduler::writable(const Session* s) {
   cv_.notify_all();
 }
 
-void Scheduler::pause(const Session* s) {
+void StepLoop::pause(const Session* s) {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = sessions_.find(s);
   if (it != sessions_.end()) it->second->paused_ = true;
 }
 
-void Scheduler::resume(const Session* s) {
+void StepLoop::resume(const Session* s) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sessions_.find(s);
@@ -109,7 +107,7 @@ void Scheduler::resume(const Session* s) {
   cv_.notify_all();
 }
 
-void Scheduler::reseed(const Session* s, SessionState state, bool keep_rng) {
+void StepLoop::reseed(const Session* s, SessionState state, bool keep_rng) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sessions_.find(s);
@@ -120,18 +118,18 @@ void Scheduler::reseed(const Session* s, SessionState state, bool keep_rng) {
   cv_.notify_all();
 }
 
-void Scheduler::set_noise(const Session* s, float noise_scale) {
+void StepLoop::set_noise(const Session* s, float noise_scale) {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = sessions_.find(s);
   if (it != sessions_.end()) it->second->pending_noise_ = noise_scale;
 }
 
-size_t Scheduler::size() const {
+size_t StepLoop::size() const {
   std::lock_guard<std::mutex> lock(mu_);
   return sessions_.size();
 }
 
-void Scheduler::run() {
+void StepLoop::run() {
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_) {
     Clock::time_point wake = Clock::time_point::max();
@@ -150,7 +148,7 @@ void Scheduler::run() {
   }
 }
 
-void Scheduler::select_locked(Clock::time_point now, Clock::time_point& wake) {
+void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
   ready_.clear();
   Clock::time_point oldest = Clock::time_point::max();
   Clock::time_point next_paced = Clock::time_point::max();
@@ -214,7 +212,7 @@ void Scheduler::select_locked(Clock::time_point now, Clock::time_point& wake) {
   }
 }
 
-void Scheduler::execute() {
+void StepLoop::execute() {
   const auto start = Clock::now();
   const size_t n = batch_.size();
   if (values_.size() < n) values_.resize(n);
@@ -284,6 +282,32 @@ void Scheduler::execute() {
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& e : batch_)
     if (e.session->ended_) sessions_.erase(e.session.get());
+}
+
+Scheduler::Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics) {
+  for (int i = 0; i < std::max(1, threads); ++i)
+    loops_.push_back(std::make_unique<StepLoop>(max_batch, max_queue_delay_ms, metrics));
+}
+
+void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }
+
+void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
+  std::lock_guard<std::mutex> lock(add_mu_);
+  size_t best = 0, fewest = loops_[0]->size();
+  for (size_t i = 1; i < loops_.size() && fewest > 0; ++i)
+    if (const size_t n = loops_[i]->size(); n < fewest) best = i, fewest = n;
+  for (const auto& s : sessions) s->loop_ = best;
+  loops_[best]->add(sessions);
+}
+
+size_t Scheduler::size() const {
+  size_t n = 0;
+  for (const auto& l : loops_) n += l->size();
+  return n;
+}
+
+void Scheduler::stop() {
+  for (auto& l : loops_) l->stop();
 }
 
 }  // namespace motion::server

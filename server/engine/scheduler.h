@@ -1,6 +1,7 @@
 #pragma once
-// The step scheduler: one thread gathers every session due for a frame into one batched
-// generator step per tick (per model version), so N sessions cost one forward pass, not N.
+// The step scheduler: step loops, each a thread that gathers every one of its sessions due for a
+// frame into one batched generator step per tick (per model version), so N sessions cost one
+// forward pass, not N; a server runs one loop per core it gives to inference.
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -45,8 +46,8 @@ struct SessionOptions {
   bool flow_controlled = true;  // unpaced: next frame only after writable(); false: always due
 };
 
-// The scheduler's record of one session. All mutable fields belong to the scheduler: they are
-// changed only under its lock, and `state` only on its thread.
+// The scheduler's record of one session. All mutable fields belong to its step loop: they are
+// changed only under the loop's lock, and `state` only on its thread.
 class Session {
  public:
   Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
@@ -55,6 +56,7 @@ class Session {
   const SessionOptions& options() const { return options_; }
 
  private:
+  friend class StepLoop;
   friend class Scheduler;
   const std::shared_ptr<LoadedModel> model_;
   const SessionOptions options_;
@@ -71,25 +73,23 @@ class Session {
   std::optional<SessionState> pending_state_;  // reseed, applied on the scheduler thread
   bool pending_keep_rng_ = false;
   std::optional<float> pending_noise_;
+  size_t loop_ = 0;             // its step loop, set once by Scheduler::add before it is shared
 };
 
-class Scheduler {
+// One thread and its sessions (the methods as Scheduler's below).
+class StepLoop {
  public:
-  Scheduler(int max_batch, double max_queue_delay_ms, Metrics* metrics);
-  ~Scheduler();
-  Scheduler(const Scheduler&) = delete;
-  Scheduler& operator=(const Scheduler&) = delete;
+  StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics);
+  ~StepLoop();
+  StepLoop(const StepLoop&) = delete;
+  StepLoop& operator=(const StepLoop&) = delete;
 
-  void add(const std::shared_ptr<Session>& session);
   // Adds all under one lock, so they fall due together (a Generate's sequences).
   void add(const std::vector<std::shared_ptr<Session>>& sessions);
-  // No frames are produced for the session after the batch in progress (if any).
   void remove(const Session* session);
-  // Flow control: the session's previous frame has been written; it is due again.
   void writable(const Session* session);
   void pause(const Session* session);
   void resume(const Session* session);
-  // Restart from `state` (a new Generator::start result); keep_rng keeps the noise sequence.
   void reseed(const Session* session, SessionState state, bool keep_rng);
   void set_noise(const Session* session, float noise_scale);
   size_t size() const;
@@ -126,6 +126,37 @@ class Scheduler {
   std::vector<SessionState*> states_;          // one model's states in one step
   std::vector<std::vector<float>> step_out_;   // that step's outputs, swapped into values_
   std::thread thread_;
+};
+
+// Sessions spread over `threads` step loops: a new session (a Generate's sequences together) goes
+// to the loop with the fewest and stays there, so frames of one session keep their order and the
+// loops run their steps on separate cores. Each loop batches only its own sessions: more loops
+// than cores would split batches for nothing.
+class Scheduler {
+ public:
+  Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics);
+
+  void add(const std::shared_ptr<Session>& session);
+  void add(const std::vector<std::shared_ptr<Session>>& sessions);
+  // No frames are produced for the session after the batch in progress (if any).
+  void remove(const Session* session) { loop(session).remove(session); }
+  // Flow control: the session's previous frame has been written; it is due again.
+  void writable(const Session* session) { loop(session).writable(session); }
+  void pause(const Session* session) { loop(session).pause(session); }
+  void resume(const Session* session) { loop(session).resume(session); }
+  // Restart from `state` (a new Generator::start result); keep_rng keeps the noise sequence.
+  void reseed(const Session* session, SessionState state, bool keep_rng) {
+    loop(session).reseed(session, std::move(state), keep_rng);
+  }
+  void set_noise(const Session* session, float noise_scale) { loop(session).set_noise(session, noise_scale); }
+  size_t size() const;
+  size_t threads() const { return loops_.size(); }
+  void stop();
+
+ private:
+  StepLoop& loop(const Session* session) { return *loops_[session->loop_]; }
+  std::vector<std::unique_ptr<StepLoop>> loops_;
+  std::mutex add_mu_;  // one add at a time picks the least loaded loop
 };
 
 }  // namespace motion::server

@@ -144,7 +144,7 @@ ConfigFlags::ConfigFlags(CLI::App& app) : app_(app) {
   app.add_option("--max-queue-delay-ms", flags_.max_queue_delay_ms,
                  "longest a due frame waits for its batch")->capture_default_str();
   app.add_option("--inference-threads", flags_.inference_threads,
-                 "BLAS threads of the forward pass (OpenBLAS)")->capture_default_str();
+                 "step threads: batched forward passes on separate cores")->capture_default_str();
   app.add_option("--grpc-threads", flags_.grpc_threads, "cap on gRPC threads (0: default)")
       ->capture_default_str();
   app.add_option("--idle-timeout", flags_.idle_timeout_seconds,

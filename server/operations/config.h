@@ -21,7 +21,7 @@ struct ServerConfig {
   double max_fps = 240;                     // highest paced fps a session may ask for
   int max_batch = 256;                      // sessions per batched step
   double max_queue_delay_ms = 2;            // longest a due frame waits for its batch to fill
-  int inference_threads = 1;                // BLAS threads of the forward pass (OpenBLAS)
+  int inference_threads = 1;                // step loops (threads) of the scheduler, one per core
   int grpc_threads = 0;                     // cap on gRPC's threads; 0 = gRPC's default
   double idle_timeout_seconds = 300;        // end a stream with no progress for this long
   double shutdown_deadline_seconds = 5;     // SIGINT/SIGTERM: in-flight RPCs get this long

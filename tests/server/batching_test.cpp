@@ -8,6 +8,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <thread>
 
 #include "server/engine/scheduler.h"
 #include "tests/server/test_server.h"
@@ -34,8 +35,13 @@ class CountingGenerator : public Generator {
     {
       std::lock_guard<std::mutex> lock(mu_);
       steps_.emplace_back(states.begin(), states.end());
+      threads_.push_back(std::this_thread::get_id());
     }
     inner_->step(states, out);
+  }
+  std::vector<std::thread::id> threads() const {  // of each step
+    std::lock_guard<std::mutex> lock(mu_);
+    return threads_;
   }
   std::vector<float> output(const SessionState& state) const override { return inner_->output(state); }
   std::vector<std::vector<const SessionState*>> steps() const {
@@ -47,6 +53,7 @@ class CountingGenerator : public Generator {
   std::unique_ptr<Generator> inner_;
   mutable std::mutex mu_;
   mutable std::vector<std::vector<const SessionState*>> steps_;
+  mutable std::vector<std::thread::id> threads_;
 };
 
 // Collects one session's frames; the test waits on them.
@@ -136,7 +143,7 @@ size_t check_steps(const std::vector<std::vector<const SessionState*>>& steps) {
 // for it only while more writes are pending, and none are once every session is writable.
 TEST(Batching, SessionsDueTogetherShareOneStep) {
   Fixture f;
-  Scheduler scheduler(/*max_batch=*/256, /*max_queue_delay_ms=*/1000, nullptr);
+  Scheduler scheduler(/*threads=*/1, /*max_batch=*/256, /*max_queue_delay_ms=*/1000, nullptr);
   constexpr int kSessions = 6, kFrames = 5;
   SessionOptions options;
   options.max_frames = kFrames;
@@ -166,7 +173,7 @@ TEST(Batching, SessionsDueTogetherShareOneStep) {
 // session's frames stay exactly one period apart. Due times are computed, not measured.
 TEST(Batching, PacedSessionsAreSpreadOverThePeriodsPhases) {
   Fixture f;
-  Scheduler scheduler(/*max_batch=*/256, /*max_queue_delay_ms=*/2, nullptr);
+  Scheduler scheduler(/*threads=*/1, /*max_batch=*/256, /*max_queue_delay_ms=*/2, nullptr);
   constexpr int kSessions = 16, kFrames = 3;
   SessionOptions options;
   options.max_frames = kFrames;
@@ -198,7 +205,7 @@ TEST(Batching, MaxBatchSplitsTheStep) {
   Fixture f;
   constexpr size_t kMaxBatch = 4;
   constexpr int kSessions = 10, kFrames = 6;
-  Scheduler scheduler(kMaxBatch, 60000, nullptr);
+  Scheduler scheduler(1, kMaxBatch, 60000, nullptr);
   SessionOptions options;
   options.max_frames = kFrames;
   options.flow_controlled = false;
@@ -213,6 +220,40 @@ TEST(Batching, MaxBatchSplitsTheStep) {
   size_t states = 0;
   for (const auto& step : steps) states += step.size();
   EXPECT_EQ(states, static_cast<size_t>(kSessions * (kFrames - 1)));
+}
+
+// Two step loops: the sessions are split between them, each loop's steps hold only its own
+// sessions (so one session's frames stay in order on one thread), both loops step the one shared
+// model at the same time on buffers of their own, and every session gets all its frames.
+TEST(Batching, StepLoopsSplitTheSessionsAndStepTheSharedModelApart) {
+  Fixture f;
+  Scheduler scheduler(/*threads=*/2, /*max_batch=*/256, 60000, nullptr);
+  ASSERT_EQ(scheduler.threads(), 2u);
+  // Long enough that every session is still running when the last is added (a loop whose
+  // sessions had all ended would be the least loaded again).
+  constexpr int kSessions = 8, kFrames = 1000;
+  SessionOptions options;
+  options.max_frames = kFrames;
+  options.flow_controlled = false;
+  f.add(scheduler, kSessions, options);
+  for (auto& sink : f.sinks) {
+    ASSERT_TRUE(sink->wait_end());
+    EXPECT_EQ(sink->error(), "");
+    const auto indices = sink->indices();
+    ASSERT_EQ(indices.size(), static_cast<size_t>(kFrames));
+    for (int i = 0; i < kFrames; ++i) EXPECT_EQ(indices[i], i);
+  }
+  const auto steps = f.generator->steps();
+  const auto threads = f.generator->threads();
+  check_steps(steps);
+  std::map<std::thread::id, std::set<const SessionState*>> stepped_by;
+  for (size_t k = 0; k < steps.size(); ++k) stepped_by[threads[k]].insert(steps[k].begin(), steps[k].end());
+  ASSERT_EQ(stepped_by.size(), 2u) << "steps ran on " << stepped_by.size() << " threads";
+  const auto& a = stepped_by.begin()->second;
+  const auto& b = std::next(stepped_by.begin())->second;
+  for (const SessionState* s : a) EXPECT_EQ(b.count(s), 0u) << "a session stepped on both loops";
+  EXPECT_EQ(a.size(), kSessions / 2u);
+  EXPECT_EQ(b.size(), kSessions / 2u);
 }
 
 // Through the server: the sequences of one Generate are stepped together, as the batch-size
