@@ -78,14 +78,22 @@ void StepLoop::remove(const Session* s) {
 }
 
 void StepLoop::writable(const Session* s) {
+  bool wake = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sessions_.find(s);
     if (it == sessions_.end() || it->second->writable_) return;
     it->second->writable_ = true;
     it->second->due_ = Clock::now();
+    if (awaiting_writes_ > 0) --awaiting_writes_;
+    ++ready_unpaced_;
+    // Wake the loop only when this frame changes its decision: the first due session (the loop
+    // may wait without a deadline), the last awaited write, or a full batch. Otherwise it sleeps
+    // on to its queue-delay deadline; waking it for every write cost a futex round trip and a
+    // scan of every session per frame.
+    wake = ready_unpaced_ == 1 || awaiting_writes_ == 0 || ready_unpaced_ >= max_batch_;
   }
-  cv_.notify_all();
+  if (wake) cv_.notify_all();
 }
 
 void StepLoop::pause(const Session* s) {
@@ -152,7 +160,7 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
   ready_.clear();
   Clock::time_point oldest = Clock::time_point::max();
   Clock::time_point next_paced = Clock::time_point::max();
-  bool awaiting_writes = false;  // unpaced sessions that will be due once their write completes
+  size_t awaiting_writes = 0;  // unpaced sessions that will be due once their write completes
   for (auto& [key, s] : sessions_) {
     if (s->paused_ || s->ended_) continue;
     const bool due = s->options_.fps > 0 ? s->due_ <= now
@@ -163,9 +171,11 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
     } else if (s->options_.fps > 0) {
       next_paced = std::min(next_paced, s->due_);
     } else {
-      awaiting_writes = true;
+      ++awaiting_writes;
     }
   }
+  awaiting_writes_ = awaiting_writes;
+  ready_unpaced_ = ready_.size();
   if (ready_.empty()) {
     wake = next_paced;
     return;
@@ -173,7 +183,7 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
   // Wait for the batch to fill while more sessions are about to become due, but never let the
   // oldest due frame wait longer than max_queue_delay.
   const Clock::time_point deadline = oldest + max_delay_;
-  const bool more_coming = awaiting_writes || next_paced <= deadline;
+  const bool more_coming = awaiting_writes > 0 || next_paced <= deadline;
   if (ready_.size() < max_batch_ && now < deadline && more_coming) {
     wake = std::min(deadline, next_paced);
     return;
@@ -205,11 +215,13 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
       if (s->due_ + std::chrono::seconds(1) < now) s->due_ = next_on_grid(now, s->options_.fps, s->slot_);
     } else if (s->options_.flow_controlled) {
       s->writable_ = false;
+      ++awaiting_writes_;
     } else {
       s->due_ = now;
     }
     batch_.push_back(std::move(e));
   }
+  ready_unpaced_ = 0;  // the rest (beyond max_batch) are picked as soon as this batch is done
 }
 
 void StepLoop::execute() {

@@ -116,6 +116,9 @@ class StepLoop {
   bool stop_ = false;
   std::unordered_map<const Session*, std::shared_ptr<Session>> sessions_;
   int next_slot_ = 0;           // the phase the next paced session gets (round robin)
+  // Unpaced sessions waiting for their write and those due, counted by each select and kept up
+  // to date by writable() in between, which wakes the loop only when they change its decision.
+  size_t awaiting_writes_ = 0, ready_unpaced_ = 0;
   // The scheduler thread's working set, kept between ticks so that a tick allocates nothing
   // once they have grown to the largest batch (the frames' values included).
   std::vector<Session*> ready_;

@@ -139,11 +139,12 @@ size_t check_steps(const std::vector<std::vector<const SessionState*>>& steps) {
 }
 
 // Unpaced, flow-controlled sessions written in the same round are due together: each round is
-// one step of all of them. The queue delay never elapses here: a batch that is not full waits
-// for it only while more writes are pending, and none are once every session is writable.
+// one step of all of them. The queue delay (ten minutes) never elapses here: a batch that is not
+// full waits for it only while more writes are pending, and the last write of a round wakes the
+// loop (writable() wakes it only when that changes its decision).
 TEST(Batching, SessionsDueTogetherShareOneStep) {
   Fixture f;
-  Scheduler scheduler(/*threads=*/1, /*max_batch=*/256, /*max_queue_delay_ms=*/1000, nullptr);
+  Scheduler scheduler(/*threads=*/1, /*max_batch=*/256, /*max_queue_delay_ms=*/600000, nullptr);
   constexpr int kSessions = 6, kFrames = 5;
   SessionOptions options;
   options.max_frames = kFrames;
