@@ -5,8 +5,6 @@
 #include <map>
 #include <set>
 
-#include <cblas.h>
-
 #include "model/data/error.h"
 #include "model/data/features.h"
 
@@ -197,9 +195,10 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
 }
 
 // Equations 3-4 of the (bounded) style input into style_mu, style_sigma (S, B). The per-joint
-// statistics are E[x] and E[x^2] - E[x]^2 as matrix products with the averaging matrix, the way
-// PosePacker::stats computes them: for a joint whose features are all equal (style "ones") the
-// variance is rounding noise, so only the same sums give torch's sigma.
+// statistics are E[x] and E[x^2] - E[x]^2, the way PosePacker::stats computes them (products
+// with the averaging matrix): for a joint whose features are all equal (style "ones") the
+// variance is rounding noise, so only the same sums give torch's sigma (a two-pass variance gave
+// 1.2e-4 relative differences).
 void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* style) {
   const int D = net.shape.dim, J = net.shape.joints;
   const float bound = static_cast<float>(net.config.style_bound);
@@ -220,16 +219,20 @@ void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* 
     }
     return;
   }
-  float *mu = ws.gi.data(), *ex2 = ws.gh.data();  // (B, J) scratch
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, J, D, 1.0f, x, D,
-              net.mean_matrix.data(), J, 0.0f, mu, J);
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, J, D, 1.0f, sq, D,
-              net.mean_matrix.data(), J, 0.0f, ex2, J);
+  // The products' nonzero terms only: a fused multiply-add per feature of the joint, in feature
+  // order (two SGEMM calls per step cost more at small batches; equality unchanged, 1.5e-7 to
+  // 1.6e-6 as before).
   for (int b = 0; b < B; ++b)
     for (int j = 0; j < J; ++j) {
-      const float m = mu[b * J + j];
+      const std::vector<int>& features = net.slots.features[j];
+      const float inv = 1.0f / static_cast<float>(features.size());
+      float m = 0, ex2 = 0;
+      for (int d : features) {
+        m = std::fma(x[b * D + d], inv, m);
+        ex2 = std::fma(sq[b * D + d], inv, ex2);
+      }
       ws.style_mu[j * B + b] = m;
-      ws.style_sigma[j * B + b] = std::sqrt(std::max(ex2[b * J + j] - m * m, 1e-12f));
+      ws.style_sigma[j * B + b] = std::sqrt(std::max(ex2 - m * m, 1e-12f));
     }
 }
 
@@ -292,10 +295,6 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     std::fill_n(net.seen.begin() + FeatureLayout::kPathBegin, FeatureLayout::kPathSize, 0.0f);
   if (config.root_height == RootMode::kOutput) net.seen[FeatureLayout::kHeight] = 0;
   net.mask.assign(shape.modelled.begin(), shape.modelled.end());
-  net.mean_matrix.assign(static_cast<size_t>(shape.dim) * shape.joints, 0.0f);
-  for (int j = 0; j < shape.joints; ++j)
-    for (int d : net.slots.features[j])
-      net.mean_matrix[static_cast<size_t>(d) * shape.joints + j] = 1.0f / static_cast<float>(net.slots.features[j].size());
   TensorSource src(tensors, where);
   const int in_channels = shape.width * (config.previous_pose ? 2 : 1);
   net.encoder = make_encoder(src, config, in_channels, shape.positions);

@@ -42,7 +42,6 @@ struct NativeNet {
   PoseSlots slots;
   std::vector<float> seen;   // D: 1 for the features the network reads
   std::vector<float> mask;   // D: 1 for modelled features
-  std::vector<float> mean_matrix;  // (D, J): 1/n for the n features of each joint
   NativeEncoder encoder;
   Dense rnn_ih, rnn_hh;      // gru (3H) / lstm (4H)
   NativeDecoder decoder;
