@@ -59,7 +59,10 @@ __attribute__((always_inline)) inline void dense_block(const Dense& layer, int p
       for (int h = 0; h < H; ++h) acc[0][j][h] += acc[k][j][h];
   const int outs = std::min(H * W, layer.out - o0);
   for (int o = 0; o < outs; ++o)
-    for (int j = 0; j < C; ++j) y[static_cast<size_t>(o0 + o) * n + j0 + j] = acc[0][j][o / W][o % W] + layer.bias[o0 + o];
+    for (int j = 0; j < C; ++j) {
+      const float v = acc[0][j][o / W][o % W] + layer.bias[o0 + o];
+      y[static_cast<size_t>(o0 + o) * n + j0 + j] = layer.leaky ? std::max(v, 0.2f * v) : v;
+    }
 }
 
 // The last `left` (< T + 1) columns in one block, with two partial sums when the block would have
@@ -149,6 +152,9 @@ __attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, i
         acc[r][2] = _mm512_fmadd_ps(wr, x2, acc[r][2]);
       }
     }
+    if (layer.leaky && k0 + depth == layer.in)
+      for (int r = 0; r < rows; ++r)
+        for (int v = 0; v < 3; ++v) acc[r][v] = _mm512_max_ps(acc[r][v], _mm512_mul_ps(_mm512_set1_ps(0.2f), acc[r][v]));
     for (int r = 0; r < rows; ++r)
       for (int v = 0; v < vectors; ++v)
         _mm512_mask_storeu_ps(y + static_cast<size_t>(o0 + r) * n + j0 + 16 * v, mask(v), acc[r][v]);
@@ -233,6 +239,7 @@ void dense_large_blas(const Dense& layer, const float* x, int n, float* y) {
   for (int o = 0; o < layer.out; ++o) std::fill(y + static_cast<size_t>(o) * n, y + static_cast<size_t>(o + 1) * n, layer.bias[o]);
   cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, layer.out, n, layer.in, 1.0f,
               layer.weight.data(), layer.in, x, n, 1.0f, y, n);
+  if (layer.leaky) leaky_relu(y, layer.out * n);
 }
 
 }  // namespace
@@ -275,7 +282,7 @@ void im2col3(const float* x, int channels, int batch, int length, int stride, in
   }
 }
 
-void transpose_conv3_gather(const float* t, int out, int batch, int length, const float* bias,
+void transpose_conv3_gather_leaky(const float* t, int out, int batch, int length, const float* bias,
                             float* y) {
   // Output position j = 2l - 1 + k: even j = 2m reads tap 1 at m, odd j = 2m+1 taps 0 at m+1
   // and 2 at m.
@@ -290,6 +297,7 @@ void transpose_conv3_gather(const float* t, int out, int batch, int length, cons
       const size_t s = static_cast<size_t>(b) * length;
       for (int m = 0; m < length; ++m) row[2 * m] = t1[s + m] + bias[o];
       for (int m = 0; m + 1 < length; ++m) row[2 * m + 1] = t0[s + m + 1] + t2[s + m] + bias[o];
+      for (int j = 0; j < out_length; ++j) row[j] = std::max(row[j], 0.2f * row[j]);
     }
   }
 }
@@ -298,11 +306,18 @@ void leaky_relu(float* x, int n) {
   for (int i = 0; i < n; ++i) x[i] = std::max(x[i], 0.2f * x[i]);  // branch-free: vectorises
 }
 
+void add_leaky(float* x, const float* residual, int n) {
+  for (int i = 0; i < n; ++i) {
+    const float v = x[i] + residual[i];
+    x[i] = std::max(v, 0.2f * v);
+  }
+}
+
 // Every pass runs along the (C, B*L) rows, which vectorises: the channels' sums per column first,
 // then each sample's few columns added up (one sample at a time over C rows of a few positions
 // was a chain of scalar additions per sample).
 __attribute__((target_clones("avx512f", "default")))
-void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
+void layer_norm_leaky(float* x, int channels, int batch, int length, const float* gamma,
                 const float* beta, float* scratch) {
   const size_t n = static_cast<size_t>(batch) * length;
   const double count = static_cast<double>(channels) * length;
@@ -329,7 +344,10 @@ void layer_norm(float* x, int channels, int batch, int length, const float* gamm
     }
   per_sample(inv, [&](double sum) { return 1.0 / std::sqrt(sum / count + 1e-5); });
   for (int c = 0; c < channels; ++c)
-    for (size_t j = 0; j < n; ++j) x[c * n + j] = (x[c * n + j] - mean[j]) * inv[j] * gamma[c] + beta[c];
+    for (size_t j = 0; j < n; ++j) {
+      const float v = (x[c * n + j] - mean[j]) * inv[j] * gamma[c] + beta[c];
+      x[c * n + j] = std::max(v, 0.2f * v);
+    }
 }
 
 namespace {

@@ -13,6 +13,7 @@ struct Dense {
   int out = 0, in = 0;
   std::vector<float> weight;  // (out, in) row-major
   std::vector<float> bias;    // out
+  bool leaky = false;         // LeakyReLU (slope 0.2) applied as the output is stored
   // (in, out rounded up to kDenseBlock) for the small-n kernel: one input's weights contiguous.
   std::vector<float> weight_t;
 };
@@ -35,13 +36,15 @@ void conv3(const Dense& layer, const float* x, int batch, int length, int stride
 void im2col3(const float* x, int channels, int batch, int length, int stride, int out_length,
              float* col);
 // ConvTranspose1d k=3 s=2 p=1 from its taps' products t (3*out, B*L) (tap-major, as dense()
-// computes them with the weight reordered at load) to y (out, B*(2L-1)), bias added.
-void transpose_conv3_gather(const float* t, int out, int batch, int length, const float* bias,
+// computes them with the weight reordered at load) to y (out, B*(2L-1)), bias added, then
+// LeakyReLU.
+void transpose_conv3_gather_leaky(const float* t, int out, int batch, int length, const float* bias,
                             float* y);
 void leaky_relu(float* x, int n);  // slope 0.2
-// GroupNorm with one group: per sample over all C*L values, eps 1e-5, then per-channel affine.
-// scratch: 2*B*L floats.
-void layer_norm(float* x, int channels, int batch, int length, const float* gamma,
+void add_leaky(float* x, const float* residual, int n);  // x = LeakyReLU(x + residual)
+// GroupNorm with one group: per sample over all C*L values, eps 1e-5, then per-channel affine,
+// then LeakyReLU. scratch: 2*B*L floats.
+void layer_norm_leaky(float* x, int channels, int batch, int length, const float* gamma,
                 const float* beta, float* scratch);
 // Equation 7: per sample and channel over positions, (h - mean) / (sd + 1e-5) * gamma + beta,
 // then, when mu_hat and sigma_hat (C, B) are given, sigma_hat * that + mu_hat.

@@ -73,9 +73,11 @@ NativeEncoder make_encoder(TensorSource& src, const ModelConfig& c, int in_chann
     e.gamma[i] = src.take(down + ".norm.weight", {out});
     e.beta[i] = src.take(down + ".norm.bias", {out});
     channels = out;
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3; ++k) {
       e.features[i][k] = src.dense(prefix + ".features" + std::to_string(i) + ".c" +
                                    std::to_string(k + 1), out, out, 1);
+      e.features[i][k].leaky = k < 2;  // the third's activation follows the residual sum
+    }
     length = down_length(length);
     e.channels[i] = channels;
     e.lengths[i] = length;
@@ -113,11 +115,13 @@ NativeDecoder make_decoder(TensorSource& src, const ModelConfig& c, int input_si
       }
     }
     d.conv[i] = src.dense(block + ".conv", ch[i], ch[i], 3);
+    d.conv[i].leaky = true;
     if (i == 6) break;
     const std::string up = "decoder.up" + std::to_string(i);
     d.up_stride[i] = i >= 6 - doublings ? 2 : 1;
     if (d.up_stride[i] == 1) {
       d.up[i] = src.dense(up + ".conv", ch[i + 1], ch[i], 3);
+      d.up[i].leaky = true;
     } else {
       // ConvTranspose1d stores (in, out, k); the taps matrix is (k*out, in).
       const std::vector<float>& w = src.take(up + ".up.weight", {ch[i], ch[i + 1], 3});
@@ -172,15 +176,11 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
   for (int i = 0; i < 5; ++i) {
     const int L = e.lengths[i], C = e.channels[i], n = B * L;
     conv3(e.down[i], x, B, length, 2, L, ws.col.data(), a);
-    layer_norm(a, C, B, L, e.gamma[i].data(), e.beta[i].data(), ws.col.data());
-    leaky_relu(a, C * n);
+    layer_norm_leaky(a, C, B, L, e.gamma[i].data(), e.beta[i].data(), ws.col.data());
     dense(e.features[i][0], a, n, t1);
-    leaky_relu(t1, C * n);
     dense(e.features[i][1], t1, n, t2);
-    leaky_relu(t2, C * n);
     dense(e.features[i][2], t2, n, t1);
-    for (int k = 0; k < C * n; ++k) t1[k] += a[k];
-    leaky_relu(t1, C * n);
+    add_leaky(t1, a, C * n);
     x = t1;
     length = L;
   }
@@ -256,17 +256,14 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
                   styled ? ws.mu_hat.data() + row : nullptr,
                   styled ? ws.sigma_hat.data() + row : nullptr);
     conv3(d.conv[i], x, B, L, 1, L, col, y);
-    leaky_relu(y, C * n);
     std::swap(x, y);
     if (i == 6) break;
     const int out = d.channels[i + 1];
     if (d.up_stride[i] == 1) {
       conv3(d.up[i], x, B, L, 1, L, col, y);
-      leaky_relu(y, out * n);
     } else {
       dense(d.up[i], x, n, col);
-      transpose_conv3_gather(col, out, B, L, d.up_bias[i].data(), y);
-      leaky_relu(y, out * B * (2 * L - 1));
+      transpose_conv3_gather_leaky(col, out, B, L, d.up_bias[i].data(), y);
     }
     std::swap(x, y);
   }
