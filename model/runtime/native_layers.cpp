@@ -306,6 +306,51 @@ void leaky_relu(float* x, int n) {
   for (int i = 0; i < n; ++i) x[i] = std::max(x[i], 0.2f * x[i]);  // branch-free: vectorises
 }
 
+namespace {
+
+// exp(x) for x in [0, 88] (Cephes' expf: 2^k times a polynomial of the remainder).
+__attribute__((target("avx512f"), always_inline)) inline __m512 exp512(__m512 x) {
+  const __m512 k = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  x = _mm512_fnmadd_ps(k, _mm512_set1_ps(0.693359375f), x);
+  x = _mm512_fnmadd_ps(k, _mm512_set1_ps(-2.12194440e-4f), x);
+  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
+  for (float c : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f})
+    p = _mm512_fmadd_ps(p, x, _mm512_set1_ps(c));
+  p = _mm512_fmadd_ps(p, _mm512_mul_ps(x, x), _mm512_add_ps(x, _mm512_set1_ps(1.0f)));
+  return _mm512_scalef_ps(p, k);
+}
+
+__attribute__((target("avx512f"))) void soft_bound_avx512(float* x, int n, float bound) {
+  const __m512 inv = _mm512_set1_ps(1.0f / bound), scale = _mm512_set1_ps(bound);
+  for (int i = 0; i < n; i += 16) {
+    const __mmask16 m = static_cast<__mmask16>(n - i >= 16 ? 0xffff : (1u << (n - i)) - 1);
+    const __m512 t = _mm512_mul_ps(_mm512_maskz_loadu_ps(m, x + i), inv);
+    const __m512 a = _mm512_abs_ps(t);
+    // |t| < 0.625: t + t^3 P(t^2).
+    const __m512 z = _mm512_mul_ps(t, t);
+    __m512 p = _mm512_set1_ps(-5.70498872745e-3f);
+    for (float c : {2.06390887954e-2f, -5.37397155531e-2f, 1.33314422036e-1f, -3.33332819422e-1f})
+      p = _mm512_fmadd_ps(p, z, _mm512_set1_ps(c));
+    const __m512 small = _mm512_fmadd_ps(_mm512_mul_ps(p, z), t, t);
+    // Above: 1 - 2 / (exp(2|t|) + 1) with t's sign (|t| capped where the result is 1 anyway).
+    const __m512 e = exp512(_mm512_min_ps(_mm512_add_ps(a, a), _mm512_set1_ps(88.0f)));
+    const __m512 large = _mm512_sub_ps(_mm512_set1_ps(1.0f),
+                                       _mm512_div_ps(_mm512_set1_ps(2.0f), _mm512_add_ps(e, _mm512_set1_ps(1.0f))));
+    const __mmask16 negative = _mm512_cmp_ps_mask(t, _mm512_setzero_ps(), _CMP_LT_OQ);
+    const __m512 signed_large = _mm512_mask_sub_ps(large, negative, _mm512_setzero_ps(), large);
+    const __mmask16 below = _mm512_cmp_ps_mask(a, _mm512_set1_ps(0.625f), _CMP_LT_OQ);
+    _mm512_mask_storeu_ps(x + i, m, _mm512_mul_ps(scale, _mm512_mask_blend_ps(below, signed_large, small)));
+  }
+}
+
+}  // namespace
+
+void soft_bound(float* x, int n, float bound) {
+  if (kAvx512) return soft_bound_avx512(x, n, bound);
+  for (int i = 0; i < n; ++i) x[i] = bound * std::tanh(x[i] / bound);
+}
+
 void add_leaky(float* x, const float* residual, int n) {
   for (int i = 0; i < n; ++i) {
     const float v = x[i] + residual[i];

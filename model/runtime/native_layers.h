@@ -41,6 +41,9 @@ void im2col3(const float* x, int channels, int batch, int length, int stride, in
 void transpose_conv3_gather_leaky(const float* t, int out, int batch, int length, const float* bias,
                             float* y);
 void leaky_relu(float* x, int n);  // slope 0.2
+// x = bound * tanh(x / bound), in place; on AVX-512 through a vectorised tanh within 3 float
+// ulps of std::tanh (Cephes' tanhf: an odd polynomial below 0.625, 1 - 2 / (exp(2|x|) + 1) above).
+void soft_bound(float* x, int n, float bound);
 void add_leaky(float* x, const float* residual, int n);  // x = LeakyReLU(x + residual)
 // GroupNorm with one group: per sample over all C*L values, eps 1e-5, then per-channel affine,
 // then LeakyReLU. scratch: 2*B*L floats.

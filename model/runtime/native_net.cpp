@@ -203,11 +203,10 @@ void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* 
   const int D = net.shape.dim, J = net.shape.joints;
   const float bound = static_cast<float>(net.config.style_bound);
   float *x = ws.style.data(), *sq = x + static_cast<size_t>(B) * D;
-  for (int i = 0; i < B * D; ++i) {
-    const float v = style[i] * net.seen[i % D];
-    x[i] = bound > 0 ? bound * std::tanh(v / bound) : v;
-    sq[i] = x[i] * x[i];
-  }
+  for (int b = 0; b < B; ++b)
+    for (int d = 0; d < D; ++d) x[b * D + d] = style[b * D + d] * net.seen[d];
+  if (bound > 0) soft_bound(x, B * D, bound);
+  for (int i = 0; i < B * D; ++i) sq[i] = x[i] * x[i];
   if (net.config.style_stats == StyleStats::kPose) {
     for (int b = 0; b < B; ++b) {
       double sum = 0, var = 0;

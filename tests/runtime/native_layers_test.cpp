@@ -92,5 +92,23 @@ TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
   }
 }
 
+// soft_bound() against bound * std::tanh(x / bound) over the range a style input spans and far
+// beyond it (where tanh is +-1), both signs, zero and a length that ends inside a vector.
+TEST(NativeLayers, SoftBoundEqualsTanh) {
+  const float bound = 3.0f;
+  std::vector<float> x;
+  for (float v = -60.0f; v <= 60.0f; v += 0.0037f) x.push_back(v);
+  for (float v : {0.0f, -0.0f, 1e-30f, -1e-7f, 1.875f, -1.875f, 1e4f, -1e4f}) x.push_back(v);
+  std::vector<float> y = x;
+  soft_bound(y.data(), static_cast<int>(y.size()), bound);
+  double worst = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double want = bound * std::tanh(static_cast<double>(x[i]) / bound);
+    worst = std::max(worst, std::abs(y[i] - want) / std::max(std::abs(want), 1e-30));
+  }
+  EXPECT_LE(worst, 4e-7) << "relative to bound * tanh(x / bound) in double";
+  EXPECT_EQ(y[x.size() - 8], 0.0f);
+}
+
 }  // namespace
 }  // namespace motion
