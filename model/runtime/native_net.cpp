@@ -286,6 +286,10 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
   net.config = config;
   net.shape = shape;
   net.slots = pose_slots(shape);
+  for (int slot : net.slots.unpack) {  // once here, not a division per feature and step
+    net.unpack_channel.push_back(slot % shape.width);
+    net.unpack_position.push_back(slot / shape.width);
+  }
   net.seen.assign(shape.dim, 1.0f);
   if (config.root_path == RootMode::kOutput)
     std::fill_n(net.seen.begin() + FeatureLayout::kPathBegin, FeatureLayout::kPathSize, 0.0f);
@@ -397,8 +401,7 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
   // Unpack (W, B*P) to (B, D); residual: x_t+1 = x_t + delta.
   for (int b = 0; b < B; ++b)
     for (int d = 0; d < D; ++d) {
-      const int slot = net.slots.unpack[d];
-      const float v = delta[(slot % W) * B * P + b * P + slot / W];
+      const float v = delta[(net.unpack_channel[d] * B + b) * P + net.unpack_position[d]];
       next[b * D + d] = (cfg.residual ? cur[b * D + d] * net.seen[d] + v : v) * net.mask[d];
     }
 }

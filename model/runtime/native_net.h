@@ -40,6 +40,7 @@ struct NativeNet {
   ModelConfig config;
   PoseShape shape;
   PoseSlots slots;
+  std::vector<int> unpack_channel, unpack_position;  // D: slots.unpack as (channel, position)
   std::vector<float> seen;   // D: 1 for the features the network reads
   std::vector<float> mask;   // D: 1 for modelled features
   NativeEncoder encoder;
