@@ -24,11 +24,22 @@ Vec3 joint_translation(const Joint& joint, const double* channel_values) {
 }
 
 void forward_kinematics(const Skeleton& sk, const double* v, std::vector<Mat3>& rot, std::vector<Vec3>& pos) {
+  static const std::vector<char> all;
+  forward_kinematics(sk, v, all, rot, pos);
+}
+
+// `needed` empty: every joint.
+void forward_kinematics(const Skeleton& sk, const double* v, const std::vector<char>& needed,
+                        std::vector<Mat3>& rot, std::vector<Vec3>& pos) {
   const size_t n = sk.joints.size();
   rot.resize(n);
   pos.resize(n);
   for (size_t j = 0; j < n; ++j) {
     const Joint& joint = sk.joints[j];
+    if (!needed.empty() && !needed[j]) {
+      v += joint.channels.size();
+      continue;
+    }
     const Mat3 local = joint_rotation(joint, v);
     const Vec3 t = joint_translation(joint, v);
     v += joint.channels.size();

@@ -21,5 +21,9 @@ Mat3 joint_rotation(const Joint& joint, const double* channel_values);
 Vec3 joint_translation(const Joint& joint, const double* channel_values);
 void forward_kinematics(const Skeleton& skeleton, const double* frame_values, std::vector<Mat3>& world_rotation,
                         std::vector<Vec3>& world_position);
+// The same for the joints flagged in `needed` only (ancestor-closed: a flagged joint's parent is
+// flagged); the other joints' entries are left as they were.
+void forward_kinematics(const Skeleton& skeleton, const double* frame_values, const std::vector<char>& needed,
+                        std::vector<Mat3>& world_rotation, std::vector<Vec3>& world_position);
 
 }  // namespace motion

@@ -187,6 +187,9 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
       throw InvalidArgument(fmt::format("foot lock: the model's foot ground is for points {}, the skeleton's {} foot has {}",
                                         fmt::join(ground.points[side], ", "), side ? "right" : "left", fmt::join(names, ", ")));
     leg.ground = ground.height[side];
+    chain_.resize(skeleton_.joints.size(), 0);
+    for (const FootPoint& p : leg.points)
+      for (int j = p.joint; j >= 0 && !chain_[j]; j = skeleton_.joints[j].parent) chain_[j] = 1;
     const int joints[3] = {leg.hip, leg.knee, leg.ankle};
     for (int i = 0; i < 3; ++i) {
       const Joint& joint = skeleton_.joints[joints[i]];
@@ -282,7 +285,8 @@ void FootLock::ground(FootState& state, std::vector<double>& channels, const std
 void FootLock::apply(std::vector<double>& channels, FootState& state) const {
   thread_local std::vector<Mat3> rot;
   thread_local std::vector<Vec3> pos;
-  forward_kinematics(skeleton_, channels.data(), rot, pos);
+  // The legs' chains only (a fifth of the daz skeleton): nothing else of the pose is read here.
+  forward_kinematics(skeleton_, channels.data(), chain_, rot, pos);
   ground(state, channels, rot, pos);
   for (int side = 0; side < 2; ++side) {
     const Leg& leg = legs_[side];

@@ -83,6 +83,7 @@ class FootLock {
 
   Skeleton skeleton_;
   std::array<Leg, 2> legs_;
+  std::vector<char> chain_;  // per joint: on a path from the root to a foot point (FK runs those)
   int up_ = 1;
   int root_height_channel_ = -1;  // the root's position channel along the up axis
   double halflife_ = 0, dt_ = 1.0 / 30;
