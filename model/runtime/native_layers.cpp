@@ -295,9 +295,14 @@ void transpose_conv3_gather_leaky(const float* t, int out, int batch, int length
     for (int b = 0; b < batch; ++b) {
       float* row = y + (static_cast<size_t>(o) * batch + b) * out_length;
       const size_t s = static_cast<size_t>(b) * length;
-      for (int m = 0; m < length; ++m) row[2 * m] = t1[s + m] + bias[o];
-      for (int m = 0; m + 1 < length; ++m) row[2 * m + 1] = t0[s + m + 1] + t2[s + m] + bias[o];
-      for (int j = 0; j < out_length; ++j) row[j] = std::max(row[j], 0.2f * row[j]);
+      for (int m = 0; m < length; ++m) {
+        const float v = t1[s + m] + bias[o];
+        row[2 * m] = std::max(v, 0.2f * v);
+      }
+      for (int m = 0; m + 1 < length; ++m) {
+        const float v = t0[s + m + 1] + t2[s + m] + bias[o];
+        row[2 * m + 1] = std::max(v, 0.2f * v);
+      }
     }
   }
 }
