@@ -1,5 +1,5 @@
-// motion-bench: load generator for motion-server. Opens N concurrent Stream sessions (one
-// client thread each), measures delivered frames/s and, for paced sessions, frame lateness
+// motion-bench: load generator for motion-server. Opens N concurrent Stream sessions (callback
+// reactors on gRPC's threads), measures delivered frames/s and, for paced sessions, frame lateness
 // (receipt time - the frame's due_time; client and server share this machine's clock). With
 // --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
 // prints the server's CPU per delivered frame; --ramp searches the largest paced session count
@@ -9,8 +9,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <iostream>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -65,49 +68,99 @@ double percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
-void run_session(const std::shared_ptr<grpc::Channel>& channel, double fps, double window_start,
-                 double window_end, int index, SessionResult& out) {
-  auto stub = v1::MotionSynthesis::NewStub(channel);
-  grpc::ClientContext ctx;
-  auto stream = stub->Stream(&ctx);
-  v1::StreamRequest open;
-  open.mutable_open()->set_fps(fps);
-  open.mutable_open()->set_rng_seed(static_cast<uint64_t>(index) + 1);
-  stream->Write(open);
-  v1::StreamResponse msg;
-  int64_t last_index = -1;
-  bool stopping = false;
-  while (stream->Read(&msg)) {
-    if (msg.has_end()) {
-      stream->WritesDone();
-      continue;
+// One session as a callback reactor: gRPC's own threads read every session's frames. With a
+// blocking client thread per session (the first version), 400 threads on two cores were at times
+// not scheduled for a frame period, the server dropped the frame behind their unread write, and
+// the ramp stopped at about 400 sessions whatever the server's cost: it measured the client.
+class BenchSession : public grpc::ClientBidiReactor<v1::StreamRequest, v1::StreamResponse> {
+ public:
+  BenchSession(v1::MotionSynthesis::Stub& stub, double fps, double window_start, double window_end,
+               int index, SessionResult& out)
+      : window_start_(window_start), window_end_(window_end), out_(out) {
+    open_.mutable_open()->set_fps(fps);
+    open_.mutable_open()->set_rng_seed(static_cast<uint64_t>(index) + 1);
+    stop_.mutable_stop();
+    stub.async()->Stream(&ctx_, this);
+    writing_ = true;
+    StartWrite(&open_);
+    StartRead(&msg_);
+    StartCall();
+  }
+  void wait() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return done_; });
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) return;  // the server ended the call: OnDone follows
+    if (msg_.has_end()) {
+      request(writes_done_);
+    } else if (msg_.has_frame()) {
+      const double now = now_seconds();
+      const auto& f = msg_.frame();
+      if (last_index_ >= 0 && f.index() != last_index_ + 1) out_.gaps += f.index() - last_index_ - 1;
+      last_index_ = f.index();
+      if (now >= window_start_ && now < window_end_) {
+        ++out_.frames_in_window;
+        if (f.has_due_time()) out_.lateness.push_back(now - seconds_since_epoch(f.due_time()));
+      }
+      if (now >= window_end_) request(stop_wanted_);
     }
-    if (!msg.has_frame()) continue;
-    const double now = now_seconds();
-    const auto& f = msg.frame();
-    if (last_index >= 0 && f.index() != last_index + 1) out.gaps += f.index() - last_index - 1;
-    last_index = f.index();
-    if (now >= window_start && now < window_end) {
-      ++out.frames_in_window;
-      if (f.has_due_time()) out.lateness.push_back(now - seconds_since_epoch(f.due_time()));
-    }
-    if (now >= window_end && !stopping) {
-      stopping = true;
-      v1::StreamRequest stop;
-      stop.mutable_stop();
-      stream->Write(stop);
+    StartRead(&msg_);
+  }
+  void OnWriteDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    if (ok) next_write_locked(lock);
+  }
+  void OnDone(const grpc::Status& status) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    out_.status = status;
+    done_ = true;
+    cv_.notify_all();
+  }
+
+ private:
+  // Asks for the stop message or WritesDone (once each), written when no write is in flight.
+  void request(bool& wanted) {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (wanted) return;
+    wanted = true;
+    next_write_locked(lock);
+  }
+  void next_write_locked(std::unique_lock<std::mutex>& lock) {
+    if (writing_) return;
+    if (stop_wanted_ && !stop_sent_) {
+      stop_sent_ = writing_ = true;
+      lock.unlock();
+      StartWrite(&stop_);
+    } else if (writes_done_ && !writes_done_sent_) {
+      writes_done_sent_ = writing_ = true;
+      lock.unlock();
+      StartWritesDone();
     }
   }
-  out.status = stream->Finish();
-}
+
+  const double window_start_, window_end_;
+  SessionResult& out_;  // read side: written on gRPC's threads, one read at a time
+  grpc::ClientContext ctx_;
+  v1::StreamRequest open_, stop_;
+  v1::StreamResponse msg_;
+  int64_t last_index_ = -1;
+  std::mutex mu_;  // the write state and done_
+  std::condition_variable cv_;
+  bool writing_ = false, stop_wanted_ = false, stop_sent_ = false, writes_done_ = false,
+       writes_done_sent_ = false, done_ = false;
+};
 
 Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOptions& o) {
   const double window_start = now_seconds() + o.warmup, window_end = window_start + o.seconds;
   std::vector<SessionResult> results(static_cast<size_t>(o.sessions));
-  std::vector<std::thread> threads;
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  std::vector<std::unique_ptr<BenchSession>> sessions;
   for (int i = 0; i < o.sessions; ++i)
-    threads.emplace_back(run_session, channel, o.fps, window_start, window_end, i,
-                         std::ref(results[static_cast<size_t>(i)]));
+    sessions.push_back(std::make_unique<BenchSession>(*stub, o.fps, window_start, window_end, i,
+                                                      results[static_cast<size_t>(i)]));
   Trial t;
   if (!o.metrics.empty()) {
     // Read on this thread at the window's two ends, so the CPU and the frames cover one span.
@@ -121,7 +174,7 @@ Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOption
       t.cpu_error = e.what();
     }
   }
-  for (auto& thread : threads) thread.join();
+  for (auto& session : sessions) session->wait();
   for (auto& r : results) {
     t.frames += r.frames_in_window;
     t.dropped += r.gaps;

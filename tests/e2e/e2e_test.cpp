@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -123,6 +124,29 @@ TEST_F(EndToEnd, StreamToBvhAndReadItBack) {
   const std::string again = (dir_ / "again.bvh").string();
   ASSERT_EQ(ctl({"stream", "--frames", "90", "--rng-seed", "7", "--out", again}), 0) << ctl_output();
   EXPECT_EQ(slurp(out), slurp(again));
+}
+
+// motion-bench's sessions (callback reactors) against the real server: unpaced, every session
+// delivers frames, stops after the window and ends OK, and the server's CPU per frame is read
+// from /metrics; paced at 30 fps, the frames of the window arrive at that rate with lateness.
+TEST_F(EndToEnd, BenchStreamsUnpacedAndPaced) {
+  const std::string bench = std::string(MOTION_BINARY_DIR) + "/client/motion-bench";
+  const std::string metrics = "127.0.0.1:" + std::to_string(logged_port(server_log(), "metrics on"));
+  const std::string out = (dir_ / "bench.log").string();
+  ASSERT_EQ(wait_exit(spawn({bench, "--server", address_, "--metrics", metrics, "--sessions", "4",
+                             "--seconds", "1", "--warmup", "0.5"}, out)), 0) << slurp(out);
+  std::string log = slurp(out);
+  long frames = 0;
+  ASSERT_EQ(std::sscanf(log.c_str(), "sessions 4 fps 0 window 1.0 s: %ld frames", &frames), 1) << log;
+  EXPECT_GT(frames, 40) << log;  // unpaced: far more than a paced 30 per session
+  EXPECT_NE(log.find(" 0 dropped, 0 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("us per delivered frame"), std::string::npos) << log;
+  ASSERT_EQ(wait_exit(spawn({bench, "--server", address_, "--sessions", "3", "--fps", "30",
+                             "--seconds", "2", "--warmup", "0.5"}, out)), 0) << slurp(out);
+  log = slurp(out);
+  ASSERT_EQ(std::sscanf(log.c_str(), "sessions 3 fps 30 window 2.0 s: %ld frames", &frames), 1) << log;
+  EXPECT_NEAR(frames, 3 * 30 * 2, 3 * 3) << log;
+  EXPECT_NE(log.find("lateness (receipt - due) over"), std::string::npos) << log;
 }
 
 TEST_F(EndToEnd, OtherVerbsAndErrors) {
