@@ -194,7 +194,7 @@ struct ConvRows {
         const int from = l * stride + k - 1;
         const bool inside = t < cols && from >= 0 && from < length;
         if (inside) masks[k][t / 16] = static_cast<__mmask16>(masks[k][t / 16] | (1u << (t % 16)));
-        offsets[k][t] = inside ? b * length + from : 0;
+        if (stride != 1) offsets[k][t] = inside ? b * length + from : 0;
       }
       if (++l == out_length) l = 0, ++b;
     }
