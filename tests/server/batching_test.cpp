@@ -114,6 +114,24 @@ struct Fixture {
     generator = g.get();
     model->generator = std::move(g);
   }
+  // Every session ended without an error after frames 0 .. frames-1, in order.
+  void expect_complete(int frames) {
+    for (auto& sink : sinks) {
+      ASSERT_TRUE(sink->wait_end());
+      EXPECT_EQ(sink->error(), "");
+      const auto indices = sink->indices();
+      ASSERT_EQ(indices.size(), static_cast<size_t>(frames));
+      for (int i = 0; i < frames; ++i) EXPECT_EQ(indices[i], i);
+    }
+  }
+  // n sessions that are always due (Generate's), run to their last frame.
+  void run_always_due(Scheduler& scheduler, int n, int frames) {
+    SessionOptions options;
+    options.max_frames = frames;
+    options.flow_controlled = false;
+    add(scheduler, n, options);
+    expect_complete(frames);
+  }
   void add(Scheduler& scheduler, int n, SessionOptions options) {
     for (int i = 0; i < n; ++i) {
       sinks.push_back(std::make_shared<Sink>());
@@ -207,15 +225,7 @@ TEST(Batching, MaxBatchSplitsTheStep) {
   constexpr size_t kMaxBatch = 4;
   constexpr int kSessions = 10, kFrames = 6;
   Scheduler scheduler(1, kMaxBatch, 60000, nullptr);
-  SessionOptions options;
-  options.max_frames = kFrames;
-  options.flow_controlled = false;
-  f.add(scheduler, kSessions, options);
-  for (auto& sink : f.sinks) {
-    ASSERT_TRUE(sink->wait_end());
-    EXPECT_EQ(sink->error(), "");
-    EXPECT_EQ(sink->indices().size(), static_cast<size_t>(kFrames));
-  }
+  f.run_always_due(scheduler, kSessions, kFrames);
   const auto steps = f.generator->steps();
   EXPECT_EQ(check_steps(steps), kMaxBatch);
   size_t states = 0;
@@ -233,17 +243,7 @@ TEST(Batching, StepLoopsSplitTheSessionsAndStepTheSharedModelApart) {
   // Long enough that every session is still running when the last is added (a loop whose
   // sessions had all ended would be the least loaded again).
   constexpr int kSessions = 8, kFrames = 1000;
-  SessionOptions options;
-  options.max_frames = kFrames;
-  options.flow_controlled = false;
-  f.add(scheduler, kSessions, options);
-  for (auto& sink : f.sinks) {
-    ASSERT_TRUE(sink->wait_end());
-    EXPECT_EQ(sink->error(), "");
-    const auto indices = sink->indices();
-    ASSERT_EQ(indices.size(), static_cast<size_t>(kFrames));
-    for (int i = 0; i < kFrames; ++i) EXPECT_EQ(indices[i], i);
-  }
+  f.run_always_due(scheduler, kSessions, kFrames);
   const auto steps = f.generator->steps();
   const auto threads = f.generator->threads();
   check_steps(steps);
