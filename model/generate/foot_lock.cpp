@@ -168,6 +168,7 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
   for (size_t c = 0; c < root.channels.size(); ++c)
     if (!is_rotation(root.channels[c]) && channel_axis(root.channels[c]) == up_) root_height_channel_ = static_cast<int>(c);
   if (root_height_channel_ < 0) throw InvalidArgument("foot lock: the root " + root.name + " has no height channel");
+  chain_.assign(skeleton_.joints.size(), 0);
   for (int side = 0; side < 2; ++side) {
     Leg& leg = legs_[side];
     leg.points = feet[side];
@@ -187,7 +188,6 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
       throw InvalidArgument(fmt::format("foot lock: the model's foot ground is for points {}, the skeleton's {} foot has {}",
                                         fmt::join(ground.points[side], ", "), side ? "right" : "left", fmt::join(names, ", ")));
     leg.ground = ground.height[side];
-    chain_.resize(skeleton_.joints.size(), 0);
     for (const FootPoint& p : leg.points)
       for (int j = p.joint; j >= 0 && !chain_[j]; j = skeleton_.joints[j].parent) chain_[j] = 1;
     const int joints[3] = {leg.hip, leg.knee, leg.ankle};

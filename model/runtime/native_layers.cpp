@@ -114,8 +114,7 @@ void dense_small_sse(const Dense& l, const float* x, int n, float* y) { dense_sm
 
 using DenseKernel = void (*)(const Dense&, const float*, int, float*);
 DenseKernel pick_dense_small() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return dense_small_avx512;
+  if (kAvx512) return dense_small_avx512;
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return dense_small_avx2;
   return dense_small_sse;
 }

@@ -336,8 +336,8 @@ NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_) : max_bat
   hidden.assign(H * B, 0.0f);
   cell.assign(H * B, 0.0f);
   const size_t J = net.shape.joints;
-  gi.assign(std::max(4 * H, J) * B, 0.0f);
-  gh.assign(std::max(4 * H, J) * B, 0.0f);
+  gi.assign(4 * H * B, 0.0f);  // the recurrent cell's gates (gru 3H, lstm 4H)
+  gh.assign(4 * H * B, 0.0f);
   style.assign(2 * D * B, 0.0f);
   style_mu.assign(J * B, 0.0f);
   style_sigma.assign(J * B, 0.0f);
