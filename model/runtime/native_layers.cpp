@@ -12,12 +12,34 @@
 
 namespace motion {
 
+namespace {
+
+// weight_t holds W transposed in blocks of kWeightBlock outputs (the last one as wide as the padding
+// leaves), each block input by input, so a kernel working on a block reads its weights as one
+// sequential stream (rows of the whole padded width were a stride per input).
+constexpr int kWeightBlock = 64;
+struct WeightRows {
+  const float* at;  // input i's weight for output o0
+  int step;         // to the next input's
+};
+WeightRows weight_rows(const Dense& layer, int padded, int o0, int i) {
+  const int b0 = o0 / kWeightBlock * kWeightBlock, width = std::min(kWeightBlock, padded - b0);
+  return {layer.weight_t.data() + static_cast<size_t>(b0) * layer.in + static_cast<size_t>(i) * width + (o0 - b0),
+          width};
+}
+
+}  // namespace
+
 void prepare_dense(Dense& layer) {
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
   layer.weight_t.assign(static_cast<size_t>(layer.in) * padded, 0.0f);
+  layer.bias_t.assign(padded, 0.0f);
+  std::copy(layer.bias.begin(), layer.bias.end(), layer.bias_t.begin());
   for (int o = 0; o < layer.out; ++o)
-    for (int i = 0; i < layer.in; ++i)
-      layer.weight_t[static_cast<size_t>(i) * padded + o] = layer.weight[static_cast<size_t>(o) * layer.in + i];
+    for (int i = 0; i < layer.in; ++i) {
+      const WeightRows w = weight_rows(layer, padded, o, i);
+      const_cast<float*>(w.at)[0] = layer.weight[static_cast<size_t>(o) * layer.in + i];
+    }
 }
 
 namespace {
@@ -42,7 +64,7 @@ __attribute__((always_inline)) inline void dense_block(const Dense& layer, int p
   constexpr int W = sizeof(V) / sizeof(float);
   V acc[K][C][H] = {};
   auto step = [&](int k, int i) __attribute__((always_inline)) {
-    const float* wi = layer.weight_t.data() + static_cast<size_t>(i) * padded + o0;
+    const float* wi = weight_rows(layer, padded, o0, i).at;
     V w[H];
     // memcpy: a template's V is the bare vector type, which loses the typedef's 4-byte alignment.
     for (int h = 0; h < H; ++h) __builtin_memcpy(&w[h], wi + h * W, sizeof(V));
@@ -104,8 +126,90 @@ __attribute__((always_inline)) inline void dense_small_with(const Dense& layer, 
     o0 += h * W;
   }
 }
-__attribute__((target("avx512f"))) void dense_small_avx512(const Dense& l, const float* x, int n, float* y) {
-  dense_small_with<V16, 4, 6>(l, x, n, y);
+// The same on AVX-512 in intrinsics, with the weights on cache-line boundaries (aligned loads),
+// the bias as the sums' start, and a column's outputs stored a vector at a time: one store where
+// they are adjacent (n = 1), else a scatter. Taking each sum out of its register as a scalar
+// was a third of a one-column product.
+// One input's weights times its C columns into the sums.
+template <int H, int C>
+__attribute__((target("avx512f"), always_inline)) inline void small_step_avx512(__m512 (&acc)[C][H], const float* w,
+                                                                                const float* xi) {
+  __m512 wv[H];
+  for (int h = 0; h < H; ++h) wv[h] = _mm512_load_ps(w + 16 * h);
+  for (int j = 0; j < C; ++j) {
+    const __m512 xb = _mm512_set1_ps(xi[j]);
+    for (int h = 0; h < H; ++h) acc[j][h] = _mm512_fmadd_ps(wv[h], xb, acc[j][h]);
+  }
+}
+
+template <int H, int C>
+__attribute__((target("avx512f"), always_inline)) inline void small_block_avx512(const Dense& layer, int padded,
+                                                                                 const float* x, int n, int o0,
+                                                                                 int j0, float* y) {
+  constexpr int K = H * C < 8 ? 2 : 1;
+  __m512 acc[K][C][H];
+  for (int h = 0; h < H; ++h) {
+    const __m512 bias = _mm512_load_ps(layer.bias_t.data() + o0 + 16 * h);
+    for (int j = 0; j < C; ++j) {
+      acc[0][j][h] = bias;
+      if constexpr (K == 2) acc[1][j][h] = _mm512_setzero_ps();
+    }
+  }
+  const auto [first, step] = weight_rows(layer, padded, o0, 0);
+  const float* w = first;
+  const float* xi = x + j0;
+  int i = 0;
+  for (; i + K <= layer.in; i += K)
+    for (int k = 0; k < K; ++k, w += step, xi += n) small_step_avx512<H, C>(acc[k], w, xi);
+  for (; i < layer.in; ++i, w += step, xi += n) small_step_avx512<H, C>(acc[0], w, xi);
+  const __m512i apart = _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                                           _mm512_set1_epi32(n));
+  for (int h = 0; h < H; ++h) {
+    const int o = o0 + 16 * h, left = layer.out - o;
+    if (left <= 0) break;
+    const __mmask16 m = static_cast<__mmask16>(left >= 16 ? 0xffff : (1u << left) - 1);
+    for (int j = 0; j < C; ++j) {
+      __m512 v = K == 2 ? _mm512_add_ps(acc[0][j][h], acc[K - 1][j][h]) : acc[0][j][h];
+      if (layer.leaky) v = _mm512_max_ps(v, _mm512_mul_ps(_mm512_set1_ps(0.2f), v));
+      float* at = y + static_cast<size_t>(o) * n + j0 + j;
+      if (n == 1)
+        _mm512_mask_storeu_ps(at, m, v);
+      else
+        _mm512_mask_i32scatter_ps(at, m, apart, v, 4);
+    }
+  }
+}
+
+template <int H, int C>
+__attribute__((target("avx512f"), always_inline)) inline void small_tail_avx512(const Dense& layer, int padded,
+                                                                                const float* x, int n, int o0,
+                                                                                int j0, int left, float* y) {
+  if constexpr (C > 0) {
+    if (left == C) return small_block_avx512<H, C>(layer, padded, x, n, o0, j0, y);
+    small_tail_avx512<H, C - 1>(layer, padded, x, n, o0, j0, left, y);
+  }
+}
+
+template <int H>
+__attribute__((target("avx512f"), always_inline)) inline void small_rows_avx512(const Dense& layer, int padded,
+                                                                                const float* x, int n, int o0,
+                                                                                float* y) {
+  constexpr int C = 6;
+  int j0 = 0;
+  for (; j0 + C <= n; j0 += C) small_block_avx512<H, C>(layer, padded, x, n, o0, j0, y);
+  small_tail_avx512<H, C - 1>(layer, padded, x, n, o0, j0, n - j0, y);
+}
+
+__attribute__((target("avx512f"))) void dense_small_avx512(const Dense& layer, const float* x, int n, float* y) {
+  const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
+  for (int o0 = 0; o0 < layer.out;) {
+    const int h = std::min(4, (padded - o0) / 16);
+    if (h == 4) small_rows_avx512<4>(layer, padded, x, n, o0, y);
+    if (h == 3) small_rows_avx512<3>(layer, padded, x, n, o0, y);
+    if (h == 2) small_rows_avx512<2>(layer, padded, x, n, o0, y);
+    if (h == 1) small_rows_avx512<1>(layer, padded, x, n, o0, y);
+    o0 += h * 16;
+  }
 }
 __attribute__((target("avx2,fma"))) void dense_small_avx2(const Dense& l, const float* x, int n, float* y) {
   dense_small_with<V8, 2, 6>(l, x, n, y);
@@ -140,9 +244,10 @@ __attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, i
         acc[r][v] = r >= rows ? _mm512_setzero_ps()
                     : k0 == 0 ? _mm512_set1_ps(layer.bias[o0 + r])
                               : _mm512_maskz_loadu_ps(mask(v), y + static_cast<size_t>(o0 + r) * n + j0 + 16 * v);
-    const float* w = layer.weight_t.data() + static_cast<size_t>(k0) * padded + o0;
+    const auto [first, step] = weight_rows(layer, padded, o0, k0);
+    const float* w = first;
     const float* xi = panel;
-    for (int i = 0; i < depth; ++i, w += padded, xi += kPanel) {
+    for (int i = 0; i < depth; ++i, w += step, xi += kPanel) {
       const __m512 x0 = _mm512_loadu_ps(xi), x1 = _mm512_loadu_ps(xi + 16), x2 = _mm512_loadu_ps(xi + 32);
       for (int r = 0; r < 8; ++r) {
         const __m512 wr = _mm512_set1_ps(w[r]);

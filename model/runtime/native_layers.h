@@ -3,9 +3,25 @@
 // of C channels over L positions for B samples is stored channel-major, (C, B*L): row c holds
 // sample b's positions at columns b*L .. b*L+L-1, so every layer is one matrix product over all
 // samples and positions. Vectors (B samples of N features) are (N, B).
+#include <cstddef>
+#include <new>
 #include <vector>
 
 namespace motion {
+
+// Storage on 64-byte boundaries: a 16-float load that straddles two cache lines costs two.
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  template <class U>
+  bool operator==(const CacheLineAllocator<U>&) const { return true; }
+};
 
 // A Linear layer or a convolution flattened to a matrix: out rows, in columns (in = channels *
 // kernel for a convolution, index channel*kernel + tap as torch stores it).
@@ -15,7 +31,8 @@ struct Dense {
   std::vector<float> bias;    // out
   bool leaky = false;         // LeakyReLU (slope 0.2) applied as the output is stored
   // (in, out rounded up to kDenseBlock) for the small-n kernel: one input's weights contiguous.
-  std::vector<float> weight_t;
+  std::vector<float, CacheLineAllocator<float>> weight_t;
+  std::vector<float, CacheLineAllocator<float>> bias_t;  // bias, zeros to the same padding
 };
 
 // Columns below which dense() uses its own kernel instead of SGEMM, which packs W on every call

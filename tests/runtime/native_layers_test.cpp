@@ -27,7 +27,7 @@ Dense random_layer(int out, int in, std::mt19937& rng) {
 TEST(NativeLayers, DenseEqualsAPlainProductOnEveryPath) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  for (int out : {1, 6, 13, 16, 40, 64, 100}) {
+  for (int out : {1, 6, 13, 16, 40, 64, 100, 200}) {
     for (int in : {1, 5, 36, 129, 300}) {
       const Dense d = random_layer(out, in, rng);
       for (int n : {1, 2, 3, 7, 17, 63, 64, 65, 96, 113, 200}) {
