@@ -565,6 +565,56 @@ __attribute__((target("avx512f"))) void adaptive_norm_avx512(float* h, int chann
     }
 }
 
+// Rows shorter than 16 positions (3, 5 and 9 in the shipped decoder), 16 rows at a time with a
+// row per lane: the rows are adjacent, so position l of 16 rows is a gather at stride `length`,
+// which gives each row's sums in its own lane. The output then runs along the memory, each vector
+// of 16 positions taking its rows' terms through a permutation (scattering it back to the rows
+// cost more; so did gathering the longer rows, twice per row: 2.2x slower than a row at a time).
+// Returns the rows done (whole blocks of 16).
+__attribute__((target("avx512f"))) size_t adaptive_norm_lanes_avx512(float* h, size_t rows, int batch, int length,
+                                                                     const float* gamma, const float* beta,
+                                                                     const float* mu_hat, const float* sigma_hat) {
+  const __m512i at = _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                                        _mm512_set1_epi32(length));
+  const __m512 count = _mm512_set1_ps(static_cast<float>(length));
+  __m512 x[15];
+  alignas(64) float g[16], b[16];
+  int row_of[16 * 15];  // the row (lane) of each of a block's 16 * length values
+  for (int i = 0; i < 16 * length; ++i) row_of[i] = i / length;
+  size_t r0 = 0;
+  for (; r0 + 16 <= rows; r0 += 16) {
+    float* v = h + r0 * length;
+    __m512 sum = _mm512_setzero_ps();
+    for (int l = 0; l < length; ++l) {
+      x[l] = _mm512_i32gather_ps(at, v + l, 4);
+      sum = _mm512_add_ps(sum, x[l]);
+    }
+    const __m512 mean = _mm512_div_ps(sum, count);
+    __m512 sq = _mm512_setzero_ps();
+    for (int l = 0; l < length; ++l) {
+      const __m512 d = _mm512_sub_ps(x[l], mean);
+      sq = _mm512_fmadd_ps(d, d, sq);
+    }
+    const __m512 sd = _mm512_sqrt_ps(_mm512_max_ps(_mm512_div_ps(sq, count), _mm512_set1_ps(1e-12f)));
+    for (int t = 0; t < 16; ++t) {  // row r = c * batch + sample
+      const size_t c = (r0 + t) / batch;
+      g[t] = gamma[c];
+      b[t] = beta[c];
+    }
+    const __m512 scale = _mm512_div_ps(_mm512_load_ps(g), _mm512_add_ps(sd, _mm512_set1_ps(1e-5f)));
+    const __m512 style_g = sigma_hat ? _mm512_loadu_ps(sigma_hat + r0) : _mm512_set1_ps(1.0f);
+    const __m512 style_m = mu_hat ? _mm512_loadu_ps(mu_hat + r0) : _mm512_setzero_ps();
+    // out = (h - mean) * a + off per row
+    const __m512 a = _mm512_mul_ps(style_g, scale), off = _mm512_fmadd_ps(style_g, _mm512_load_ps(b), style_m);
+    for (int k = 0; k < length; ++k) {
+      const __m512i row = _mm512_loadu_si512(row_of + 16 * k);
+      const __m512 centred = _mm512_sub_ps(_mm512_loadu_ps(v + 16 * k), _mm512_permutexvar_ps(row, mean));
+      _mm512_storeu_ps(v + 16 * k, _mm512_fmadd_ps(centred, _mm512_permutexvar_ps(row, a), _mm512_permutexvar_ps(row, off)));
+    }
+  }
+  return r0;
+}
+
 }  // namespace
 
 void adaptive_norm(float* h, int channels, int batch, int length, const float* gamma,
@@ -572,7 +622,7 @@ void adaptive_norm(float* h, int channels, int batch, int length, const float* g
   if (kAvx512 && length >= 16) return adaptive_norm_avx512(h, channels, batch, length, gamma, beta, mu_hat, sigma_hat);
   // Row r = c * batch + b holds channel c of sample b; mu_hat and sigma_hat are indexed alike.
   const size_t rows = static_cast<size_t>(channels) * batch;
-  size_t r = 0;
+  size_t r = kAvx512 ? adaptive_norm_lanes_avx512(h, rows, batch, length, gamma, beta, mu_hat, sigma_hat) : 0;
   for (; r + 4 <= rows; r += 4) adaptive_norm_rows<4>(h, r, batch, length, gamma, beta, mu_hat, sigma_hat);
   for (; r < rows; ++r) adaptive_norm_rows<1>(h, r, batch, length, gamma, beta, mu_hat, sigma_hat);
 }

@@ -92,6 +92,44 @@ TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
   }
 }
 
+// adaptive_norm() (equation 7) against the formula in double, on rows shorter than a vector (a
+// row per lane), longer ones (vectors along the row) and row counts that leave a remainder, with
+// and without the style's mu and sigma.
+TEST(NativeLayers, AdaptiveNormEqualsTheFormula) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  for (auto [channels, batch] : {std::pair{3, 1}, std::pair{16, 1}, std::pair{32, 3}, std::pair{5, 7}}) {
+    for (int length : {2, 3, 5, 9, 15, 16, 17, 33}) {
+      for (bool styled : {false, true}) {
+        const size_t rows = static_cast<size_t>(channels) * batch;
+        std::vector<float> h(rows * length + 1, 42.0f), gamma(channels), beta(channels), mu(rows), sigma(rows);
+        for (size_t i = 0; i + 1 < h.size(); ++i) h[i] = u(rng) + (i % 3 == 0 ? 5.0f : 0.0f);
+        for (float* v : {gamma.data(), beta.data()})
+          for (int c = 0; c < channels; ++c) v[c] = u(rng);
+        for (size_t r = 0; r < rows; ++r) mu[r] = u(rng), sigma[r] = u(rng);
+        const std::vector<float> x = h;
+        adaptive_norm(h.data(), channels, batch, length, gamma.data(), beta.data(), styled ? mu.data() : nullptr,
+                      styled ? sigma.data() : nullptr);
+        double worst = 0;
+        for (size_t r = 0; r < rows; ++r) {
+          const int c = static_cast<int>(r / batch);
+          double mean = 0, var = 0;
+          for (int l = 0; l < length; ++l) mean += x[r * length + l] / length;
+          for (int l = 0; l < length; ++l) var += (x[r * length + l] - mean) * (x[r * length + l] - mean) / length;
+          for (int l = 0; l < length; ++l) {
+            const double norm = (x[r * length + l] - mean) / (std::sqrt(var) + 1e-5) * gamma[c] + beta[c];
+            const double want = styled ? sigma[r] * norm + mu[r] : norm;
+            worst = std::max(worst, std::abs(h[r * length + l] - want) / (std::abs(want) + 1.0));
+          }
+        }
+        EXPECT_LE(worst, 2e-6) << channels << " channels, batch " << batch << ", length " << length
+                               << (styled ? ", styled" : "");
+        EXPECT_EQ(h.back(), 42.0f) << "wrote past the rows";
+      }
+    }
+  }
+}
+
 // soft_bound() against bound * std::tanh(x / bound) over the range a style input spans and far
 // beyond it (where tanh is +-1), both signs, zero and a length that ends inside a vector.
 TEST(NativeLayers, SoftBoundEqualsTanh) {
