@@ -130,21 +130,43 @@ __attribute__((always_inline)) inline void dense_small_with(const Dense& layer, 
 // the bias as the sums' start, and a column's outputs stored a vector at a time: one store where
 // they are adjacent (n = 1), else a scatter. Taking each sum out of its register as a scalar
 // was a third of a one-column product.
+// Where the small kernel reads its inputs. Input i's value for column j is row(i)[offset(j)]:
+// a matrix's rows are n apart; a k=3 convolution reads a copy of its signal with a zero before and
+// after every row (PaddedSignal), where input 3c + k is channel c shifted by the tap k and column
+// (sample b, position l) sits at b * (length + 2) + l * stride. No im2col pass: that copy of three
+// times the signal, in rows of 3 to 33 floats, was a tenth of a batch-1 step.
+struct MatrixInputs {
+  const float* x;
+  int n;
+  static constexpr int kTaps = 1;
+  const float* first() const { return x; }
+  int channel_step() const { return n; }
+  int offset(int j) const { return j; }
+};
+struct PaddedSignal {
+  const float* x;  // (C, B, length + 2)
+  int batch, length, stride, out_length;
+  static constexpr int kTaps = 3;
+  const float* first() const { return x; }
+  int channel_step() const { return batch * (length + 2); }
+  int offset(int j) const { return j / out_length * (length + 2) + j % out_length * stride; }
+};
+
 // One input's weights times its C columns into the sums.
 template <int H, int C>
 __attribute__((target("avx512f"), always_inline)) inline void small_step_avx512(__m512 (&acc)[C][H], const float* w,
-                                                                                const float* xi) {
+                                                                                const float* xi, const int (&at)[C]) {
   __m512 wv[H];
   for (int h = 0; h < H; ++h) wv[h] = _mm512_load_ps(w + 16 * h);
   for (int j = 0; j < C; ++j) {
-    const __m512 xb = _mm512_set1_ps(xi[j]);
+    const __m512 xb = _mm512_set1_ps(xi[at[j]]);
     for (int h = 0; h < H; ++h) acc[j][h] = _mm512_fmadd_ps(wv[h], xb, acc[j][h]);
   }
 }
 
-template <int H, int C>
+template <int H, int C, class Inputs>
 __attribute__((target("avx512f"), always_inline)) inline void small_block_avx512(const Dense& layer, int padded,
-                                                                                 const float* x, int n, int o0,
+                                                                                 const Inputs& in, int n, int o0,
                                                                                  int j0, float* y) {
   constexpr int K = H * C < 8 ? 2 : 1;
   __m512 acc[K][C][H];
@@ -155,13 +177,26 @@ __attribute__((target("avx512f"), always_inline)) inline void small_block_avx512
       if constexpr (K == 2) acc[1][j][h] = _mm512_setzero_ps();
     }
   }
+  int at[C];
+  for (int j = 0; j < C; ++j) at[j] = in.offset(j0 + j);
   const auto [first, step] = weight_rows(layer, padded, o0, 0);
   const float* w = first;
-  const float* xi = x + j0;
+  const float* xi = in.first();
+  const int channel_step = in.channel_step();
+  int tap = 0;
+  auto next = [&]() __attribute__((always_inline)) {  // to input i + 1's row
+    w += step;
+    if (Inputs::kTaps == 1 || ++tap == Inputs::kTaps) {
+      tap = 0;
+      xi += channel_step - (Inputs::kTaps - 1);
+    } else {
+      ++xi;
+    }
+  };
   int i = 0;
   for (; i + K <= layer.in; i += K)
-    for (int k = 0; k < K; ++k, w += step, xi += n) small_step_avx512<H, C>(acc[k], w, xi);
-  for (; i < layer.in; ++i, w += step, xi += n) small_step_avx512<H, C>(acc[0], w, xi);
+    for (int k = 0; k < K; ++k, next()) small_step_avx512<H, C>(acc[k], w, xi, at);
+  for (; i < layer.in; ++i, next()) small_step_avx512<H, C>(acc[0], w, xi, at);
   const __m512i apart = _mm512_mullo_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
                                            _mm512_set1_epi32(n));
   for (int h = 0; h < H; ++h) {
@@ -171,45 +206,49 @@ __attribute__((target("avx512f"), always_inline)) inline void small_block_avx512
     for (int j = 0; j < C; ++j) {
       __m512 v = K == 2 ? _mm512_add_ps(acc[0][j][h], acc[K - 1][j][h]) : acc[0][j][h];
       if (layer.leaky) v = _mm512_max_ps(v, _mm512_mul_ps(_mm512_set1_ps(0.2f), v));
-      float* at = y + static_cast<size_t>(o) * n + j0 + j;
+      float* out = y + static_cast<size_t>(o) * n + j0 + j;
       if (n == 1)
-        _mm512_mask_storeu_ps(at, m, v);
+        _mm512_mask_storeu_ps(out, m, v);
       else
-        _mm512_mask_i32scatter_ps(at, m, apart, v, 4);
+        _mm512_mask_i32scatter_ps(out, m, apart, v, 4);
     }
   }
 }
 
-template <int H, int C>
+template <int H, int C, class Inputs>
 __attribute__((target("avx512f"), always_inline)) inline void small_tail_avx512(const Dense& layer, int padded,
-                                                                                const float* x, int n, int o0,
+                                                                                const Inputs& in, int n, int o0,
                                                                                 int j0, int left, float* y) {
   if constexpr (C > 0) {
-    if (left == C) return small_block_avx512<H, C>(layer, padded, x, n, o0, j0, y);
-    small_tail_avx512<H, C - 1>(layer, padded, x, n, o0, j0, left, y);
+    if (left == C) return small_block_avx512<H, C>(layer, padded, in, n, o0, j0, y);
+    small_tail_avx512<H, C - 1>(layer, padded, in, n, o0, j0, left, y);
   }
 }
 
-template <int H>
+template <int H, class Inputs>
 __attribute__((target("avx512f"), always_inline)) inline void small_rows_avx512(const Dense& layer, int padded,
-                                                                                const float* x, int n, int o0,
+                                                                                const Inputs& in, int n, int o0,
                                                                                 float* y) {
   constexpr int C = 6;
   int j0 = 0;
-  for (; j0 + C <= n; j0 += C) small_block_avx512<H, C>(layer, padded, x, n, o0, j0, y);
-  small_tail_avx512<H, C - 1>(layer, padded, x, n, o0, j0, n - j0, y);
+  for (; j0 + C <= n; j0 += C) small_block_avx512<H, C>(layer, padded, in, n, o0, j0, y);
+  small_tail_avx512<H, C - 1>(layer, padded, in, n, o0, j0, n - j0, y);
 }
 
-__attribute__((target("avx512f"))) void dense_small_avx512(const Dense& layer, const float* x, int n, float* y) {
+template <class Inputs>
+__attribute__((target("avx512f"))) void small_avx512(const Dense& layer, const Inputs& in, int n, float* y) {
   const int padded = (layer.out + kDenseBlock - 1) / kDenseBlock * kDenseBlock;
   for (int o0 = 0; o0 < layer.out;) {
     const int h = std::min(4, (padded - o0) / 16);
-    if (h == 4) small_rows_avx512<4>(layer, padded, x, n, o0, y);
-    if (h == 3) small_rows_avx512<3>(layer, padded, x, n, o0, y);
-    if (h == 2) small_rows_avx512<2>(layer, padded, x, n, o0, y);
-    if (h == 1) small_rows_avx512<1>(layer, padded, x, n, o0, y);
+    if (h == 4) small_rows_avx512<4>(layer, padded, in, n, o0, y);
+    if (h == 3) small_rows_avx512<3>(layer, padded, in, n, o0, y);
+    if (h == 2) small_rows_avx512<2>(layer, padded, in, n, o0, y);
+    if (h == 1) small_rows_avx512<1>(layer, padded, in, n, o0, y);
     o0 += h * 16;
   }
+}
+void dense_small_avx512(const Dense& layer, const float* x, int n, float* y) {
+  small_avx512(layer, MatrixInputs{x, n}, n, y);
 }
 __attribute__((target("avx2,fma"))) void dense_small_avx2(const Dense& l, const float* x, int n, float* y) {
   dense_small_with<V8, 2, 6>(l, x, n, y);
@@ -359,6 +398,15 @@ void conv3(const Dense& layer, const float* x, int batch, int length, int stride
   const int n = batch * out_length;
   if (n >= kSmallDenseColumns && kAvx512)
     return dense_large_avx512(layer, ConvRows{x, batch, length, stride, out_length, {}, {}}, n, y);
+  if (kAvx512) {
+    const size_t rows = static_cast<size_t>(layer.in / 3) * batch;
+    for (size_t r = 0; r < rows; ++r) {
+      float* to = col + r * (length + 2);
+      to[0] = to[length + 1] = 0.0f;
+      std::copy_n(x + r * length, length, to + 1);
+    }
+    return small_avx512(layer, PaddedSignal{col, batch, length, stride, out_length}, n, y);
+  }
   im2col3(x, layer.in / 3, batch, length, stride, out_length, col);
   dense(layer, col, n, y);
 }

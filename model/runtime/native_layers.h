@@ -44,9 +44,10 @@ void prepare_dense(Dense& layer);
 
 // y (out, n) = W x (in, n) + b.
 void dense(const Dense& layer, const float* x, int n, float* y);
-// y (out, B*Lout) = a k=3, padding 1 convolution of x (C, B*L) with `stride`: dense() over
-// im2col3's columns, which go through `col` (3C, B*Lout) only where the kernel does not read the
-// signal itself.
+// y (out, B*Lout) = a k=3, padding 1 convolution of x (C, B*L) with `stride`: a product over
+// im2col3's columns. The AVX-512 kernels read them from the signal itself (large n) or from a copy
+// of it with a zero at each end of a row (small n); `col` holds that copy or the columns, so it
+// needs max(3C*B*Lout, C*B*(L+2)) floats.
 void conv3(const Dense& layer, const float* x, int batch, int length, int stride, int out_length,
            float* col, float* y);
 // Columns of a k=3, padding 1 convolution with `stride`: col (3C, B*Lout) from x (C, B*L).

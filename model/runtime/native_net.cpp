@@ -150,9 +150,11 @@ std::pair<size_t, size_t> buffer_sizes(const NativeNet& net) {
   const PoseShape& s = net.shape;
   size_t signal = static_cast<size_t>(3) * s.width * s.positions, col = 3 * signal;
   const NativeEncoder& e = net.encoder;
-  for (int i = 0; i < 5; ++i) {
+  for (int i = 0, length = s.positions; i < 5; length = e.lengths[i++]) {
     signal = std::max(signal, static_cast<size_t>(e.channels[i]) * e.lengths[i]);
-    col = std::max(col, static_cast<size_t>(e.down[i].in) * e.lengths[i]);
+    // im2col3's columns, or conv3's copy of the signal with a zero at each end of a row
+    col = std::max({col, static_cast<size_t>(e.down[i].in) * e.lengths[i],
+                    static_cast<size_t>(e.down[i].in / 3) * (length + 2)});
   }
   const NativeDecoder& d = net.decoder;
   for (int i = 0; i < 7; ++i) {
