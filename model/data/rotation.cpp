@@ -36,7 +36,12 @@ Mat3 euler_to_matrix(const std::array<int, 3>& axes, const Vec3& radians) {
 }
 
 double unwrap(double angle, double near) {
-  return angle + 2 * kPi * std::round((near - angle) / (2 * kPi));
+  // The nearest whole number of turns by the 1.5 * 2^52 shift (exact below 2^51 turns; ties go to
+  // even, where std::round goes away from zero: either is as near). std::round is a libm call
+  // here (no SSE4.1 baseline), six per joint and frame of every stream.
+  constexpr double kShift = 6755399441055744.0;
+  const double turns = (near - angle) / (2 * kPi) + kShift;
+  return angle + 2 * kPi * (turns - kShift);
 }
 
 Vec3 matrix_to_euler(const std::array<int, 3>& axes, const Mat3& m, const Vec3& near) {

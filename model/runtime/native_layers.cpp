@@ -319,25 +319,37 @@ struct MatrixRows {
 };
 
 // The same rows of im2col3's columns, read from the signal itself. Stride 1: row 3c + k is
-// channel c shifted by k - 1 with zeros at each sample's ends, three masked loads per row.
-// Stride 2: masked gathers through offsets computed once per panel.
+// channel c shifted by k - 1 with zeros at each sample's ends; a vector of 16 columns is one masked
+// load where the columns run on through the samples (all positions computed), two where the
+// positions computed stop short of the signal's (the decoder's last block) and the vector spans
+// two samples. Otherwise masked gathers through offsets computed once per panel.
 struct ConvRows {
   const float* x;
   int batch, length, stride, out_length;
-  __mmask16 masks[3][3];   // [tap][vector]: lanes inside the sample and the panel
-  int offsets[3][kPanel];  // stride 2: [tap][column] within a channel's row (under the masks)
+  bool loads = false;            // stride 1 and at most two samples a vector: loads, not gathers
+  __mmask16 masks[3][3][2] = {};  // [tap][vector][segment]: lanes inside the sample and the panel
+  int shifts[3][2] = {};          // [vector][segment]: a lane's column to its position in a channel's row
+  int offsets[3][kPanel] = {};    // gathers: [tap][column] within a channel's row (under the masks)
 
   __attribute__((target("avx512f"))) void begin(int j0, int cols) {
-    for (int k = 0; k < 3; ++k)
-      for (int v = 0; v < 3; ++v) masks[k][v] = 0;
+    loads = stride == 1 && (out_length == length || out_length >= 16);
+    for (auto& tap : masks)
+      for (auto& vector : tap) vector[0] = vector[1] = 0;
     // Column j0 + t is position l of sample b, stepped along (a division per column was 10% of a
     // batch-256 step).
+    int first_sample[3] = {-1, -1, -1};
     for (int t = 0, b = j0 / out_length, l = j0 % out_length; t < kPanel; ++t) {
+      const int v = t / 16;
+      if (first_sample[v] < 0) first_sample[v] = b;
+      // With every position computed the samples run on, so one segment covers the vector.
+      const int segment = out_length == length ? 0 : b - first_sample[v];
+      if (loads) shifts[v][segment] = b * length + l - t;
       for (int k = 0; k < 3; ++k) {
         const int from = l * stride + k - 1;
         const bool inside = t < cols && from >= 0 && from < length;
-        if (inside) masks[k][t / 16] = static_cast<__mmask16>(masks[k][t / 16] | (1u << (t % 16)));
-        if (stride != 1) offsets[k][t] = inside ? b * length + from : 0;
+        if (!loads) offsets[k][t] = inside ? b * length + from : 0;
+        __mmask16& mask = masks[k][v][loads ? segment : 0];  // loads: at most two samples a vector
+        if (inside) mask = static_cast<__mmask16>(mask | (1u << (t % 16)));
       }
       if (++l == out_length) l = 0, ++b;
     }
@@ -348,15 +360,17 @@ struct ConvRows {
       const int c = (k0 + i) / 3, k = (k0 + i) % 3;
       const float* xc = x + c * row;
       float* to = panel + i * kPanel;
-      if (stride == 1) {
-        // Lane t reads xc[j0 + t + k - 1]; masked lanes are not read, so the ends are safe.
-        for (int v = 0; v < 3; ++v)
-          _mm512_storeu_ps(to + 16 * v, _mm512_maskz_loadu_ps(masks[k][v], xc + j0 + 16 * v + k - 1));
-      } else {
-        for (int v = 0; v < 3; ++v) {
+      for (int v = 0; v < 3; ++v) {
+        __m512 r;
+        if (loads) {
+          // Lane t reads xc[t + shift + k - 1]; masked lanes are not read, so the ends are safe.
+          r = _mm512_maskz_loadu_ps(masks[k][v][0], xc + 16 * v + shifts[v][0] + k - 1);
+          if (masks[k][v][1]) r = _mm512_mask_loadu_ps(r, masks[k][v][1], xc + 16 * v + shifts[v][1] + k - 1);
+        } else {
           const __m512i at = _mm512_loadu_si512(offsets[k] + 16 * v);
-          _mm512_storeu_ps(to + 16 * v, _mm512_mask_i32gather_ps(_mm512_setzero_ps(), masks[k][v], at, xc, 4));
+          r = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), masks[k][v][0], at, xc, 4);
         }
+        _mm512_storeu_ps(to + 16 * v, r);
       }
     }
   }
@@ -397,7 +411,7 @@ void conv3(const Dense& layer, const float* x, int batch, int length, int stride
            float* col, float* y) {
   const int n = batch * out_length;
   if (n >= kSmallDenseColumns && kAvx512)
-    return dense_large_avx512(layer, ConvRows{x, batch, length, stride, out_length, {}, {}}, n, y);
+    return dense_large_avx512(layer, ConvRows{x, batch, length, stride, out_length}, n, y);
   if (kAvx512) {
     const size_t rows = static_cast<size_t>(layer.in / 3) * batch;
     for (size_t r = 0; r < rows; ++r) {

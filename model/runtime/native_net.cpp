@@ -242,7 +242,7 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
   const bool styled = net.config.variant == Variant::kAdain;
   float *x = ws.a.data(), *y = ws.b.data(), *col = ws.col.data();
   dense(d.project, ws.z.data(), B, col);
-  const int C0 = d.channels[0], L0 = d.lengths[0];
+  const int C0 = d.channels[0], L0 = d.lengths[0], P = net.shape.positions;  // lengths[6] >= P
   for (int c = 0; c < C0; ++c)
     for (int b = 0; b < B; ++b)
       for (int l = 0; l < L0; ++l) x[(c * B + b) * L0 + l] = col[(c * L0 + l) * B + b];
@@ -256,7 +256,9 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
     adaptive_norm(x, C, B, L, d.gamma[i].data(), d.beta[i].data(),
                   styled ? ws.mu_hat.data() + row : nullptr,
                   styled ? ws.sigma_hat.data() + row : nullptr);
-    conv3(d.conv[i], x, B, L, 1, L, col, y);
+    // The last block's convolution only at the P positions the k=1 head reads (the crop after it
+    // in torch): a third of its 65 positions were thrown away.
+    conv3(d.conv[i], x, B, L, 1, i == 6 ? P : L, col, y);
     std::swap(x, y);
     if (i == 6) break;
     const int out = d.channels[i + 1];
@@ -266,14 +268,6 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
       dense(d.up[i], x, n, col);
       transpose_conv3_gather_leaky(col, out, B, L, d.up_bias[i].data(), y);
     }
-    std::swap(x, y);
-  }
-  // Crop to the P positions the pose uses, then the k=1 head.
-  const int P = net.shape.positions, L6 = d.lengths[6], C6 = d.channels[6];
-  if (L6 != P) {
-    for (int c = 0; c < C6; ++c)
-      for (int b = 0; b < B; ++b)
-        std::copy_n(x + (c * B + b) * L6, P, y + (c * B + b) * P);
     std::swap(x, y);
   }
   dense(d.head, x, B * P, out);

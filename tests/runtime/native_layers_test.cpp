@@ -53,16 +53,18 @@ TEST(NativeLayers, DenseEqualsAPlainProductOnEveryPath) {
 }
 
 // conv3() against the convolution written out: k=3, padding 1, stride 1 and 2, over batches whose
-// columns end inside a panel, cross panels between samples, and stay under the small-n limit.
+// columns end inside a panel, cross panels between samples, and stay under the small-n limit;
+// also stride 1 at only the first positions (the decoder's last block, cropped to the pose).
 TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  for (int stride : {1, 2}) {
+  for (auto [stride, crop] : {std::pair{1, 0}, std::pair{2, 0}, std::pair{1, 3}}) {
     for (auto [channels, out] : {std::pair{4, 13}, std::pair{48, 32}, std::pair{50, 8}}) {
       const Dense d = random_layer(out, 3 * channels, rng);
       for (int batch : {1, 3, 16}) {
-        for (int length : {2, 5, 23, 65}) {
-          const int out_length = stride == 1 ? length : (length - 1) / 2 + 1, n = batch * out_length;
+        for (int length : {2, 5, 9, 23, 65}) {
+          const int out_length = stride == 1 ? std::max(1, length - crop) : (length - 1) / 2 + 1;
+          const int n = batch * out_length;
           std::vector<float> x(static_cast<size_t>(channels) * batch * length), col(3 * x.size());
           std::vector<float> y(static_cast<size_t>(out) * n + 1, 42.0f);
           for (float& v : x) v = u(rng);
@@ -83,7 +85,7 @@ TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
                   }
                 worst = std::max(worst, std::abs(y[o * n + b * out_length + l] - want) / size);
               }
-          EXPECT_LE(worst, 1e-6) << "stride " << stride << ", " << channels << " -> " << out
+          EXPECT_LE(worst, 1e-6) << "stride " << stride << ", crop " << crop << ", " << channels << " -> " << out
                                  << " channels, batch " << batch << ", length " << length;
           EXPECT_EQ(y.back(), 42.0f);
         }
