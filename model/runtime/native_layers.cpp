@@ -448,8 +448,49 @@ void im2col3(const float* x, int channels, int batch, int length, int stride, in
   }
 }
 
+namespace {
+
+// Rows of 16 positions or more (17 and 33 in the shipped decoder, most of the outputs) 16
+// positions at a time: the even and odd outputs as two vectors, interleaved by permutations.
+// Shorter rows stay scalar: masked loads and stores cost more than they save there.
+__attribute__((target("avx512f"))) void transpose_conv3_avx512(const float* t, int out, int batch, int length,
+                                                               const float* bias, float* y) {
+  const int out_length = 2 * length - 1;
+  const size_t n = static_cast<size_t>(batch) * length;
+  const __m512i low = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  const __m512i high = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+  const __m512 slope = _mm512_set1_ps(0.2f);
+  auto lanes = [](int count) {
+    return static_cast<__mmask16>(count >= 16 ? 0xffff : count <= 0 ? 0 : (1u << count) - 1);
+  };
+  for (int o = 0; o < out; ++o) {
+    const float* t0 = t + static_cast<size_t>(o) * n;
+    const float* t1 = t + static_cast<size_t>(out + o) * n;
+    const float* t2 = t + static_cast<size_t>(2 * out + o) * n;
+    const __m512 b = _mm512_set1_ps(bias[o]);
+    for (int s = 0; s < batch; ++s) {
+      float* row = y + (static_cast<size_t>(o) * batch + s) * out_length;
+      const size_t at = static_cast<size_t>(s) * length;
+      for (int m0 = 0; m0 < length; m0 += 16) {
+        const __mmask16 even = lanes(length - m0), odd = lanes(length - 1 - m0);
+        __m512 e = _mm512_add_ps(_mm512_maskz_loadu_ps(even, t1 + at + m0), b);
+        __m512 d = _mm512_add_ps(_mm512_add_ps(_mm512_maskz_loadu_ps(odd, t0 + at + m0 + 1),
+                                               _mm512_maskz_loadu_ps(odd, t2 + at + m0)), b);
+        e = _mm512_max_ps(e, _mm512_mul_ps(slope, e));
+        d = _mm512_max_ps(d, _mm512_mul_ps(slope, d));
+        const int left = out_length - 2 * m0;  // outputs from 2 * m0 on
+        _mm512_mask_storeu_ps(row + 2 * m0, lanes(left), _mm512_permutex2var_ps(e, low, d));
+        _mm512_mask_storeu_ps(row + 2 * m0 + 16, lanes(left - 16), _mm512_permutex2var_ps(e, high, d));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void transpose_conv3_gather_leaky(const float* t, int out, int batch, int length, const float* bias,
                             float* y) {
+  if (kAvx512 && length >= 16) return transpose_conv3_avx512(t, out, batch, length, bias, y);
   // Output position j = 2l - 1 + k: even j = 2m reads tap 1 at m, odd j = 2m+1 taps 0 at m+1
   // and 2 at m.
   const int out_length = 2 * length - 1;

@@ -132,6 +132,37 @@ TEST(NativeLayers, AdaptiveNormEqualsTheFormula) {
   }
 }
 
+// transpose_conv3_gather_leaky() against ConvTranspose1d's definition (k=3, stride 2, padding 1:
+// input position l adds tap k to output 2l - 1 + k), then LeakyReLU, on rows shorter and longer
+// than a vector.
+TEST(NativeLayers, TransposedConvolutionEqualsItsDefinition) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int out : {3, 20})
+    for (int batch : {1, 3})
+      for (int length : {2, 5, 16, 17, 33, 40}) {
+        const size_t n = static_cast<size_t>(batch) * length;
+        const int out_length = 2 * length - 1;
+        std::vector<float> t(3 * out * n), bias(out), y(static_cast<size_t>(out) * batch * out_length + 1, 42.0f);
+        for (float& v : t) v = u(rng);
+        for (float& v : bias) v = u(rng);
+        transpose_conv3_gather_leaky(t.data(), out, batch, length, bias.data(), y.data());
+        double worst = 0;
+        for (int o = 0; o < out; ++o)
+          for (int b = 0; b < batch; ++b)
+            for (int j = 0; j < out_length; ++j) {
+              double want = bias[o];
+              for (int k = 0; k < 3; ++k)
+                for (int l = 0; l < length; ++l)
+                  if (2 * l - 1 + k == j) want += t[(static_cast<size_t>(k) * out + o) * n + b * length + l];
+              want = want > 0 ? want : 0.2 * want;
+              worst = std::max(worst, std::abs(y[(static_cast<size_t>(o) * batch + b) * out_length + j] - want));
+            }
+        EXPECT_LE(worst, 1e-6) << out << " channels, batch " << batch << ", length " << length;
+        EXPECT_EQ(y.back(), 42.0f) << "wrote past the output";
+      }
+}
+
 // soft_bound() against bound * std::tanh(x / bound) over the range a style input spans and far
 // beyond it (where tanh is +-1), both signs, zero and a length that ends inside a vector.
 TEST(NativeLayers, SoftBoundEqualsTanh) {
