@@ -43,16 +43,16 @@ Normalizer Normalizer::fit(const std::vector<FeatureClip>& clips, float std_floo
 void Normalizer::normalize(std::vector<float>& v) const {
   const size_t dim = mean.size();
   if (dim == 0 || v.size() % dim) throw InvalidArgument("normalize: value count is not a multiple of the dimension");
-  for (size_t i = 0; i < v.size(); ++i) {
-    const size_t d = i % dim;
-    v[i] = constant[d] ? 0.0f : (v[i] - mean[d]) / std[d];
-  }
+  // Frame by frame: i % dim is an integer division per value (every streamed frame comes here).
+  for (size_t f = 0; f < v.size(); f += dim)
+    for (size_t d = 0; d < dim; ++d) v[f + d] = constant[d] ? 0.0f : (v[f + d] - mean[d]) / std[d];
 }
 
 void Normalizer::denormalize(std::vector<float>& v) const {
   const size_t dim = mean.size();
   if (dim == 0 || v.size() % dim) throw InvalidArgument("denormalize: value count is not a multiple of the dimension");
-  for (size_t i = 0; i < v.size(); ++i) v[i] = denormalized(i % dim, v[i]);
+  for (size_t f = 0; f < v.size(); f += dim)
+    for (size_t d = 0; d < dim; ++d) v[f + d] = denormalized(d, v[f + d]);
 }
 
 }  // namespace motion

@@ -304,16 +304,22 @@ __attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, i
   }
 }
 
-// Fills a panel with rows k0 .. k0+depth-1 of a matrix's columns j0 .. j0+cols-1, zero beyond cols.
+// Fills a panel with rows k0 .. k0+depth-1 of a matrix's columns j0 .. j0+cols-1, zero beyond cols:
+// three vectors a row (std::copy_n was a memmove call per row of 48 floats, 2% of a server frame).
 struct MatrixRows {
   const float* x;
   int n;
   void begin(int, int) {}
-  void fill(float* panel, int k0, int depth, int j0, int cols) const {
+  __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int cols) const {
+    __mmask16 masks[3];
+    for (int v = 0; v < 3; ++v) {
+      const int left = cols - 16 * v;
+      masks[v] = static_cast<__mmask16>(left >= 16 ? 0xffff : left <= 0 ? 0 : (1u << left) - 1);
+    }
     for (int i = 0; i < depth; ++i) {
+      const float* from = x + static_cast<size_t>(k0 + i) * n + j0;
       float* to = panel + i * kPanel;
-      std::copy_n(x + static_cast<size_t>(k0 + i) * n + j0, cols, to);
-      std::fill(to + cols, to + kPanel, 0.0f);
+      for (int v = 0; v < 3; ++v) _mm512_storeu_ps(to + 16 * v, _mm512_maskz_loadu_ps(masks[v], from + 16 * v));
     }
   }
 };
