@@ -157,9 +157,11 @@ double MotionVaeImpl::macs_per_frame() const {
     if (int l = position_of("encoder.down", encoder->lengths)) uses = l;
     if (int l = position_of("encoder.features", encoder->lengths)) uses = l;
     if (int l = position_of("decoder.adaptive", decoder->lengths)) uses = l;
+    // An up block's convolution runs at its output positions; a transposed one (stride 2) uses
+    // each weight once per input position (counting it at its output length doubled it).
     for (size_t i = 0; i < decoder->up.size(); ++i)
       if (name.rfind("decoder.up" + std::to_string(i) + ".", 0) == 0)
-        uses = decoder->lengths[i + 1];
+        uses = decoder->up[i]->stride == 2 ? decoder->lengths[i] : decoder->lengths[i + 1];
     if (name.rfind("decoder.head", 0) == 0) uses = packer.shape().positions;
     if (name.find("to_mu") != std::string::npos || name.find("to_sigma") != std::string::npos ||
         name.find(".norm.") != std::string::npos)

@@ -201,6 +201,9 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
 // with the averaging matrix): for a joint whose features are all equal (style "ones") the
 // variance is rounding noise, so only the same sums give torch's sigma (a two-pass variance gave
 // 1.2e-4 relative differences).
+// With FMA std::fma is one instruction (else a libm call per feature); no other product is fused,
+// or E[x^2] - E[x]^2 of a constant joint is no longer torch's rounding noise.
+__attribute__((target_clones("fma", "default"), optimize("fp-contract=off")))
 void style_stats(const NativeNet& net, NativeWorkspace& ws, int B, const float* style) {
   const int D = net.shape.dim, J = net.shape.joints;
   const float bound = static_cast<float>(net.config.style_bound);

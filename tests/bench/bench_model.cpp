@@ -12,6 +12,7 @@
 #include "model/runtime/native_generator.h"
 #include "model/runtime/native_layers.h"
 #include "model/generate/model_spec.h"
+#include "model/net/motion_vae.h"
 #include "model/train/trainer.h"
 
 namespace {
@@ -32,10 +33,16 @@ BENCHMARK(BM_TrainPairs)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
-// Multiply-accumulates of one frame of the shipped model (its manifest's count).
+// Multiply-accumulates of one frame of the shipped model's network as torch runs it (counted from
+// its config, not the manifest: manifests before session 19 count transposed convolutions twice).
+// The native engine does the same work but for the last convolution's positions the head drops.
 double shipped_macs_per_frame() {
-  static const double macs = motion::read_model_spec(kShippedModel)
-                                 .manifest.at("training").at("macs_per_frame").get<double>();
+  static const double macs = [] {
+    const motion::ModelSpec spec = motion::read_model_spec(kShippedModel);
+    const motion::MotionVae vae(spec.train.model,
+                                motion::PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
+    return vae->macs_per_frame();
+  }();
   return macs;
 }
 
