@@ -328,17 +328,21 @@ struct MatrixRows {
 // channel c shifted by k - 1 with zeros at each sample's ends; a vector of 16 columns is one masked
 // load where the columns run on through the samples (all positions computed), two where the
 // positions computed stop short of the signal's (the decoder's last block) and the vector spans
-// two samples. Otherwise masked gathers through offsets computed once per panel.
+// two samples. Stride 2 onto half the length: the even lanes of two loads (gathers cost more than
+// the products of the encoder's narrow layers). Otherwise masked gathers through offsets computed
+// once per panel.
 struct ConvRows {
   const float* x;
   int batch, length, stride, out_length;
   bool loads = false;            // stride 1 and at most two samples a vector: loads, not gathers
+  bool pairs = false;            // stride 2 onto half the length: column j reads 2j + k - 1
   __mmask16 masks[3][3][2] = {};  // [tap][vector][segment]: lanes inside the sample and the panel
   int shifts[3][2] = {};          // [vector][segment]: a lane's column to its position in a channel's row
   int offsets[3][kPanel] = {};    // gathers: [tap][column] within a channel's row (under the masks)
 
   __attribute__((target("avx512f"))) void begin(int j0, int cols) {
     loads = stride == 1 && (out_length == length || out_length >= 16);
+    pairs = stride == 2 && length == 2 * out_length;
     for (auto& tap : masks)
       for (auto& vector : tap) vector[0] = vector[1] = 0;
     // Column j0 + t is position l of sample b, stepped along (a division per column was 10% of a
@@ -353,15 +357,21 @@ struct ConvRows {
       for (int k = 0; k < 3; ++k) {
         const int from = l * stride + k - 1;
         const bool inside = t < cols && from >= 0 && from < length;
-        if (!loads) offsets[k][t] = inside ? b * length + from : 0;
+        if (!loads && !pairs) offsets[k][t] = inside ? b * length + from : 0;
         __mmask16& mask = masks[k][v][loads ? segment : 0];  // loads: at most two samples a vector
         if (inside) mask = static_cast<__mmask16>(mask | (1u << (t % 16)));
       }
       if (++l == out_length) l = 0, ++b;
     }
   }
+  // Bits [from, to) of 16.
+  static __mmask16 lanes16(int from, int to) {
+    from = std::max(from, 0), to = std::min(to, 16);
+    return static_cast<__mmask16>(to <= from ? 0u : ((1u << to) - 1) & ~((1u << from) - 1));
+  }
   __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int) const {
     const size_t row = static_cast<size_t>(batch) * length;
+    const __m512i evens = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     for (int i = 0; i < depth; ++i) {
       const int c = (k0 + i) / 3, k = (k0 + i) % 3;
       const float* xc = x + c * row;
@@ -372,6 +382,13 @@ struct ConvRows {
           // Lane t reads xc[t + shift + k - 1]; masked lanes are not read, so the ends are safe.
           r = _mm512_maskz_loadu_ps(masks[k][v][0], xc + 16 * v + shifts[v][0] + k - 1);
           if (masks[k][v][1]) r = _mm512_mask_loadu_ps(r, masks[k][v][1], xc + 16 * v + shifts[v][1] + k - 1);
+        } else if (pairs) {
+          // Positions 2j + k - 1 of 16 columns: the even lanes of 32 loaded values (masked to the
+          // channel's row), then zero where a sample's end is crossed.
+          const int from = 2 * (j0 + 16 * v) + k - 1, end = static_cast<int>(row);
+          const __m512 low = _mm512_maskz_loadu_ps(lanes16(-from, end - from), xc + from);
+          const __m512 high = _mm512_maskz_loadu_ps(lanes16(-from - 16, end - from - 16), xc + from + 16);
+          r = _mm512_maskz_mov_ps(masks[k][v][0], _mm512_permutex2var_ps(low, evens, high));
         } else {
           const __m512i at = _mm512_loadu_si512(offsets[k] + 16 * v);
           r = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), masks[k][v][0], at, xc, 4);

@@ -62,7 +62,7 @@ TEST(NativeLayers, Conv3EqualsAPlainConvolution) {
     for (auto [channels, out] : {std::pair{4, 13}, std::pair{48, 32}, std::pair{50, 8}}) {
       const Dense d = random_layer(out, 3 * channels, rng);
       for (int batch : {1, 3, 16}) {
-        for (int length : {2, 5, 9, 23, 65}) {
+        for (int length : {2, 5, 9, 23, 44, 65}) {
           const int out_length = stride == 1 ? std::max(1, length - crop) : (length - 1) / 2 + 1;
           const int n = batch * out_length;
           std::vector<float> x(static_cast<size_t>(channels) * batch * length), col(3 * x.size());
