@@ -659,36 +659,50 @@ inline void adaptive_norm_rows(float* h, size_t r0, int batch, int length, const
 // AVX-512 for rows of 16 positions or more (the rows of 17, 33 and 65 hold most of the values,
 // which the scalar chains above took one at a time): full vectors, then the row's last positions
 // one by one. No access crosses into the next row: a masked store that spans it stalls the next
-// row's loads until the store retires (measured 2x slower than the scalar rows).
+// row's loads until the store retires (measured 2x slower than the scalar rows). Rows go in blocks
+// of 16, each pass over all 16 before the next: one row's sum, mean, squares, deviation and scale
+// are a chain of dependent reductions that a row at a time left the core waiting on.
 __attribute__((target("avx512f"))) void adaptive_norm_avx512(float* h, int channels, int batch, int length,
                                                              const float* gamma, const float* beta,
                                                              const float* mu_hat, const float* sigma_hat) {
   const int full = length / 16 * 16;
   const float count = static_cast<float>(length);
-  for (int c = 0; c < channels; ++c)
-    for (int b = 0; b < batch; ++b) {
-      const size_t r = static_cast<size_t>(c) * batch + b;
-      float* v = h + r * length;
+  const size_t rows = static_cast<size_t>(channels) * batch;
+  alignas(64) float mean[16], scale[16];
+  for (size_t r0 = 0; r0 < rows; r0 += 16) {
+    const int block = static_cast<int>(std::min<size_t>(16, rows - r0));
+    for (int k = 0; k < block; ++k) {
+      const float* v = h + (r0 + k) * length;
       __m512 sum = _mm512_setzero_ps();
       for (int l = 0; l < full; l += 16) sum = _mm512_add_ps(sum, _mm512_loadu_ps(v + l));
       float total = _mm512_reduce_add_ps(sum);
       for (int l = full; l < length; ++l) total += v[l];
-      const float mean = total / count;
-      const __m512 mv = _mm512_set1_ps(mean);
+      mean[k] = total / count;
+    }
+    for (int k = 0; k < block; ++k) {
+      const float* v = h + (r0 + k) * length;
+      const __m512 mv = _mm512_set1_ps(mean[k]);
       __m512 sq = _mm512_setzero_ps();
       for (int l = 0; l < full; l += 16) {
         const __m512 d = _mm512_sub_ps(_mm512_loadu_ps(v + l), mv);
         sq = _mm512_fmadd_ps(d, d, sq);
       }
       float squares = _mm512_reduce_add_ps(sq);
-      for (int l = full; l < length; ++l) squares += (v[l] - mean) * (v[l] - mean);
+      for (int l = full; l < length; ++l) squares += (v[l] - mean[k]) * (v[l] - mean[k]);
       const float sd = std::sqrt(std::max(squares / count, 1e-12f));
-      const float scale = gamma[c] / (sd + 1e-5f), g = sigma_hat ? sigma_hat[r] : 1.0f, m = mu_hat ? mu_hat[r] : 0.0f;
-      const __m512 sv = _mm512_set1_ps(scale), bv = _mm512_set1_ps(beta[c]), gv = _mm512_set1_ps(g), m_v = _mm512_set1_ps(m);
+      scale[k] = gamma[(r0 + k) / batch] / (sd + 1e-5f);
+    }
+    for (int k = 0; k < block; ++k) {
+      const size_t r = r0 + k;
+      float* v = h + r * length;
+      const float b = beta[r / batch], g = sigma_hat ? sigma_hat[r] : 1.0f, m = mu_hat ? mu_hat[r] : 0.0f;
+      const __m512 mv = _mm512_set1_ps(mean[k]), sv = _mm512_set1_ps(scale[k]), bv = _mm512_set1_ps(b),
+                   gv = _mm512_set1_ps(g), m_v = _mm512_set1_ps(m);
       for (int l = 0; l < full; l += 16)
         _mm512_storeu_ps(v + l, _mm512_fmadd_ps(gv, _mm512_fmadd_ps(_mm512_sub_ps(_mm512_loadu_ps(v + l), mv), sv, bv), m_v));
-      for (int l = full; l < length; ++l) v[l] = g * ((v[l] - mean) * scale + beta[c]) + m;
+      for (int l = full; l < length; ++l) v[l] = g * ((v[l] - mean[k]) * scale[k] + b) + m;
     }
+  }
 }
 
 // Rows shorter than 16 positions (3, 5 and 9 in the shipped decoder), 16 rows at a time with a
