@@ -50,8 +50,7 @@ bool has_avx512() {
 }
 const bool kAvx512 = has_avx512();
 
-// Vectors of W floats, unaligned.
-typedef float V16 __attribute__((vector_size(64), aligned(4)));
+// Vectors of W floats, unaligned (the AVX2 and SSE kernels; AVX-512's are intrinsics below).
 typedef float V8 __attribute__((vector_size(32), aligned(4)));
 typedef float V4 __attribute__((vector_size(16), aligned(4)));
 
