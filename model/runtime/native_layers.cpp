@@ -125,10 +125,6 @@ __attribute__((always_inline)) inline void dense_small_with(const Dense& layer, 
     o0 += h * W;
   }
 }
-// The same on AVX-512 in intrinsics, with the weights on cache-line boundaries (aligned loads),
-// the bias as the sums' start, and a column's outputs stored a vector at a time: one store where
-// they are adjacent (n = 1), else a scatter. Taking each sum out of its register as a scalar
-// was a third of a one-column product.
 // Where the small kernel reads its inputs. Input i's value for column j is row(i)[offset(j)]:
 // a matrix's rows are n apart; a k=3 convolution reads a copy of its signal with a zero before and
 // after every row (PaddedSignal), where input 3c + k is channel c shifted by the tap k and column
@@ -163,6 +159,10 @@ __attribute__((target("avx512f"), always_inline)) inline void small_step_avx512(
   }
 }
 
+// The same on AVX-512 in intrinsics, with the weights on cache-line boundaries (aligned loads),
+// the bias as the sums' start, and a column's outputs stored a vector at a time: one store where
+// they are adjacent (n = 1), else a scatter. Taking each sum out of its register as a scalar
+// was a third of a one-column product.
 template <int H, int C, class Inputs>
 __attribute__((target("avx512f"), always_inline)) inline void small_block_avx512(const Dense& layer, int padded,
                                                                                  const Inputs& in, int n, int o0,
