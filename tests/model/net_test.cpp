@@ -27,6 +27,13 @@ PoseShape mb_6d_shape() {
   return PoseShape::make(joint_of, std::vector<bool>(joint_of.size(), false));
 }
 
+// The shipped daz layout: 42 joints with 6-D rotations (W = 6, P = 2 + 42 = 44).
+PoseShape daz_6d_shape() {
+  std::vector<int> joint_of(7, 0);
+  for (int j = 1; j <= 42; ++j) joint_of.insert(joint_of.end(), 6, j);
+  return PoseShape::make(joint_of, std::vector<bool>(joint_of.size(), false));
+}
+
 // The daz layout: 43 joints.
 PoseShape daz_shape() {
   std::vector<int> joint_of(7, 0);
@@ -150,6 +157,34 @@ TEST(MotionVae, RecurrentVariantShapes) {
 }
 
 // Section 3.4: a probability that the pose x_t+1 is real, from that pose alone.
+// The multiply-adds of one step, layer by layer from the architecture (every weight once per
+// output position; a transposed convolution's once per input position, each input feeding 3
+// outputs; norms and style projections once), on the shipped daz shape: 2,167,280.
+TEST(MotionVae, MacsPerFrameCountEachLayerAtItsPositions) {
+  const ModelConfig c;
+  const PoseShape s = daz_6d_shape();
+  ASSERT_EQ(s.positions, 44);
+  ASSERT_EQ(s.joints, 43);
+  double want = 0;
+  int channels = 2 * s.width, length = s.positions;  // x_t and x_t - x_t-1
+  for (int out : c.encoder_channels) {
+    length = (length - 1) / 2 + 1;
+    want += 3.0 * channels * out * length + out + 3.0 * out * out * length;  // down, norm, 3 features
+    channels = out;
+  }
+  want += 2.0 * c.latent * channels * length;  // mu, logvar
+  const std::vector<int> lengths = {3, 3, 5, 9, 17, 33, 65};  // up0 has stride 1, the rest 2
+  const auto& d = c.decoder_channels;
+  want += static_cast<double>(d[0]) * c.decoder_length * c.latent;  // project
+  for (int i = 0; i < 7; ++i) {
+    want += 2.0 * d[i] * s.joints + 3.0 * d[i] * d[i] * lengths[i];  // to_mu, to_sigma, conv
+    if (i < 6) want += 3.0 * d[i] * d[i + 1] * lengths[i];  // up: at its input's positions either way
+  }
+  want += static_cast<double>(s.width) * d[6] * s.positions;  // head
+  EXPECT_EQ(want, 2167280);
+  EXPECT_EQ(MotionVae(c, s)->macs_per_frame(), want);
+}
+
 TEST(Discriminator, JudgesThePoseAsAProbability) {
   const PoseShape s = mb_shape();
   Discriminator d(ModelConfig{}, s.dim);
