@@ -30,7 +30,8 @@ struct Dense {
   std::vector<float> weight;  // (out, in) row-major
   std::vector<float> bias;    // out
   bool leaky = false;         // LeakyReLU (slope 0.2) applied as the output is stored
-  // (in, out rounded up to kDenseBlock) for the small-n kernel: one input's weights contiguous.
+  // W transposed for the kernels, out rounded up to kDenseBlock: in blocks of 64 outputs, each
+  // block's inputs one after another (native_layers.cpp, weight_rows).
   std::vector<float, CacheLineAllocator<float>> weight_t;
   std::vector<float, CacheLineAllocator<float>> bias_t;  // bias, zeros to the same padding
 };
