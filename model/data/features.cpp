@@ -189,11 +189,28 @@ void frame_channels(const FeatureLayout& layout, const float* x, double heading,
     }
   }
   v += root.channels.size();
-  int d = FeatureLayout::kJointsBegin;
-  for (size_t j = 1; j < sk.joints.size(); ++j) {
-    const Joint& joint = sk.joints[j];
+  // The 6-D joints' Euler angles all at once (their atan2 and asin in vectors), in buffers of the
+  // calling thread: nothing allocated per frame.
+  thread_local std::vector<std::array<int, 3>> axes_of;
+  thread_local std::vector<Mat3> rotations;
+  thread_local std::vector<Vec3> angles;
+  axes_of.clear(), rotations.clear(), angles.clear();
+  for (size_t j = 1, d = FeatureLayout::kJointsBegin; j < sk.joints.size(); ++j) {
     if (const auto& joint_axes = layout.six_d_axes[j]) {
-      euler[j] = matrix_to_euler(*joint_axes, matrix_from_6d(x + d), euler[j]);
+      axes_of.push_back(*joint_axes);
+      rotations.push_back(matrix_from_6d(x + d));
+      angles.push_back(euler[j]);
+      d += 6;
+    } else {
+      for (Channel c : sk.joints[j].channels) d += is_rotation(c) ? 1 : 0;  // its angles, as they are
+    }
+  }
+  matrices_to_euler(axes_of.data(), rotations.data(), angles.data(), static_cast<int>(angles.size()));
+  int d = FeatureLayout::kJointsBegin;
+  for (size_t j = 1, six_d = 0; j < sk.joints.size(); ++j) {
+    const Joint& joint = sk.joints[j];
+    if (layout.six_d_axes[j]) {
+      euler[j] = angles[six_d++];
       d += 6;
       int rot = 0;
       for (size_t ch = 0; ch < joint.channels.size(); ++ch)

@@ -23,6 +23,9 @@ Mat3 euler_to_matrix(const std::array<int, 3>& axes, const Vec3& radians);
 // The inverse for three distinct axes: of the two angle triples giving `m` (each shifted by
 // multiples of 2*pi) the one closest to `near`, so sequences stay continuous.
 Vec3 matrix_to_euler(const std::array<int, 3>& axes, const Mat3& m, const Vec3& near);
+// matrix_to_euler of n rotations, angles[i] holding its `near` on entry and the result after:
+// on AVX-512 the atan2 and asin of 8 at a time (within a few ulp of libm's), else one by one.
+void matrices_to_euler(const std::array<int, 3>* axes, const Mat3* m, Vec3* angles, int n);
 
 Quat matrix_to_quat(const Mat3& m);
 Mat3 quat_to_matrix(const Quat& q);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <vector>
 
 #include "model/data/rotation.h"
 
@@ -29,6 +30,34 @@ TEST(Rotation, NearestSolutionFollowsTheReference) {
   const Vec3 e = matrix_to_euler(zyx, axis_rotation(2, -10 * kDegToRad), {6.0, 0, 0});
   EXPECT_NEAR(e[0], 350 * kDegToRad, 1e-9);
   EXPECT_NEAR(unwrap(0.1, 2 * kPi), 2 * kPi + 0.1, 1e-12);
+}
+
+// matrices_to_euler against matrix_to_euler one by one: random rotations of all six orders with
+// random references, the gimbal poles (middle angle +-90 degrees), quarter and half turns (zero
+// matrix entries, which go to libm), and a count that ends inside a vector of 8.
+TEST(Rotation, ManyMatricesToEulerEqualOneByOne) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-3.2, 3.2), mid(-1.6, 1.6), ref(-9, 9);
+  const std::array<std::array<int, 3>, 6> orders = {{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
+  std::vector<std::array<int, 3>> axes;
+  std::vector<Mat3> m;
+  std::vector<Vec3> near;
+  for (int n = 0; n < 1203; ++n) {
+    const auto& order = orders[n % 6];
+    Vec3 e{u(rng), mid(rng), u(rng)};
+    if (n % 7 == 0) e = {kPi / 2 * (n % 5), (n % 3 - 1) * kPi / 2, kPi * (n % 4) / 2};
+    axes.push_back(order);
+    m.push_back(euler_to_matrix(order, e));
+    near.push_back(n % 2 ? Vec3{ref(rng), ref(rng), ref(rng)} : Vec3{0, 0, 0});
+  }
+  std::vector<Vec3> many = near;
+  matrices_to_euler(axes.data(), m.data(), many.data(), static_cast<int>(many.size()));
+  double worst = 0;
+  for (size_t n = 0; n < m.size(); ++n) {
+    const Vec3 one = matrix_to_euler(axes[n], m[n], near[n]);
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(many[n][k] - one[k]));
+  }
+  EXPECT_LE(worst, 1e-14) << "radians";  // measured 1.8e-15
 }
 
 TEST(Rotation, QuaternionsAndSlerp) {
