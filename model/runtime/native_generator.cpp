@@ -48,6 +48,18 @@ struct StepBuffers {
   std::vector<float> cur, prev, style, eps, hidden, next;
 };
 
+// Larger batches run the network this many samples at a time: a layer's activations then stay
+// nearer the core (the largest, 48 x 65 per sample, is 1.6 MB at 128 samples, 3.2 MB at 256), and
+// a batch of 256 stepped 2% faster in two halves (chunks of 64: the same).
+constexpr int kChunk = 128;
+
+int checked_batch(int max_batch) {
+  if (max_batch < 1 || max_batch > kMaxNativeBatch)
+    throw InvalidArgument("native generator: max batch " + std::to_string(max_batch) + " out of range [1, " +
+                          std::to_string(kMaxNativeBatch) + "]");
+  return max_batch;
+}
+
 // Steps from several threads (the server's step loops) run side by side, each on buffers of its
 // own: a step takes a free set, or makes one when all are in use (so a new set is allocated only
 // when more steps than ever before run at once), and gives it back.
@@ -55,7 +67,7 @@ class NativeGenerator : public GeneratorBase {
  public:
   NativeGenerator(ModelSpec spec, bool joint_limits, int max_batch, bool filters)
       : GeneratorBase(std::move(spec), joint_limits, filters), net_(load_net(this->spec())),
-        max_batch_(max_batch) {
+        max_batch_(std::min(checked_batch(max_batch), kChunk)) {
     free_.push_back(std::make_unique<StepBuffers>(net_, max_batch_));
   }
 
