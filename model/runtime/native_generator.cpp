@@ -49,8 +49,9 @@ struct StepBuffers {
 };
 
 // Larger batches run the network this many samples at a time: a layer's activations then stay
-// nearer the core (the largest, 48 x 65 per sample, is 1.6 MB at 128 samples, 3.2 MB at 256), and
-// a batch of 256 stepped 2% faster in two halves (chunks of 64: the same).
+// nearer the core (the largest, the last transposed convolution's 96 x 33 taps per sample, is
+// 1.6 MB at 128 samples, 3.2 MB at 256), and a batch of 256 stepped 2% faster in two halves
+// (chunks of 64: the same).
 constexpr int kChunk = 128;
 
 int checked_batch(int max_batch) {
