@@ -50,6 +50,12 @@ bool has_avx512() {
 }
 const bool kAvx512 = has_avx512();
 
+// Lanes [from, to) of a 16-float vector as a mask, clamped to the vector (none when to <= from).
+__mmask16 lanes(int from, int to) {
+  from = std::max(from, 0), to = std::min(to, 16);
+  return static_cast<__mmask16>(to <= from ? 0u : ((1u << to) - 1) & ~((1u << from) - 1));
+}
+
 // Vectors of W floats, unaligned (the AVX2 and SSE kernels; AVX-512's are intrinsics below).
 typedef float V8 __attribute__((vector_size(32), aligned(4)));
 typedef float V4 __attribute__((vector_size(16), aligned(4)));
@@ -201,7 +207,7 @@ __attribute__((target("avx512f"), always_inline)) inline void small_block_avx512
   for (int h = 0; h < H; ++h) {
     const int o = o0 + 16 * h, left = layer.out - o;
     if (left <= 0) break;
-    const __mmask16 m = static_cast<__mmask16>(left >= 16 ? 0xffff : (1u << left) - 1);
+    const __mmask16 m = lanes(0, left);
     for (int j = 0; j < C; ++j) {
       __m512 v = K == 2 ? _mm512_add_ps(acc[0][j][h], acc[K - 1][j][h]) : acc[0][j][h];
       if (layer.leaky) v = _mm512_max_ps(v, _mm512_mul_ps(_mm512_set1_ps(0.2f), v));
@@ -271,9 +277,8 @@ constexpr int kPanel = 48, kPanelDepth = 128;
 
 __attribute__((target("avx512f"))) void dense_panel_avx512(const Dense& layer, int padded, const float* panel,
                                                            int k0, int depth, int n, int j0, int cols, float* y) {
-  const __mmask16 last = static_cast<__mmask16>((1u << ((cols - 1) % 16 + 1)) - 1);
   const int vectors = (cols + 15) / 16;
-  auto mask = [&](int v) { return v + 1 < vectors ? static_cast<__mmask16>(0xffff) : (v + 1 == vectors ? last : 0); };
+  auto mask = [&](int v) { return lanes(0, cols - 16 * v); };
   for (int o0 = 0; o0 < layer.out; o0 += 8) {
     const int rows = std::min(8, layer.out - o0);
     __m512 acc[8][3];
@@ -310,11 +315,7 @@ struct MatrixRows {
   int n;
   void begin(int, int) {}
   __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int cols) const {
-    __mmask16 masks[3];
-    for (int v = 0; v < 3; ++v) {
-      const int left = cols - 16 * v;
-      masks[v] = static_cast<__mmask16>(left >= 16 ? 0xffff : left <= 0 ? 0 : (1u << left) - 1);
-    }
+    const __mmask16 masks[3] = {lanes(0, cols), lanes(0, cols - 16), lanes(0, cols - 32)};
     for (int i = 0; i < depth; ++i) {
       const float* from = x + static_cast<size_t>(k0 + i) * n + j0;
       float* to = panel + i * kPanel;
@@ -363,11 +364,6 @@ struct ConvRows {
       if (++l == out_length) l = 0, ++b;
     }
   }
-  // Bits [from, to) of 16.
-  static __mmask16 lanes16(int from, int to) {
-    from = std::max(from, 0), to = std::min(to, 16);
-    return static_cast<__mmask16>(to <= from ? 0u : ((1u << to) - 1) & ~((1u << from) - 1));
-  }
   __attribute__((target("avx512f"))) void fill(float* panel, int k0, int depth, int j0, int) const {
     const size_t row = static_cast<size_t>(batch) * length;
     const __m512i evens = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
@@ -385,8 +381,8 @@ struct ConvRows {
           // Positions 2j + k - 1 of 16 columns: the even lanes of 32 loaded values (masked to the
           // channel's row), then zero where a sample's end is crossed.
           const int from = 2 * (j0 + 16 * v) + k - 1, end = static_cast<int>(row);
-          const __m512 low = _mm512_maskz_loadu_ps(lanes16(-from, end - from), xc + from);
-          const __m512 high = _mm512_maskz_loadu_ps(lanes16(-from - 16, end - from - 16), xc + from + 16);
+          const __m512 low = _mm512_maskz_loadu_ps(lanes(-from, end - from), xc + from);
+          const __m512 high = _mm512_maskz_loadu_ps(lanes(-from - 16, end - from - 16), xc + from + 16);
           r = _mm512_maskz_mov_ps(masks[k][v][0], _mm512_permutex2var_ps(low, evens, high));
         } else {
           const __m512i at = _mm512_loadu_si512(offsets[k] + 16 * v);
@@ -482,9 +478,6 @@ __attribute__((target("avx512f"))) void transpose_conv3_avx512(const float* t, i
   const __m512i low = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
   const __m512i high = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
   const __m512 slope = _mm512_set1_ps(0.2f);
-  auto lanes = [](int count) {
-    return static_cast<__mmask16>(count >= 16 ? 0xffff : count <= 0 ? 0 : (1u << count) - 1);
-  };
   for (int o = 0; o < out; ++o) {
     const float* t0 = t + static_cast<size_t>(o) * n;
     const float* t1 = t + static_cast<size_t>(out + o) * n;
@@ -494,15 +487,15 @@ __attribute__((target("avx512f"))) void transpose_conv3_avx512(const float* t, i
       float* row = y + (static_cast<size_t>(o) * batch + s) * out_length;
       const size_t at = static_cast<size_t>(s) * length;
       for (int m0 = 0; m0 < length; m0 += 16) {
-        const __mmask16 even = lanes(length - m0), odd = lanes(length - 1 - m0);
+        const __mmask16 even = lanes(0, length - m0), odd = lanes(0, length - 1 - m0);
         __m512 e = _mm512_add_ps(_mm512_maskz_loadu_ps(even, t1 + at + m0), b);
         __m512 d = _mm512_add_ps(_mm512_add_ps(_mm512_maskz_loadu_ps(odd, t0 + at + m0 + 1),
                                                _mm512_maskz_loadu_ps(odd, t2 + at + m0)), b);
         e = _mm512_max_ps(e, _mm512_mul_ps(slope, e));
         d = _mm512_max_ps(d, _mm512_mul_ps(slope, d));
         const int left = out_length - 2 * m0;  // outputs from 2 * m0 on
-        _mm512_mask_storeu_ps(row + 2 * m0, lanes(left), _mm512_permutex2var_ps(e, low, d));
-        _mm512_mask_storeu_ps(row + 2 * m0 + 16, lanes(left - 16), _mm512_permutex2var_ps(e, high, d));
+        _mm512_mask_storeu_ps(row + 2 * m0, lanes(0, left), _mm512_permutex2var_ps(e, low, d));
+        _mm512_mask_storeu_ps(row + 2 * m0 + 16, lanes(0, left - 16), _mm512_permutex2var_ps(e, high, d));
       }
     }
   }
@@ -558,7 +551,7 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 exp512(__m512 x)
 __attribute__((target("avx512f"))) void soft_bound_avx512(float* x, int n, float bound) {
   const __m512 inv = _mm512_set1_ps(1.0f / bound), scale = _mm512_set1_ps(bound);
   for (int i = 0; i < n; i += 16) {
-    const __mmask16 m = static_cast<__mmask16>(n - i >= 16 ? 0xffff : (1u << (n - i)) - 1);
+    const __mmask16 m = lanes(0, n - i);
     const __m512 t = _mm512_mul_ps(_mm512_maskz_loadu_ps(m, x + i), inv);
     const __m512 a = _mm512_abs_ps(t);
     // |t| < 0.625: t + t^3 P(t^2).
