@@ -54,13 +54,6 @@ struct StepBuffers {
 // (chunks of 64: the same).
 constexpr int kChunk = 128;
 
-int checked_batch(int max_batch) {
-  if (max_batch < 1 || max_batch > kMaxNativeBatch)
-    throw InvalidArgument("native generator: max batch " + std::to_string(max_batch) + " out of range [1, " +
-                          std::to_string(kMaxNativeBatch) + "]");
-  return max_batch;
-}
-
 // Steps from several threads (the server's step loops) run side by side, each on buffers of its
 // own: a step takes a free set, or makes one when all are in use (so a new set is allocated only
 // when more steps than ever before run at once), and gives it back.
@@ -68,7 +61,7 @@ class NativeGenerator : public GeneratorBase {
  public:
   NativeGenerator(ModelSpec spec, bool joint_limits, int max_batch, bool filters)
       : GeneratorBase(std::move(spec), joint_limits, filters), net_(load_net(this->spec())),
-        max_batch_(std::min(checked_batch(max_batch), kChunk)) {
+        max_batch_(std::min(checked_native_batch(max_batch, "native generator"), kChunk)) {
     free_.push_back(std::make_unique<StepBuffers>(net_, max_batch_));
   }
 

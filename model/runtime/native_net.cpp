@@ -318,10 +318,15 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
   return net;
 }
 
-NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_) : max_batch(max_batch_) {
+int checked_native_batch(int max_batch, const std::string& who) {
   if (max_batch < 1 || max_batch > kMaxNativeBatch)
-    throw InvalidArgument("native workspace: max batch " + std::to_string(max_batch) +
-                          " out of range [1, " + std::to_string(kMaxNativeBatch) + "]");
+    throw InvalidArgument(who + ": max batch " + std::to_string(max_batch) + " out of range [1, " +
+                          std::to_string(kMaxNativeBatch) + "]");
+  return max_batch;
+}
+
+NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_)
+    : max_batch(checked_native_batch(max_batch_, "native workspace")) {
   const auto [signal, col_size] = buffer_sizes(net);
   const size_t B = static_cast<size_t>(max_batch);
   for (std::vector<float>* v : {&a, &b, &c}) v->assign(signal * B, 0.0f);

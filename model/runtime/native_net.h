@@ -55,6 +55,8 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
                           const std::vector<NativeTensor>& tensors, const std::string& where);
 
 inline constexpr int kMaxNativeBatch = 65536;  // a larger workspace would be a giant allocation
+// max_batch if in [1, kMaxNativeBatch], else InvalidArgument naming `who`.
+int checked_native_batch(int max_batch, const std::string& who);
 
 // Scratch memory of forward(), sized once for up to max_batch samples (1 to kMaxNativeBatch).
 struct NativeWorkspace {
