@@ -18,14 +18,18 @@ namespace {
 // leaves), each block input by input, so a kernel working on a block reads its weights as one
 // sequential stream (rows of the whole padded width were a stride per input).
 constexpr int kWeightBlock = 64;
+// The block holding output o0 starts at its first output times `in`; its inputs are block_width apart.
+int block_width(int padded, int o0) { return std::min(kWeightBlock, padded - o0 / kWeightBlock * kWeightBlock); }
+size_t weight_index(int in, int padded, int o0, int i) {
+  const int b0 = o0 / kWeightBlock * kWeightBlock;
+  return static_cast<size_t>(b0) * in + static_cast<size_t>(i) * block_width(padded, o0) + (o0 - b0);
+}
 struct WeightRows {
   const float* at;  // input i's weight for output o0
   int step;         // to the next input's
 };
 WeightRows weight_rows(const Dense& layer, int padded, int o0, int i) {
-  const int b0 = o0 / kWeightBlock * kWeightBlock, width = std::min(kWeightBlock, padded - b0);
-  return {layer.weight_t.data() + static_cast<size_t>(b0) * layer.in + static_cast<size_t>(i) * width + (o0 - b0),
-          width};
+  return {layer.weight_t.data() + weight_index(layer.in, padded, o0, i), block_width(padded, o0)};
 }
 
 }  // namespace
@@ -36,10 +40,8 @@ void prepare_dense(Dense& layer) {
   layer.bias_t.assign(padded, 0.0f);
   std::copy(layer.bias.begin(), layer.bias.end(), layer.bias_t.begin());
   for (int o = 0; o < layer.out; ++o)
-    for (int i = 0; i < layer.in; ++i) {
-      const WeightRows w = weight_rows(layer, padded, o, i);
-      const_cast<float*>(w.at)[0] = layer.weight[static_cast<size_t>(o) * layer.in + i];
-    }
+    for (int i = 0; i < layer.in; ++i)
+      layer.weight_t[weight_index(layer.in, padded, o, i)] = layer.weight[static_cast<size_t>(o) * layer.in + i];
 }
 
 namespace {
