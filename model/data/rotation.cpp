@@ -154,8 +154,10 @@ __attribute__((target("avx512f"))) void angles_avx512(const EulerTerms* t, Vec3*
 }  // namespace
 
 void matrices_to_euler(const std::array<int, 3>* axes, const Mat3* m, Vec3* angles, int n) {
-  __builtin_cpu_init();
-  static const bool vectors = __builtin_cpu_supports("avx512f");
+  static const bool vectors = [] {  // asked once, not per call (a call per streamed frame)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f");
+  }();
   if (!vectors) {
     for (int i = 0; i < n; ++i) angles[i] = matrix_to_euler(axes[i], m[i], angles[i]);
     return;
