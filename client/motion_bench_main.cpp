@@ -3,7 +3,8 @@
 // (receipt time - the frame's due_time; client and server share this machine's clock). With
 // --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
 // prints the server's CPU per delivered frame; --ramp searches the largest paced session count
-// that stays on time.
+// that stays on time. Everything is measured over the window: frames dropped while the sessions
+// open (all at once, a burst the steady state never sees) or stop are counted apart.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -29,7 +30,9 @@ namespace {
 
 struct SessionResult {
   int64_t frames_in_window = 0;
-  int64_t gaps = 0;  // missing indices (dropped frames)
+  // Missing indices (dropped frames) among the window's frames, and among those before (while
+  // the sessions open) and after it (while they stop).
+  int64_t gaps = 0, gaps_outside = 0;
   std::vector<double> lateness;  // seconds, frames in the window (paced only)
   grpc::Status status;
 };
@@ -42,7 +45,7 @@ struct TrialOptions {
 
 // What one run of `sessions` concurrent streams measured over the window.
 struct Trial {
-  int64_t frames = 0, dropped = 0, failed = 0;
+  int64_t frames = 0, dropped = 0, dropped_outside = 0, failed = 0;
   std::string first_error;
   std::vector<double> lateness;  // seconds
   std::optional<double> server_cpu_seconds;  // process_cpu_seconds_total over the window
@@ -98,11 +101,14 @@ class BenchSession : public grpc::ClientBidiReactor<v1::StreamRequest, v1::Strea
     } else if (msg_.has_frame()) {
       const double now = now_seconds();
       const auto& f = msg_.frame();
-      if (last_index_ >= 0 && f.index() != last_index_ + 1) out_.gaps += f.index() - last_index_ - 1;
+      const int64_t gap = last_index_ >= 0 ? f.index() - last_index_ - 1 : 0;
       last_index_ = f.index();
       if (now >= window_start_ && now < window_end_) {
+        out_.gaps += gap;
         ++out_.frames_in_window;
         if (f.has_due_time()) out_.lateness.push_back(now - seconds_since_epoch(f.due_time()));
+      } else {
+        out_.gaps_outside += gap;
       }
       if (now >= window_end_) request(stop_wanted_);
     }
@@ -178,6 +184,7 @@ Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOption
   for (auto& r : results) {
     t.frames += r.frames_in_window;
     t.dropped += r.gaps;
+    t.dropped_outside += r.gaps_outside;
     t.lateness.insert(t.lateness.end(), r.lateness.begin(), r.lateness.end());
     if (!r.status.ok()) {
       if (t.failed == 0) t.first_error = motion::client::describe(r.status);
@@ -197,6 +204,8 @@ void print(Trial& t, const TrialOptions& o) {
                            "{:.1f} frames/s per session, {} dropped, {} failed\n",
                            o.sessions, o.fps, o.seconds, t.frames, t.frames / o.seconds,
                            t.frames / o.seconds / o.sessions, t.dropped, t.failed);
+  std::cout << fmt::format("outside the window (sessions opening and stopping): {} dropped\n",
+                           t.dropped_outside);
   if (t.failed > 0) std::cerr << "motion-bench: " << t.first_error << "\n";
   if (!t.lateness.empty()) {
     const double p50 = percentile(t.lateness, 0.50), late99 = p99(t),
@@ -212,7 +221,7 @@ void print(Trial& t, const TrialOptions& o) {
 }
 
 // Ramp: doubles the paced session count from o.sessions while a trial holds (p99 lateness <=
-// max_p99_ms, no dropped frame, no failed session), then bisects between the largest count that
+// max_p99_ms, no frame of the window dropped, no failed session), then bisects between the largest count that
 // held and the smallest that did not until they are `resolution` apart. Returns the largest
 // count that held (0: not even the first).
 int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double max_p99_ms,
@@ -223,9 +232,10 @@ int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double m
     Trial t = run_trial(channel, o);
     const double late99 = p99(t);
     const bool holds = t.failed == 0 && t.dropped == 0 && late99 * 1e3 <= max_p99_ms;
-    std::cout << fmt::format("ramp: {} sessions at {} fps: p99 {:.2f} ms, {} dropped, {} failed, "
-                             "{:.0f} frames/s{}: {}\n",
-                             sessions, o.fps, late99 * 1e3, t.dropped, t.failed, t.frames / o.seconds,
+    std::cout << fmt::format("ramp: {} sessions at {} fps: p99 {:.2f} ms, {} dropped ({} outside "
+                             "the window), {} failed, {:.0f} frames/s{}: {}\n",
+                             sessions, o.fps, late99 * 1e3, t.dropped, t.dropped_outside, t.failed,
+                             t.frames / o.seconds,
                              t.server_cpu_seconds && t.frames > 0
                                  ? fmt::format(", server {:.1f} us/frame", *t.server_cpu_seconds / t.frames * 1e6)
                                  : "",
@@ -264,7 +274,7 @@ int main(int argc, char** argv) {
                  "the server's /metrics HOST:PORT: print its CPU per delivered frame");
   app.add_flag("--ramp", ramp_mode,
                "find the largest paced session count with p99 lateness <= --max-p99-ms, no "
-               "dropped frame and no failed session (doubling, then bisecting)");
+               "frame of the window dropped and no failed session (doubling, then bisecting)");
   app.add_option("--max-p99-ms", max_p99_ms, "--ramp: lateness bound")->capture_default_str();
   app.add_option("--resolution", resolution, "--ramp: stop bisecting this many sessions apart")
       ->capture_default_str()->check(CLI::PositiveNumber);

@@ -140,6 +140,7 @@ TEST_F(EndToEnd, BenchStreamsUnpacedAndPaced) {
   ASSERT_EQ(std::sscanf(log.c_str(), "sessions 4 fps 0 window 1.0 s: %ld frames", &frames), 1) << log;
   EXPECT_GT(frames, 40) << log;  // unpaced: far more than a paced 30 per session
   EXPECT_NE(log.find(" 0 dropped, 0 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("outside the window (sessions opening and stopping): 0 dropped"), std::string::npos) << log;
   EXPECT_NE(log.find("us per delivered frame"), std::string::npos) << log;
   ASSERT_EQ(wait_exit(spawn({bench, "--server", address_, "--sessions", "3", "--fps", "30",
                              "--seconds", "2", "--warmup", "0.5"}, out)), 0) << slurp(out);
