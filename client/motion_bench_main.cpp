@@ -292,8 +292,8 @@ int main(int argc, char** argv) {
   if (ramp_mode) {
     if (o.fps <= 0) o.fps = 30;
     const int held = ramp(channel, o, max_p99_ms, resolution, max_sessions);
-    std::cout << fmt::format("ramp result: {} sessions at {} fps hold p99 <= {} ms with no dropped "
-                             "frame and no failed session\n",
+    std::cout << fmt::format("ramp result: {} sessions at {} fps hold p99 <= {} ms with no frame of "
+                             "the window dropped and no failed session\n",
                              held, o.fps, max_p99_ms);
     return held > 0 ? 0 : 1;
   }

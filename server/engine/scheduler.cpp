@@ -36,11 +36,13 @@ Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, Session
     : model_(std::move(model)), options_(options), sink_(std::move(sink)),
       state_(std::move(state)) {}
 
-StepLoop::StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics)
+StepLoop::StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics,
+                   std::function<void()> after_frames)
     : max_batch_(static_cast<size_t>(std::max(1, max_batch))),
       max_delay_(std::chrono::duration_cast<Clock::duration>(
           std::chrono::duration<double, std::milli>(max_queue_delay_ms))),
       metrics_(metrics),
+      after_frames_(std::move(after_frames)),
       thread_([this] { run(); }) {}
 
 StepLoop::~StepLoop() { stop(); }
@@ -291,14 +293,16 @@ void StepLoop::execute() {
     sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0});
     if (e.last) sink->on_end(false, "");
   }
+  if (after_frames_) after_frames_();
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& e : batch_)
     if (e.session->ended_) sessions_.erase(e.session.get());
 }
 
-Scheduler::Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics) {
+Scheduler::Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics,
+                     std::function<void()> after_frames) {
   for (int i = 0; i < std::max(1, threads); ++i)
-    loops_.push_back(std::make_unique<StepLoop>(max_batch, max_queue_delay_ms, metrics));
+    loops_.push_back(std::make_unique<StepLoop>(max_batch, max_queue_delay_ms, metrics, after_frames));
 }
 
 void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -79,7 +80,8 @@ class Session {
 // One thread and its sessions (the methods as Scheduler's below).
 class StepLoop {
  public:
-  StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics);
+  StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics,
+           std::function<void()> after_frames);
   ~StepLoop();
   StepLoop(const StepLoop&) = delete;
   StepLoop& operator=(const StepLoop&) = delete;
@@ -111,6 +113,7 @@ class StepLoop {
   const size_t max_batch_;
   const Clock::duration max_delay_;
   Metrics* metrics_;
+  const std::function<void()> after_frames_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
@@ -137,7 +140,10 @@ class StepLoop {
 // than cores would split batches for nothing.
 class Scheduler {
  public:
-  Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics);
+  // after_frames (optional) runs on a loop's thread once it has handed a step's frames on: the
+  // transport sends what their sinks wrote (server/transport/tcp_cork.h).
+  Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics,
+            std::function<void()> after_frames = {});
 
   void add(const std::shared_ptr<Session>& session);
   void add(const std::vector<std::shared_ptr<Session>>& sessions);

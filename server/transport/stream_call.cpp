@@ -8,6 +8,7 @@
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
 #include "server/transport/status.h"
+#include "server/transport/tcp_cork.h"
 
 namespace motion::server {
 namespace {
@@ -169,6 +170,7 @@ void StreamCall::start_session(const v1::OpenSession& req, Opening& o) {
   SessionState state = with_field("open", [&] {
     return o.model->generator->start(seed, o.rng_seed, o.params.noise_scale, o.style, o.params.format);
   });
+  socket_ = connection_socket(peer_);
   o.id = rt_.sessions.next_id();
   if (!rt_.sessions.add(o.id, shared_from_this())) throw session_cap_reached(rt_.config.max_sessions);
   SessionOptions options;
@@ -301,6 +303,7 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
     }
     queue_.push_back(std::move(out));
   }
+  hold_for_step(socket_);
   pump();
 }
 

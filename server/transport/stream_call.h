@@ -82,6 +82,7 @@ class StreamCall
   std::shared_ptr<Session> session_;
   std::string id_;
   std::string peer_;
+  int socket_ = -1;  // the connection's, for tcp_cork.h; set by open before frames flow
   std::atomic<Clock::rep> last_progress_;
 
   // Under mu_ (WriteQueue's):

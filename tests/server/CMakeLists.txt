@@ -11,3 +11,5 @@ add_dependencies(jobs_test motion-train motion-eval motion-server motionctl)
 # The server's dependency direction (engine and operations without gRPC or protobuf).
 add_test(NAME server.layering COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SOURCE_DIR}/server
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+# One TCP send per connection and step (server/transport/tcp_cork.h), on real loopback sockets.
+motion_test(tcp_cork_test SOURCES tcp_cork_test.cpp LIBS server_transport)
