@@ -221,9 +221,9 @@ void print(Trial& t, const TrialOptions& o) {
 }
 
 // Ramp: doubles the paced session count from o.sessions while a trial holds (p99 lateness <=
-// max_p99_ms, no frame of the window dropped, no failed session), then bisects between the largest count that
-// held and the smallest that did not until they are `resolution` apart. Returns the largest
-// count that held (0: not even the first).
+// max_p99_ms, no frame of the window dropped, no failed session), then bisects between the
+// largest count that held and the smallest that did not until they are `resolution` apart.
+// Returns the largest count that held (0: not even the first).
 int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double max_p99_ms,
          int resolution, int max_sessions) {
   int held = 0, failed_at = 0;  // failed_at 0: no count has failed yet

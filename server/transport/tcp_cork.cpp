@@ -69,10 +69,9 @@ class ConnectionSockets {
     const int own = dirfd(dir);
     while (const dirent* e = readdir(dir)) {
       char* end = nullptr;
-      const long fd = std::strtol(e->d_name, &end, 10);
-      if (*end != '\0' || end == e->d_name || fd == own || !is_stream_socket(static_cast<int>(fd))) continue;
-      if (std::string peer = peer_of(static_cast<int>(fd)); !peer.empty())
-        by_peer_[std::move(peer)] = static_cast<int>(fd);
+      const int fd = static_cast<int>(std::strtol(e->d_name, &end, 10));
+      if (*end != '\0' || end == e->d_name || fd == own || !is_stream_socket(fd)) continue;
+      if (std::string peer = peer_of(fd); !peer.empty()) by_peer_[std::move(peer)] = fd;
     }
     closedir(dir);
   }

@@ -27,11 +27,12 @@ struct Connection {
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     socklen_t length = sizeof a;
-    if (bind(listener, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || listen(listener, 1) != 0 ||
-        getsockname(listener, reinterpret_cast<sockaddr*>(&a), &length) != 0)
+    auto* address = reinterpret_cast<sockaddr*>(&a);
+    if (bind(listener, address, sizeof a) != 0 || listen(listener, 1) != 0 ||
+        getsockname(listener, address, &length) != 0)
       ADD_FAILURE() << "no loopback listener";
     client = socket(AF_INET, SOCK_STREAM, 0);
-    if (connect(client, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) ADD_FAILURE() << "connect";
+    if (connect(client, address, sizeof a) != 0) ADD_FAILURE() << "connect";
     server = accept(listener, nullptr, nullptr);
     close(listener);
   }
