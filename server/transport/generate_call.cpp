@@ -5,6 +5,7 @@
 #include "model/data/bvh.h"
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
+#include "server/transport/rpc_metrics.h"
 #include "server/transport/status.h"
 
 namespace motion::server {
@@ -142,6 +143,8 @@ void GenerateCall::finish(const grpc::Status& status) {
   if (first) remove_sessions();
   pump();  // also when already finishing: a failed write may be what it was waiting for
 }
+
+void GenerateCall::on_finish(const grpc::Status& status) { count_rpc(rt_.metrics, kGenerateMethod, status); }
 
 void GenerateCall::OnWriteDone(bool ok) {
   {

@@ -35,6 +35,7 @@ class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResp
   void OnDone() override;
   // WriteQueue: done once every sequence is queued.
   bool complete_locked() const override { return remaining_ == 0; }
+  void on_finish(const grpc::Status& status) override;
   void finish(const grpc::Status& status);
   void remove_sessions();
 

@@ -24,11 +24,16 @@ class RpcMetricsInterceptor : public grpc::experimental::Interceptor {
 
 }  // namespace
 
+void count_rpc(Metrics& metrics, const char* method, const grpc::Status& status) {
+  metrics.rpc_finished(method, status_code_name(status.error_code()));
+}
+
 grpc::experimental::Interceptor* RpcMetricsFactory::CreateServerInterceptor(
     grpc::experimental::ServerRpcInfo* info) {
   // "/motion.v1.Models/List" -> "motion.v1.Models/List"
   std::string method = info->method() ? info->method() : "unknown";
   if (!method.empty() && method[0] == '/') method.erase(0, 1);
+  if (method == kStreamMethod || method == kGenerateMethod) return nullptr;  // they count themselves
   return new RpcMetricsInterceptor(metrics_, std::move(method));
 }
 

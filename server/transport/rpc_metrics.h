@@ -1,10 +1,19 @@
 #pragma once
-// A server interceptor that counts every finished RPC by method and status code.
+// A server interceptor that counts every finished RPC by method and status code, except the two
+// that write frames: an interceptor runs on every write of its call (1 us of a streamed frame's
+// ~55, docs/PERFORMANCE.md session 20), so Stream and Generate count themselves when they finish
+// (`count_rpc` from WriteQueue::on_finish).
 #include <grpcpp/support/server_interceptor.h>
 
 #include "server/operations/metrics.h"
 
 namespace motion::server {
+
+inline constexpr const char* kStreamMethod = "motion.v1.MotionSynthesis/Stream";
+inline constexpr const char* kGenerateMethod = "motion.v1.MotionSynthesis/Generate";
+
+// Counts one finished call of `method` the way the interceptor does.
+void count_rpc(Metrics& metrics, const char* method, const grpc::Status& status);
 
 class RpcMetricsFactory : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:

@@ -7,6 +7,7 @@
 #include "model/data/error.h"
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
+#include "server/transport/rpc_metrics.h"
 #include "server/transport/status.h"
 #include "server/transport/tcp_cork.h"
 
@@ -400,6 +401,8 @@ void StreamCall::before_write_locked(StreamItem& item) {
     rt_.metrics.frame_lateness_seconds.Observe(
         std::max(0.0, std::chrono::duration<double>(Clock::now() - item.due).count()));
 }
+
+void StreamCall::on_finish(const grpc::Status& status) { count_rpc(rt_.metrics, kStreamMethod, status); }
 
 void StreamCall::OnWriteDone(bool ok) {
   bool frame = false;

@@ -58,6 +58,7 @@ class StreamCall
   // WriteQueue.
   void before_write_locked(StreamItem& item) override;
   bool may_finish_locked() const override { return starting_reads_ == 0; }
+  void on_finish(const grpc::Status& status) override;
 
   // open's steps, in order; each throws on a bad request.
   void open(const v1::OpenSession& open);

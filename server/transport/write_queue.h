@@ -34,6 +34,7 @@ class WriteQueue : public Reactor {
     finished_ = true;
     const grpc::Status status = final_status_;
     lock.unlock();
+    on_finish(status);
     this->Finish(status);
   }
 
@@ -53,6 +54,8 @@ class WriteQueue : public Reactor {
   virtual bool complete_locked() const { return false; }
   // Nothing else still needs the call (a Stream: no StartRead under way), so Finish may run.
   virtual bool may_finish_locked() const { return true; }
+  // Called by pump() without mu_, just before Finish(status): the call counts itself.
+  virtual void on_finish(const grpc::Status& /*status*/) {}
 
   // Guards the queue and the reactor's own state; never held across StartRead, StartWrite or
   // Finish (gRPC may run callbacks inline).
