@@ -9,6 +9,8 @@
 #include <immintrin.h>
 #pragma GCC diagnostic pop
 
+#include "model/data/cpu.h"
+
 namespace motion {
 
 Mat3 identity() { return {1, 0, 0, 0, 1, 0, 0, 0, 1}; }
@@ -154,11 +156,7 @@ __attribute__((target("avx512f"))) void angles_avx512(const EulerTerms* t, Vec3*
 }  // namespace
 
 void matrices_to_euler(const std::array<int, 3>* axes, const Mat3* m, Vec3* angles, int n) {
-  static const bool vectors = [] {  // asked once, not per call (a call per streamed frame)
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f");
-  }();
-  if (!vectors) {
+  if (!cpu_has_avx512()) {
     for (int i = 0; i < n; ++i) angles[i] = matrix_to_euler(axes[i], m[i], angles[i]);
     return;
   }

@@ -10,6 +10,8 @@
 #include <immintrin.h>
 #pragma GCC diagnostic pop
 
+#include "model/data/cpu.h"
+
 namespace motion {
 
 namespace {
@@ -46,11 +48,7 @@ void prepare_dense(Dense& layer) {
 
 namespace {
 
-bool has_avx512() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f");
-}
-const bool kAvx512 = has_avx512();
+const bool kAvx512 = cpu_has_avx512();
 
 // Lanes [from, to) of a 16-float vector as a mask, clamped to the vector (none when to <= from).
 __mmask16 lanes(int from, int to) {
