@@ -2,11 +2,13 @@
 // reactors on gRPC's threads), measures delivered frames/s and, for paced sessions, frame lateness
 // (receipt time - the frame's due_time; client and server share this machine's clock). With
 // --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
-// prints the server's CPU per delivered frame; --ramp searches the largest paced session count
-// that stays on time. Everything is measured over the window: frames dropped while the sessions
-// open (all at once, a burst the steady state never sees) or stop are counted apart.
+// prints the server's CPU per delivered frame (and always its own, which shares the cores of a
+// server on the same machine); --ramp searches the largest paced session count that stays on
+// time. Everything is measured over the window: frames dropped while the sessions open (all at
+// once, a burst the steady state never sees) or stop are counted apart.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -50,6 +52,7 @@ struct Trial {
   std::vector<double> lateness;  // seconds
   std::optional<double> server_cpu_seconds;  // process_cpu_seconds_total over the window
   std::string cpu_error;
+  double client_cpu_seconds = 0;  // this process (it shares the machine with a local server)
 };
 
 double seconds_since_epoch(const google::protobuf::Timestamp& t) {
@@ -58,6 +61,14 @@ double seconds_since_epoch(const google::protobuf::Timestamp& t) {
 
 double now_seconds() {
   return std::chrono::duration<double>(SysClock::now().time_since_epoch()).count();
+}
+
+// User and system CPU of this process so far.
+double own_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + t.tv_usec * 1e-6; };
+  return seconds(u.ru_utime) + seconds(u.ru_stime);
 }
 
 void sleep_until_seconds(double t) {
@@ -168,17 +179,23 @@ Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOption
     sessions.push_back(std::make_unique<BenchSession>(*stub, o.fps, window_start, window_end, i,
                                                       results[static_cast<size_t>(i)]));
   Trial t;
-  if (!o.metrics.empty()) {
-    // Read on this thread at the window's two ends, so the CPU and the frames cover one span.
-    try {
-      sleep_until_seconds(window_start);
-      const double before = motion::client::scrape_sample(o.metrics, "process_cpu_seconds_total");
-      sleep_until_seconds(window_end);
-      t.server_cpu_seconds =
-          motion::client::scrape_sample(o.metrics, "process_cpu_seconds_total") - before;
-    } catch (const std::exception& e) {
-      t.cpu_error = e.what();
-    }
+  // Both processes' CPU read on this thread at the window's two ends, so the CPU and the frames
+  // cover one span.
+  auto server_cpu = [&] { return motion::client::scrape_sample(o.metrics, "process_cpu_seconds_total"); };
+  sleep_until_seconds(window_start);
+  const double client_before = own_cpu_seconds();
+  std::optional<double> server_before;
+  try {
+    if (!o.metrics.empty()) server_before = server_cpu();
+  } catch (const std::exception& e) {
+    t.cpu_error = e.what();
+  }
+  sleep_until_seconds(window_end);
+  t.client_cpu_seconds = own_cpu_seconds() - client_before;
+  try {
+    if (server_before) t.server_cpu_seconds = server_cpu() - *server_before;
+  } catch (const std::exception& e) {
+    t.cpu_error = e.what();
   }
   for (auto& session : sessions) session->wait();
   for (auto& r : results) {
@@ -218,6 +235,9 @@ void print(Trial& t, const TrialOptions& o) {
     std::cout << fmt::format("server CPU {:.3f} s over the window: {:.1f} us per delivered frame\n",
                              *t.server_cpu_seconds, *t.server_cpu_seconds / t.frames * 1e6);
   if (!t.cpu_error.empty()) std::cerr << "motion-bench: no server CPU figure: " << t.cpu_error << "\n";
+  if (t.frames > 0)
+    std::cout << fmt::format("motion-bench CPU {:.3f} s over the window: {:.1f} us per delivered frame\n",
+                             t.client_cpu_seconds, t.client_cpu_seconds / t.frames * 1e6);
 }
 
 // Ramp: doubles the paced session count from o.sessions while a trial holds (p99 lateness <=
@@ -236,9 +256,12 @@ int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double m
                              "the window), {} failed, {:.0f} frames/s{}: {}\n",
                              sessions, o.fps, late99 * 1e3, t.dropped, t.dropped_outside, t.failed,
                              t.frames / o.seconds,
-                             t.server_cpu_seconds && t.frames > 0
-                                 ? fmt::format(", server {:.1f} us/frame", *t.server_cpu_seconds / t.frames * 1e6)
-                                 : "",
+                             (t.server_cpu_seconds && t.frames > 0
+                                  ? fmt::format(", server {:.1f} us/frame", *t.server_cpu_seconds / t.frames * 1e6)
+                                  : "") +
+                                 (t.frames > 0
+                                      ? fmt::format(", motion-bench {:.1f} us/frame", t.client_cpu_seconds / t.frames * 1e6)
+                                      : ""),
                              holds ? "holds" : "does not hold")
               << std::flush;
     (holds ? held : failed_at) = sessions;

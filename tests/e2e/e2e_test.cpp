@@ -142,6 +142,7 @@ TEST_F(EndToEnd, BenchStreamsUnpacedAndPaced) {
   EXPECT_NE(log.find(" 0 dropped, 0 failed"), std::string::npos) << log;
   EXPECT_NE(log.find("outside the window (sessions opening and stopping): 0 dropped"), std::string::npos) << log;
   EXPECT_NE(log.find("us per delivered frame"), std::string::npos) << log;
+  EXPECT_NE(log.find("motion-bench CPU "), std::string::npos) << log;
   ASSERT_EQ(wait_exit(spawn({bench, "--server", address_, "--sessions", "3", "--fps", "30",
                              "--seconds", "2", "--warmup", "0.5"}, out)), 0) << slurp(out);
   log = slurp(out);
