@@ -3,6 +3,11 @@
 #include "server/transport/status.h"
 
 namespace motion::server {
+
+void count_rpc(Metrics& metrics, const std::string& method, const grpc::Status& status) {
+  metrics.rpc_finished(method, status_code_name(status.error_code()));
+}
+
 namespace {
 
 class RpcMetricsInterceptor : public grpc::experimental::Interceptor {
@@ -13,7 +18,7 @@ class RpcMetricsInterceptor : public grpc::experimental::Interceptor {
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS))
-      metrics_.rpc_finished(method_, status_code_name(methods->GetSendStatus().error_code()));
+      count_rpc(metrics_, method_, methods->GetSendStatus());
     methods->Proceed();
   }
 
@@ -23,10 +28,6 @@ class RpcMetricsInterceptor : public grpc::experimental::Interceptor {
 };
 
 }  // namespace
-
-void count_rpc(Metrics& metrics, const char* method, const grpc::Status& status) {
-  metrics.rpc_finished(method, status_code_name(status.error_code()));
-}
 
 grpc::experimental::Interceptor* RpcMetricsFactory::CreateServerInterceptor(
     grpc::experimental::ServerRpcInfo* info) {

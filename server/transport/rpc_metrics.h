@@ -5,6 +5,8 @@
 // (`count_rpc` from WriteQueue::on_finish).
 #include <grpcpp/support/server_interceptor.h>
 
+#include <string>
+
 #include "server/operations/metrics.h"
 
 namespace motion::server {
@@ -12,8 +14,8 @@ namespace motion::server {
 inline constexpr const char* kStreamMethod = "motion.v1.MotionSynthesis/Stream";
 inline constexpr const char* kGenerateMethod = "motion.v1.MotionSynthesis/Generate";
 
-// Counts one finished call of `method` the way the interceptor does.
-void count_rpc(Metrics& metrics, const char* method, const grpc::Status& status);
+// Counts one finished call of `method` by its status code (the interceptor and those two calls).
+void count_rpc(Metrics& metrics, const std::string& method, const grpc::Status& status);
 
 class RpcMetricsFactory : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
