@@ -216,6 +216,9 @@ double p99(Trial& t) {
   return t.lateness.empty() ? std::numeric_limits<double>::infinity() : percentile(t.lateness, 0.99);
 }
 
+// CPU seconds per delivered frame in microseconds (the caller checks t.frames > 0).
+double us_per_frame(double cpu_seconds, const Trial& t) { return cpu_seconds / t.frames * 1e6; }
+
 void print(Trial& t, const TrialOptions& o) {
   std::cout << fmt::format("sessions {} fps {} window {:.1f} s: {} frames, {:.0f} frames/s total, "
                            "{:.1f} frames/s per session, {} dropped, {} failed\n",
@@ -233,11 +236,11 @@ void print(Trial& t, const TrialOptions& o) {
   }
   if (t.server_cpu_seconds && t.frames > 0)
     std::cout << fmt::format("server CPU {:.3f} s over the window: {:.1f} us per delivered frame\n",
-                             *t.server_cpu_seconds, *t.server_cpu_seconds / t.frames * 1e6);
+                             *t.server_cpu_seconds, us_per_frame(*t.server_cpu_seconds, t));
   if (!t.cpu_error.empty()) std::cerr << "motion-bench: no server CPU figure: " << t.cpu_error << "\n";
   if (t.frames > 0)
     std::cout << fmt::format("motion-bench CPU {:.3f} s over the window: {:.1f} us per delivered frame\n",
-                             t.client_cpu_seconds, t.client_cpu_seconds / t.frames * 1e6);
+                             t.client_cpu_seconds, us_per_frame(t.client_cpu_seconds, t));
 }
 
 // Ramp: doubles the paced session count from o.sessions while a trial holds (p99 lateness <=
@@ -252,17 +255,16 @@ int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double m
     Trial t = run_trial(channel, o);
     const double late99 = p99(t);
     const bool holds = t.failed == 0 && t.dropped == 0 && late99 * 1e3 <= max_p99_ms;
+    std::string cpu;
+    if (t.frames > 0) {
+      if (t.server_cpu_seconds)
+        cpu = fmt::format(", server {:.1f} us/frame", us_per_frame(*t.server_cpu_seconds, t));
+      cpu += fmt::format(", motion-bench {:.1f} us/frame", us_per_frame(t.client_cpu_seconds, t));
+    }
     std::cout << fmt::format("ramp: {} sessions at {} fps: p99 {:.2f} ms, {} dropped ({} outside "
                              "the window), {} failed, {:.0f} frames/s{}: {}\n",
                              sessions, o.fps, late99 * 1e3, t.dropped, t.dropped_outside, t.failed,
-                             t.frames / o.seconds,
-                             (t.server_cpu_seconds && t.frames > 0
-                                  ? fmt::format(", server {:.1f} us/frame", *t.server_cpu_seconds / t.frames * 1e6)
-                                  : "") +
-                                 (t.frames > 0
-                                      ? fmt::format(", motion-bench {:.1f} us/frame", t.client_cpu_seconds / t.frames * 1e6)
-                                      : ""),
-                             holds ? "holds" : "does not hold")
+                             t.frames / o.seconds, cpu, holds ? "holds" : "does not hold")
               << std::flush;
     (holds ? held : failed_at) = sessions;
   };
