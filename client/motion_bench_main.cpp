@@ -1,5 +1,5 @@
-// motion-bench: load generator for motion-server. Opens N concurrent Stream sessions (callback
-// reactors on gRPC's threads), measures delivered frames/s and, for paced sessions, frame lateness
+// motion-bench: load generator for motion-server. Opens N concurrent sessions (callback reactors
+// on gRPC's threads), one Stream call each or --group of them per StreamGroup call, measures delivered frames/s and, for paced sessions, frame lateness
 // (receipt time - the frame's due_time; client and server share this machine's clock). With
 // --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
 // prints the server's CPU per delivered frame (and always its own, which shares the cores of a
@@ -41,6 +41,7 @@ struct SessionResult {
 
 struct TrialOptions {
   int sessions = 100;
+  int group = 0;  // sessions per StreamGroup call; 0: one Stream call per session
   double fps = 0, seconds = 10, warmup = 2;
   std::string metrics;  // the server's /metrics HOST:PORT; empty = no CPU figure
 };
@@ -82,62 +83,49 @@ double percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
-// One session as a callback reactor: gRPC's own threads read every session's frames. With a
-// blocking client thread per session (the first version), 400 threads on two cores were at times
-// not scheduled for a frame period, the server dropped the frame behind their unread write, and
-// the ramp stopped at about 400 sessions whatever the server's cost: it measured the client.
-class BenchSession : public grpc::ClientBidiReactor<v1::StreamRequest, v1::StreamResponse> {
+// The window's share of one session's frames: what it counts of each frame that arrives.
+class FrameCounter {
  public:
-  BenchSession(v1::MotionSynthesis::Stub& stub, double fps, double window_start, double window_end,
-               int index, SessionResult& out)
-      : window_start_(window_start), window_end_(window_end), out_(out) {
-    open_.mutable_open()->set_fps(fps);
-    open_.mutable_open()->set_rng_seed(static_cast<uint64_t>(index) + 1);
-    stop_.mutable_stop();
-    stub.async()->Stream(&ctx_, this);
-    writing_ = true;
-    StartWrite(&open_);
-    StartRead(&msg_);
-    StartCall();
+  FrameCounter(double window_start, double window_end, SessionResult& out)
+      : window_start_(window_start), window_end_(window_end), out_(out) {}
+  // True once the window has ended.
+  bool count(const v1::Frame& f, double now) {
+    const int64_t gap = last_index_ >= 0 ? f.index() - last_index_ - 1 : 0;
+    last_index_ = f.index();
+    if (now >= window_start_ && now < window_end_) {
+      out_.gaps += gap;
+      ++out_.frames_in_window;
+      if (f.has_due_time()) out_.lateness.push_back(now - seconds_since_epoch(f.due_time()));
+    } else {
+      out_.gaps_outside += gap;
+    }
+    return now >= window_end_;
   }
+  SessionResult& result() { return out_; }
+
+ private:
+  const double window_start_, window_end_;
+  SessionResult& out_;  // written on gRPC's threads, one read at a time
+  int64_t last_index_ = -1;
+};
+
+// The write side both bench reactors share: the open, then (once each, when no write is in
+// flight) the stop and WritesDone.
+template <typename Request, typename Response>
+class BenchWrites : public grpc::ClientBidiReactor<Request, Response> {
+ public:
   void wait() {
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [&] { return done_; });
   }
 
-  void OnReadDone(bool ok) override {
-    if (!ok) return;  // the server ended the call: OnDone follows
-    if (msg_.has_end()) {
-      request(writes_done_);
-    } else if (msg_.has_frame()) {
-      const double now = now_seconds();
-      const auto& f = msg_.frame();
-      const int64_t gap = last_index_ >= 0 ? f.index() - last_index_ - 1 : 0;
-      last_index_ = f.index();
-      if (now >= window_start_ && now < window_end_) {
-        out_.gaps += gap;
-        ++out_.frames_in_window;
-        if (f.has_due_time()) out_.lateness.push_back(now - seconds_since_epoch(f.due_time()));
-      } else {
-        out_.gaps_outside += gap;
-      }
-      if (now >= window_end_) request(stop_wanted_);
-    }
-    StartRead(&msg_);
+ protected:
+  void start(Request* open) {
+    writing_ = true;
+    this->StartWrite(open);
+    this->StartRead(&msg_);
+    this->StartCall();
   }
-  void OnWriteDone(bool ok) override {
-    std::unique_lock<std::mutex> lock(mu_);
-    writing_ = false;
-    if (ok) next_write_locked(lock);
-  }
-  void OnDone(const grpc::Status& status) override {
-    std::lock_guard<std::mutex> lock(mu_);
-    out_.status = status;
-    done_ = true;
-    cv_.notify_all();
-  }
-
- private:
   // Asks for the stop message or WritesDone (once each), written when no write is in flight.
   void request(bool& wanted) {
     std::unique_lock<std::mutex> lock(mu_);
@@ -145,29 +133,131 @@ class BenchSession : public grpc::ClientBidiReactor<v1::StreamRequest, v1::Strea
     wanted = true;
     next_write_locked(lock);
   }
+  void OnWriteDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    if (ok) next_write_locked(lock);
+  }
+  void done() {
+    std::lock_guard<std::mutex> lock(mu_);
+    done_ = true;
+    cv_.notify_all();
+  }
+
+  grpc::ClientContext ctx_;
+  Request stop_;
+  Response msg_;
+  bool stop_wanted_ = false, writes_done_ = false;
+
+ private:
   void next_write_locked(std::unique_lock<std::mutex>& lock) {
     if (writing_) return;
     if (stop_wanted_ && !stop_sent_) {
       stop_sent_ = writing_ = true;
       lock.unlock();
-      StartWrite(&stop_);
+      this->StartWrite(&stop_);
     } else if (writes_done_ && !writes_done_sent_) {
       writes_done_sent_ = writing_ = true;
       lock.unlock();
-      StartWritesDone();
+      this->StartWritesDone();
     }
   }
 
-  const double window_start_, window_end_;
-  SessionResult& out_;  // read side: written on gRPC's threads, one read at a time
-  grpc::ClientContext ctx_;
-  v1::StreamRequest open_, stop_;
-  v1::StreamResponse msg_;
-  int64_t last_index_ = -1;
   std::mutex mu_;  // the write state and done_
   std::condition_variable cv_;
-  bool writing_ = false, stop_wanted_ = false, stop_sent_ = false, writes_done_ = false,
-       writes_done_sent_ = false, done_ = false;
+  bool writing_ = false, stop_sent_ = false, writes_done_sent_ = false, done_ = false;
+};
+
+// One session as a callback reactor: gRPC's own threads read every session's frames. With a
+// blocking client thread per session (the first version), 400 threads on two cores were at times
+// not scheduled for a frame period, the server dropped the frame behind their unread write, and
+// the ramp stopped at about 400 sessions whatever the server's cost: it measured the client.
+class BenchSession : public BenchWrites<v1::StreamRequest, v1::StreamResponse> {
+ public:
+  BenchSession(v1::MotionSynthesis::Stub& stub, double fps, double window_start, double window_end,
+               int index, SessionResult& out)
+      : counter_(window_start, window_end, out) {
+    open_.mutable_open()->set_fps(fps);
+    open_.mutable_open()->set_rng_seed(static_cast<uint64_t>(index) + 1);
+    stop_.mutable_stop();
+    stub.async()->Stream(&ctx_, this);
+    start(&open_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) return;  // the server ended the call: OnDone follows
+    if (msg_.has_end()) {
+      request(writes_done_);
+    } else if (msg_.has_frame() && counter_.count(msg_.frame(), now_seconds())) {
+      request(stop_wanted_);
+    }
+    StartRead(&msg_);
+  }
+  void OnDone(const grpc::Status& status) override {
+    counter_.result().status = status;
+    done();
+  }
+
+ private:
+  FrameCounter counter_;
+  v1::StreamRequest open_;
+};
+
+// `sessions` sessions on one StreamGroup call, keys 0.. in one open message; results from
+// `out` on. The stop for all of them goes in one message too.
+class BenchGroup : public BenchWrites<v1::GroupRequest, v1::GroupResponse> {
+ public:
+  BenchGroup(v1::MotionSynthesis::Stub& stub, double fps, double window_start, double window_end,
+             int first, int sessions, SessionResult* out)
+      : ended_(static_cast<size_t>(sessions), false), running_(sessions) {
+    for (int k = 0; k < sessions; ++k) {
+      counters_.emplace_back(window_start, window_end, out[k]);
+      auto* open = open_.add_commands();
+      open->set_key(static_cast<uint32_t>(k));
+      open->mutable_command()->mutable_open()->set_fps(fps);
+      open->mutable_command()->mutable_open()->set_rng_seed(static_cast<uint64_t>(first + k) + 1);
+      auto* stop = stop_.add_commands();
+      stop->set_key(static_cast<uint32_t>(k));
+      stop->mutable_command()->mutable_stop();
+    }
+    stub.async()->StreamGroup(&ctx_, this);
+    start(&open_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) return;  // the server ended the call: OnDone follows
+    const double now = now_seconds();
+    bool window_over = false;
+    for (const v1::GroupEvent& e : msg_.events()) {
+      if (e.key() >= counters_.size()) continue;
+      FrameCounter& c = counters_[e.key()];
+      if (e.has_frame()) {
+        window_over = c.count(e.frame(), now) || window_over;
+      } else if (e.has_end() || e.has_error()) {
+        if (e.has_error())
+          c.result().status = grpc::Status(static_cast<grpc::StatusCode>(e.error().code()),
+                                           e.error().message());
+        if (!ended_[e.key()]) {
+          ended_[e.key()] = true;
+          --running_;
+        }
+      }
+    }
+    if (window_over) request(stop_wanted_);
+    if (running_ == 0) request(writes_done_);
+    StartRead(&msg_);
+  }
+  void OnDone(const grpc::Status& status) override {
+    for (FrameCounter& c : counters_)
+      if (c.result().status.ok()) c.result().status = status;
+    done();
+  }
+
+ private:
+  std::vector<FrameCounter> counters_;
+  v1::GroupRequest open_;
+  std::vector<bool> ended_;  // by key: its end or a refused command has arrived
+  int running_;              // keys not ended
 };
 
 Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOptions& o) {
@@ -175,9 +265,15 @@ Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOption
   std::vector<SessionResult> results(static_cast<size_t>(o.sessions));
   auto stub = v1::MotionSynthesis::NewStub(channel);
   std::vector<std::unique_ptr<BenchSession>> sessions;
-  for (int i = 0; i < o.sessions; ++i)
-    sessions.push_back(std::make_unique<BenchSession>(*stub, o.fps, window_start, window_end, i,
-                                                      results[static_cast<size_t>(i)]));
+  std::vector<std::unique_ptr<BenchGroup>> groups;
+  for (int i = 0; i < o.sessions; i += std::max(o.group, 1)) {
+    if (o.group == 0)
+      sessions.push_back(std::make_unique<BenchSession>(*stub, o.fps, window_start, window_end, i,
+                                                        results[static_cast<size_t>(i)]));
+    else
+      groups.push_back(std::make_unique<BenchGroup>(*stub, o.fps, window_start, window_end, i,
+                                                    std::min(o.group, o.sessions - i), &results[static_cast<size_t>(i)]));
+  }
   Trial t;
   // Both processes' CPU read on this thread at the window's two ends, so the CPU and the frames
   // cover one span.
@@ -198,6 +294,7 @@ Trial run_trial(const std::shared_ptr<grpc::Channel>& channel, const TrialOption
     t.cpu_error = e.what();
   }
   for (auto& session : sessions) session->wait();
+  for (auto& group : groups) group->wait();
   for (auto& r : results) {
     t.frames += r.frames_in_window;
     t.dropped += r.gaps;
@@ -219,10 +316,15 @@ double p99(Trial& t) {
 // CPU seconds per delivered frame in microseconds (the caller checks t.frames > 0).
 double us_per_frame(double cpu_seconds, const Trial& t) { return cpu_seconds / t.frames * 1e6; }
 
+// How the sessions travel, after their count.
+std::string calls(const TrialOptions& o) {
+  return o.group > 0 ? fmt::format(" (StreamGroup calls of {})", o.group) : "";
+}
+
 void print(Trial& t, const TrialOptions& o) {
-  std::cout << fmt::format("sessions {} fps {} window {:.1f} s: {} frames, {:.0f} frames/s total, "
+  std::cout << fmt::format("sessions {}{} fps {} window {:.1f} s: {} frames, {:.0f} frames/s total, "
                            "{:.1f} frames/s per session, {} dropped, {} failed\n",
-                           o.sessions, o.fps, o.seconds, t.frames, t.frames / o.seconds,
+                           o.sessions, calls(o), o.fps, o.seconds, t.frames, t.frames / o.seconds,
                            t.frames / o.seconds / o.sessions, t.dropped, t.failed);
   std::cout << fmt::format("outside the window (sessions opening and stopping): {} dropped\n",
                            t.dropped_outside);
@@ -261,9 +363,9 @@ int ramp(const std::shared_ptr<grpc::Channel>& channel, TrialOptions o, double m
         cpu = fmt::format(", server {:.1f} us/frame", us_per_frame(*t.server_cpu_seconds, t));
       cpu += fmt::format(", motion-bench {:.1f} us/frame", us_per_frame(t.client_cpu_seconds, t));
     }
-    std::cout << fmt::format("ramp: {} sessions at {} fps: p99 {:.2f} ms, {} dropped ({} outside "
+    std::cout << fmt::format("ramp: {} sessions{} at {} fps: p99 {:.2f} ms, {} dropped ({} outside "
                              "the window), {} failed, {:.0f} frames/s{}: {}\n",
-                             sessions, o.fps, late99 * 1e3, t.dropped, t.dropped_outside, t.failed,
+                             sessions, calls(o), o.fps, late99 * 1e3, t.dropped, t.dropped_outside, t.failed,
                              t.frames / o.seconds, cpu, holds ? "holds" : "does not hold")
               << std::flush;
     (holds ? held : failed_at) = sessions;
@@ -290,6 +392,10 @@ int main(int argc, char** argv) {
   app.add_option("--ca-cert", conn.ca_cert, "PEM root certificates for TLS");
   app.add_option("--sessions", o.sessions, "concurrent streams (--ramp: the first step)")
       ->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--group", o.group,
+                 "sessions per StreamGroup call (their frames of a step in one message); 0: one "
+                 "Stream call per session")
+      ->capture_default_str()->check(CLI::Range(0, 1024));
   app.add_option("--fps", o.fps, "pace of each stream (0: unpaced; --ramp: 30)")->capture_default_str();
   app.add_option("--seconds", o.seconds, "measurement window")->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -317,9 +423,9 @@ int main(int argc, char** argv) {
   if (ramp_mode) {
     if (o.fps <= 0) o.fps = 30;
     const int held = ramp(channel, o, max_p99_ms, resolution, max_sessions);
-    std::cout << fmt::format("ramp result: {} sessions at {} fps hold p99 <= {} ms with no frame of "
-                             "the window dropped and no failed session\n",
-                             held, o.fps, max_p99_ms);
+    std::cout << fmt::format("ramp result: {} sessions{} at {} fps hold p99 <= {} ms with no frame "
+                             "of the window dropped and no failed session\n",
+                             held, calls(o), o.fps, max_p99_ms);
     return held > 0 ? 0 : 1;
   }
   Trial t = run_trial(channel, o);

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "model/data/error.h"
+#include "server/transport/group_call.h"
 #include "server/transport/rpc_metrics.h"
 #include "server/transport/tcp_cork.h"
 
@@ -27,7 +28,10 @@ MotionServer::MotionServer(ServerConfig config)
     : config_(std::move(config)),
       registry_(config_.models_root, config_.max_batch, std::min(config_.max_batch, 16), &metrics_),
       scheduler_(config_.inference_threads, config_.max_batch, config_.max_queue_delay_ms, &metrics_,
-                 release_step),
+                 [] {
+                   send_group_steps();
+                   release_step();
+                 }),
       sessions_(static_cast<size_t>(config_.max_sessions), config_.idle_timeout_seconds),
       admin_(config_.admin_token_file, "admin_token_file", TokenAuth::WithoutToken::kLoopbackOnly),
       streaming_auth_(config_.stream_token_file, "stream_token_file", TokenAuth::WithoutToken::kOpen),

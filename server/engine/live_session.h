@@ -1,7 +1,7 @@
 #pragma once
-// A live Stream session as the session manager sees it: what the idle sweep, server shutdown
-// and tests need. The transport's StreamCall is the one implementation; naming it here instead
-// would tie the session manager to gRPC.
+// A live streamed session as the session manager sees it: what the idle sweep, server shutdown
+// and tests need. The transport's StreamCall and a StreamGroup's GroupMember implement it;
+// naming them here instead would tie the session manager to gRPC.
 #include <chrono>
 #include <cstdint>
 #include <string>

@@ -34,7 +34,8 @@ grpc::experimental::Interceptor* RpcMetricsFactory::CreateServerInterceptor(
   // "/motion.v1.Models/List" -> "motion.v1.Models/List"
   std::string method = info->method() ? info->method() : "unknown";
   if (!method.empty() && method[0] == '/') method.erase(0, 1);
-  if (method == kStreamMethod || method == kGenerateMethod) return nullptr;  // they count themselves
+  if (method == kStreamMethod || method == kStreamGroupMethod || method == kGenerateMethod)
+    return nullptr;  // they count themselves
   return new RpcMetricsInterceptor(metrics_, std::move(method));
 }
 

@@ -6,6 +6,7 @@
 #include "server/jobs/job_manager.h"
 #include "server/transport/convert.h"
 #include "server/transport/generate_call.h"
+#include "server/transport/group_call.h"
 #include "server/transport/status.h"
 #include "server/transport/stream_call.h"
 
@@ -48,6 +49,11 @@ void fill_detail(const Runtime& rt, const std::shared_ptr<LoadedModel>& model,
 grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* MotionSynthesisService::Stream(
     grpc::CallbackServerContext* ctx) {
   return StreamCall::create(rt_, ctx);
+}
+
+grpc::ServerBidiReactor<v1::GroupRequest, v1::GroupResponse>* MotionSynthesisService::StreamGroup(
+    grpc::CallbackServerContext* ctx) {
+  return GroupCall::create(rt_, ctx);
 }
 
 grpc::ServerWriteReactor<v1::GenerateResponse>* MotionSynthesisService::Generate(

@@ -14,6 +14,8 @@ class MotionSynthesisService : public v1::MotionSynthesis::CallbackService {
   explicit MotionSynthesisService(Runtime& rt) : rt_(rt) {}
   grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* Stream(
       grpc::CallbackServerContext* ctx) override;
+  grpc::ServerBidiReactor<v1::GroupRequest, v1::GroupResponse>* StreamGroup(
+      grpc::CallbackServerContext* ctx) override;
   grpc::ServerWriteReactor<v1::GenerateResponse>* Generate(
       grpc::CallbackServerContext* ctx, const v1::GenerateRequest* request) override;
 

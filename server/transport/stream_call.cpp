@@ -5,53 +5,12 @@
 #include <algorithm>
 
 #include "model/data/error.h"
-#include "server/transport/convert.h"
-#include "server/transport/requests.h"
+#include "server/transport/session_steps.h"
 #include "server/transport/rpc_metrics.h"
 #include "server/transport/status.h"
 #include "server/transport/tcp_cork.h"
 
 namespace motion::server {
-namespace {
-
-void set_timestamp(google::protobuf::Timestamp* t, std::chrono::system_clock::time_point when) {
-  const auto ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
-  t->set_seconds(ns / 1000000000);
-  t->set_nanos(static_cast<int32_t>(ns % 1000000000));
-}
-
-std::chrono::system_clock::time_point to_wall(Clock::time_point t) {
-  return std::chrono::system_clock::now() +
-         std::chrono::duration_cast<std::chrono::system_clock::duration>(t - Clock::now());
-}
-
-const char* command_name(v1::StreamRequest::CommandCase c) {
-  switch (c) {
-    case v1::StreamRequest::kOpen: return "open";
-    case v1::StreamRequest::kPause: return "pause";
-    case v1::StreamRequest::kResume: return "resume";
-    case v1::StreamRequest::kReseed: return "reseed";
-    case v1::StreamRequest::kSetNoiseScale: return "set_noise_scale";
-    case v1::StreamRequest::kStop: return "stop";
-    default: return "an empty or unknown command";
-  }
-}
-
-const char* format_name(OutputFormat f) {
-  switch (f) {
-    case OutputFormat::kPositions: return "positions";
-    case OutputFormat::kFeatures: return "features";
-    default: return "channels";
-  }
-}
-
-ResourceExhausted session_cap_reached(int max_sessions) {
-  return ResourceExhausted("the server's session cap (" + std::to_string(max_sessions) +
-                           ") is reached");
-}
-
-}  // namespace
 
 StreamCall* StreamCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
   auto call = std::make_shared<StreamCall>(rt, ctx);
@@ -74,7 +33,7 @@ StreamCall::StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx)
 StreamCall::Stats StreamCall::stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   Stats s;
-  s.model_version = model_version_;
+  if (s_.model) s.model_version = s_.model->version;
   s.frames_sent = frames_sent_;
   s.frames_dropped = frames_dropped_;
   s.paused = paused_;
@@ -135,143 +94,46 @@ void StreamCall::OnReadDone(bool ok) {
   read_next();
 }
 
-// What open()'s steps hand on to each other.
-struct StreamCall::Opening {
-  OpenParams params;
-  std::shared_ptr<LoadedModel> model;
-  StyleMode style = StyleMode::kCurrent;
-  uint64_t rng_seed = 0;
-  std::string id;
-  std::shared_ptr<Session> session;
-};
-
+// From here on the session is running: its state, header (the first message) and the
+// scheduler's part under one lock.
 void StreamCall::open(const v1::OpenSession& req) {
-  Opening o;
-  o.params = check_open(req, rt_.config);
-  check_session_cap();
-  o.model = resolve_model(rt_.registry, req.model_version(), "open.model_version");
-  start_session(req, o);
-  send_header(req, o);
-  schedule(o);
-}
-
-// Before the model is loaded or a state made: a full server refuses cheaply.
-void StreamCall::check_session_cap() const {
-  if (rt_.sessions.size() >= static_cast<size_t>(rt_.config.max_sessions))
-    throw session_cap_reached(rt_.config.max_sessions);
-}
-
-// The generator's start state, then the session under a fresh id in the manager and for the
-// scheduler. The generator checks the seed and noise scale again; its errors get "open: ".
-void StreamCall::start_session(const v1::OpenSession& req, Opening& o) {
-  const ModelInfo& info = o.model->info();
-  o.style = to_style(req.style(), info, "open.style");
-  const Seed seed = to_seed(req.seed(), info, "open.seed");
-  o.rng_seed = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
-  SessionState state = with_field("open", [&] {
-    return o.model->generator->start(seed, o.rng_seed, o.params.noise_scale, o.style, o.params.format);
-  });
   socket_ = connection_socket(peer_);
-  o.id = rt_.sessions.next_id();
-  if (!rt_.sessions.add(o.id, shared_from_this())) throw session_cap_reached(rt_.config.max_sessions);
-  SessionOptions options;
-  options.fps = o.params.fps;
-  options.max_frames = o.params.max_frames;
-  o.session = std::make_shared<Session>(o.model, std::move(state), options, weak_from_this());
-}
-
-// The call's state and its header, queued as the first message, in one step: from here on
-// the session is running.
-void StreamCall::send_header(const v1::OpenSession& req, const Opening& o) {
-  const ModelInfo& info = o.model->info();
+  OpenedSession s = open_session(rt_, req, shared_from_this(), weak_from_this());
   StreamItem header;
-  auto* h = header.message.mutable_header();
-  h->set_session_id(o.id);
-  h->set_model_version(o.model->version);
-  fill_skeleton(info, h->mutable_skeleton());
-  h->set_format(to_proto(o.params.format));
-  for (const auto& n : value_names(info, o.params.format)) h->add_value_names(n);
-  h->set_fps(req.fps());
-  h->set_model_fps(info.fps);
-  h->set_rng_seed(o.rng_seed);
-  h->set_style(to_proto(o.style));
-  h->set_max_frames(o.params.max_frames);
-  h->set_noise_scale(o.params.noise_scale);
-  std::lock_guard<std::mutex> lock(mu_);
-  id_ = o.id;
-  session_ = o.session;
-  model_version_ = o.model->version;
-  style_ = o.style;
-  format_ = o.params.format;
-  registered_ = true;
-  phase_ = Phase::kRunning;
-  queue_.push_back(std::move(header));
-}
-
-// Counted, logged, and handed to the scheduler, which produces the frames from here on.
-void StreamCall::schedule(const Opening& o) {
-  o.model->sessions.fetch_add(1);
-  rt_.metrics.session_started();
-  rt_.metrics.sessions_active.Increment();
-  spdlog::info("session {} start peer={} model={} fps={} format={} max_frames={} rng_seed={}", o.id,
-               peer_, o.model->version, o.params.fps, format_name(o.params.format),
-               o.params.max_frames, o.rng_seed);
-  rt_.scheduler.add(o.session);
+  fill_header(s, req.fps(), header.message.mutable_header());
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    s_ = std::move(s);
+    registered_ = true;
+    phase_ = Phase::kRunning;
+    queue_.push_back(std::move(header));
+    start_frames(rt_, s_, peer_);  // under the lock: a concurrent end closes a scheduled session
+  }
   pump();
 }
 
 void StreamCall::command(const v1::StreamRequest& req) {
+  check_command(req);
   const auto kind = req.command_case();
-  if (kind == v1::StreamRequest::COMMAND_NOT_SET)
-    throw InvalidArgument("command: the message holds no known command");
-  if (kind == v1::StreamRequest::kOpen)
-    throw InvalidArgument("open: the session is already open (open is only valid first)");
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (phase_ == Phase::kEnded)
-      throw FailedPrecondition("session " + id_ + " has ended (" + end_reason_ + "); cannot " +
+      throw FailedPrecondition("session " + s_.id + " has ended (" + end_reason_ + "); cannot " +
                                command_name(kind));
   }
-  Scheduler& s = rt_.scheduler;
-  const Session* key = session_.get();
-  switch (kind) {
-    case v1::StreamRequest::kPause:
-    case v1::StreamRequest::kResume: {
-      const bool pause = kind == v1::StreamRequest::kPause;
-      pause ? s.pause(key) : s.resume(key);
+  if (kind == v1::StreamRequest::kStop) {
+    {
       std::lock_guard<std::mutex> lock(mu_);
-      paused_ = pause;
-      break;
+      end_locked(v1::END_REASON_STOPPED, "stopped by the client");
     }
-    case v1::StreamRequest::kSetNoiseScale: {
-      const float noise =
-          to_noise_scale(true, req.set_noise_scale().noise_scale(), "set_noise_scale.noise_scale");
-      s.set_noise(key, noise);
-      break;
-    }
-    case v1::StreamRequest::kReseed: {
-      const auto& model = session_->model();
-      const ModelInfo& info = model->info();
-      const Seed seed = to_seed(req.reseed().seed(), info, "reseed.seed");
-      const uint64_t rng = req.reseed().rng_seed();
-      // Style, format and the current noise scale carry over; the scheduler keeps the rng
-      // stream when rng_seed is 0.
-      SessionState state = with_field("reseed", [&] {
-        return model->generator->start(seed, rng != 0 ? rng : 1, 1.0f, style_, format_);
-      });
-      s.reseed(key, std::move(state), rng == 0);
-      break;
-    }
-    case v1::StreamRequest::kStop: {
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        end_locked(v1::END_REASON_STOPPED, "stopped by the client");
-      }
-      close_session("stopped");
-      pump();
-      break;
-    }
-    default: break;
+    close_session("stopped");
+    pump();
+    return;
+  }
+  steer(rt_, s_, req);
+  if (kind == v1::StreamRequest::kPause || kind == v1::StreamRequest::kResume) {
+    std::lock_guard<std::mutex> lock(mu_);
+    paused_ = kind == v1::StreamRequest::kPause;
   }
 }
 
@@ -283,15 +145,7 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
     out.frame = true;
     out.paced = frame.paced;
     out.due = frame.due;
-    auto* f = out.message.mutable_frame();
-    f->set_index(frame.index);
-    const double fps = session_->model()->info().fps;
-    f->set_time_seconds(fps > 0 ? static_cast<double>(frame.index) / fps : 0);
-    if (frame.paced)
-      set_timestamp(f->mutable_due_time(), to_wall(frame.due));
-    else
-      f->clear_due_time();
-    f->mutable_values()->Assign(frame.values.begin(), frame.values.end());
+    fill_frame(frame, s_.model->info().fps, out.message.mutable_frame());
     // sent_time and dropped_frames: before_write_locked.
     // A frame still waiting behind the one in flight is stale now: the newer one replaces it.
     for (auto& queued : queue_) {
@@ -354,7 +208,7 @@ void StreamCall::cancel_if_idle(Clock::time_point now, Clock::duration timeout) 
     if (finishing_) return;
     if (end_reason_.empty()) end_reason_ = "idle";
   }
-  spdlog::warn("session {} idle for {:.1f} s: cancelling", id_,
+  spdlog::warn("session {} idle for {:.1f} s: cancelling", s_.id,
                std::chrono::duration<double>(timeout).count());
   ctx_->TryCancel();
 }
@@ -371,13 +225,7 @@ void StreamCall::close_session(const std::string& reason) {
     sent = frames_sent_;
     dropped = frames_dropped_;
   }
-  rt_.scheduler.remove(session_.get());
-  rt_.sessions.remove(id_);
-  session_->model()->sessions.fetch_sub(1);
-  rt_.metrics.sessions_active.Decrement();
-  rt_.metrics.session_ended(why);
-  spdlog::info("session {} end reason={} frames_sent={} dropped={} model={}", id_, why, sent,
-               dropped, model_version_);
+  end_session(rt_, s_, why, sent, dropped);
 }
 
 void StreamCall::finish(const grpc::Status& status, const std::string& reason) {
@@ -397,9 +245,7 @@ void StreamCall::before_write_locked(StreamItem& item) {
   auto* f = item.message.mutable_frame();
   set_timestamp(f->mutable_sent_time(), std::chrono::system_clock::now());
   f->set_dropped_frames(frames_dropped_);
-  if (item.paced)
-    rt_.metrics.frame_lateness_seconds.Observe(
-        std::max(0.0, std::chrono::duration<double>(Clock::now() - item.due).count()));
+  if (item.paced) observe_lateness(rt_.metrics, item.due);
 }
 
 void StreamCall::on_finish(const grpc::Status& status) { count_rpc(rt_.metrics, kStreamMethod, status); }
@@ -419,7 +265,7 @@ void StreamCall::OnWriteDone(bool ok) {
     return;
   }
   touch();
-  if (frame && session_->options().fps <= 0) rt_.scheduler.writable(session_.get());
+  if (frame && s_.params.fps <= 0) rt_.scheduler.writable(s_.session.get());
   pump();
 }
 

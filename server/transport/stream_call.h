@@ -13,6 +13,7 @@
 #include "server/engine/live_session.h"
 #include "server/engine/scheduler.h"
 #include "server/transport/runtime.h"
+#include "server/transport/session_steps.h"
 #include "server/transport/write_queue.h"
 
 namespace motion::server {
@@ -48,7 +49,6 @@ class StreamCall
 
  private:
   enum class Phase { kOpening, kRunning, kEnded };
-  struct Opening;  // what open()'s steps hand on
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
@@ -60,13 +60,7 @@ class StreamCall
   bool may_finish_locked() const override { return starting_reads_ == 0; }
   void on_finish(const grpc::Status& status) override;
 
-  // open's steps, in order; each throws on a bad request.
-  void open(const v1::OpenSession& open);
-  void check_session_cap() const;
-  void start_session(const v1::OpenSession& open, Opening& o);
-  void send_header(const v1::OpenSession& open, const Opening& o);
-  void schedule(const Opening& o);
-
+  void open(const v1::OpenSession& open);           // throws on a bad request
   void command(const v1::StreamRequest& request);  // throws on a bad request
   void read_next();
   // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.
@@ -80,8 +74,6 @@ class StreamCall
   Runtime& rt_;
   grpc::CallbackServerContext* ctx_;
   std::shared_ptr<StreamCall> self_;  // released in OnDone
-  std::shared_ptr<Session> session_;
-  std::string id_;
   std::string peer_;
   int socket_ = -1;  // the connection's, for tcp_cork.h; set by open before frames flow
   std::atomic<Clock::rep> last_progress_;
@@ -91,10 +83,8 @@ class StreamCall
   int starting_reads_ = 0;
   bool session_closed_ = false;
   bool registered_ = false;
+  OpenedSession s_;  // set once by open, under mu_, before the scheduler has the session
   std::string end_reason_;
-  std::string model_version_;
-  StyleMode style_ = StyleMode::kCurrent;
-  OutputFormat format_ = OutputFormat::kChannels;
   int64_t frames_sent_ = 0;
   int64_t frames_dropped_ = 0;
   bool paused_ = false;

@@ -149,6 +149,15 @@ TEST_F(EndToEnd, BenchStreamsUnpacedAndPaced) {
   ASSERT_EQ(std::sscanf(log.c_str(), "sessions 3 fps 30 window 2.0 s: %ld frames", &frames), 1) << log;
   EXPECT_NEAR(frames, 3 * 30 * 2, 3 * 3) << log;
   EXPECT_NE(log.find("lateness (receipt - due) over"), std::string::npos) << log;
+  // The same through StreamGroup calls, two sessions each.
+  ASSERT_EQ(wait_exit(spawn({bench, "--server", address_, "--sessions", "4", "--group", "2",
+                             "--fps", "30", "--seconds", "2", "--warmup", "0.5"}, out)), 0) << slurp(out);
+  log = slurp(out);
+  ASSERT_EQ(std::sscanf(log.c_str(), "sessions 4 (StreamGroup calls of 2) fps 30 window 2.0 s: %ld frames",
+                        &frames), 1) << log;
+  EXPECT_NEAR(frames, 4 * 30 * 2, 4 * 3) << log;
+  EXPECT_NE(log.find(" 0 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("lateness (receipt - due) over"), std::string::npos) << log;
 }
 
 TEST_F(EndToEnd, OtherVerbsAndErrors) {
