@@ -319,7 +319,8 @@ void GroupCall::cancel_if_idle(Clock::time_point now, Clock::duration timeout) {
   if (now - Clock::time_point(Clock::duration(last_progress_.load())) < timeout) return;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_) return;
+    if (finishing_ || idle_cancelled_) return;  // the sweep asks once per session
+    idle_cancelled_ = true;
   }
   spdlog::warn("group from {} idle for {:.1f} s: cancelling", peer_,
                std::chrono::duration<double>(timeout).count());

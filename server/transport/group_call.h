@@ -97,6 +97,7 @@ class GroupCall
   std::unordered_map<uint32_t, std::shared_ptr<GroupMember>> members_;  // running, by key
   uint64_t messages_queued_ = 0;  // messages ever queued: queue_.back() is number this - 1
   int starting_reads_ = 0;
+  bool idle_cancelled_ = false;
   GroupItem spare_;  // a written message, cleared, kept for its capacity
   std::vector<std::shared_ptr<Session>> written_unpaced_;  // OnWriteDone's, reused
 

@@ -2,11 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
-
 #include "model/data/error.h"
-#include "server/transport/session_steps.h"
 #include "server/transport/rpc_metrics.h"
+#include "server/transport/session_steps.h"
 #include "server/transport/status.h"
 #include "server/transport/tcp_cork.h"
 
@@ -97,8 +95,8 @@ void StreamCall::OnReadDone(bool ok) {
 // From here on the session is running: its state, header (the first message) and the
 // scheduler's part under one lock.
 void StreamCall::open(const v1::OpenSession& req) {
-  socket_ = connection_socket(peer_);
   OpenedSession s = open_session(rt_, req, shared_from_this(), weak_from_this());
+  socket_ = connection_socket(peer_);
   StreamItem header;
   fill_header(s, req.fps(), header.message.mutable_header());
   {

@@ -1,7 +1,7 @@
 // StreamGroup: many sessions on one stream. Each session's frames equal its Stream twin's (the
 // generator run alone), a step's frames share a message, a refused command ends only itself,
 // each session counts against the cap, a reader that stops holds a frame per session at most,
-// and disconnect and shutdown end every session.
+// and disconnect, idleness and shutdown end every session.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -314,6 +314,18 @@ TEST(StreamGroup, DisconnectFreesEverySessionAndTheCallIsCounted) {
   }));
   EXPECT_EQ(sample(text, series("OK")), 1);
   EXPECT_EQ(sample(text, series("CANCELLED")), 1);
+}
+
+TEST(StreamGroup, AnIdleGroupIsCancelledWithAllItsSessions) {
+  TestServer t([](server::ServerConfig& c) { c.idle_timeout_seconds = 0.5; });
+  LiveGroup group(t.channel());
+  v1::StreamRequest pause;
+  pause.mutable_pause();
+  group.send({{0, open_command(1, 0, 30)}, {1, open_command(2, 0, 30)}});
+  ASSERT_TRUE(group.wait([](const auto& keys) { return keys.size() == 2 && !keys.at(1).frames.empty(); }));
+  group.send({{0, pause}, {1, pause}});  // nothing moves in either direction from now on
+  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
+  EXPECT_EQ(group.finish().error_code(), grpc::StatusCode::CANCELLED);
 }
 
 }  // namespace
