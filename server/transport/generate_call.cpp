@@ -33,12 +33,11 @@ GenerateCall* GenerateCall::create(Runtime& rt, grpc::CallbackServerContext* ctx
                                    const v1::GenerateRequest* request) {
   auto call = std::make_shared<GenerateCall>(rt, ctx);
   call->self_ = call;
-  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok()) {
-    call->finish(denied);
+  if (grpc::Status refused = admit(rt, *ctx); !refused.ok()) {
+    call->finish(refused);
     return call.get();
   }
   try {
-    if (!rt.accepting.load()) throw Unavailable("server is not serving (starting or shutting down)");
     call->start(*request);
   } catch (...) {
     call->finish(current_exception_status());

@@ -65,11 +65,8 @@ thread_local std::vector<std::shared_ptr<GroupCall>> step_groups;
 GroupCall* GroupCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
   auto call = std::make_shared<GroupCall>(rt, ctx);
   call->self_ = call;
-  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok())
-    call->finish(denied, "unauthenticated");
-  else if (!rt.accepting.load())
-    call->finish({grpc::StatusCode::UNAVAILABLE, "server is not serving (starting or shutting down)"},
-                 "unavailable");
+  if (grpc::Status refused = admit(rt, *ctx); !refused.ok())
+    call->finish(refused, "refused");
   else
     call->read_next();
   return call.get();
@@ -89,20 +86,6 @@ LiveSession::Stats GroupCall::stats(const GroupMember& m) const {
   s.buffered_frames = m.buffered;
   s.paused = m.paused;
   return s;
-}
-
-void GroupCall::read_next() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_) return;
-    ++starting_reads_;
-  }
-  StartRead(&request_);
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    --starting_reads_;
-  }
-  pump();
 }
 
 void GroupCall::OnReadDone(bool ok) {

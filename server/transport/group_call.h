@@ -18,7 +18,7 @@
 #include "motion/v1/motion.grpc.pb.h"
 #include "server/engine/scheduler.h"
 #include "server/transport/runtime.h"
-#include "server/transport/write_queue.h"
+#include "server/transport/bidi_call.h"
 
 namespace motion::server {
 
@@ -42,8 +42,7 @@ struct GroupItem {
   size_t bytes = 0;  // about: to start a new message past kMessageBytes
 };
 
-class GroupCall
-    : public WriteQueue<grpc::ServerBidiReactor<v1::GroupRequest, v1::GroupResponse>, GroupItem>,
+class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem>,
       public std::enable_shared_from_this<GroupCall> {
  public:
   static GroupCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
@@ -66,10 +65,8 @@ class GroupCall
 
   // WriteQueue.
   void before_write_locked(GroupItem& item) override;
-  bool may_finish_locked() const override { return starting_reads_ == 0; }
   void on_finish(const grpc::Status& status) override;
 
-  void read_next();
   void command(const v1::GroupCommand& command);  // throws on a bad one
   void open(uint32_t key, const v1::OpenSession& open);
   // The message being built (queue_'s last), a new one when there is none or it is full.
@@ -96,12 +93,9 @@ class GroupCall
   // Under mu_ (WriteQueue's):
   std::unordered_map<uint32_t, std::shared_ptr<GroupMember>> members_;  // running, by key
   uint64_t messages_queued_ = 0;  // messages ever queued: queue_.back() is number this - 1
-  int starting_reads_ = 0;
   bool idle_cancelled_ = false;
   GroupItem spare_;  // a written message, cleared, kept for its capacity
   std::vector<std::shared_ptr<Session>> written_unpaced_;  // OnWriteDone's, reused
-
-  v1::GroupRequest request_;  // the read in progress
 };
 
 // The step loops' after_frames hook: sends each group's message of the step just handed on.

@@ -1,6 +1,8 @@
 #pragma once
 // What the service handlers share: config, metrics, registry, scheduler, live sessions, the
-// admin check.
+// admin check, and who may stream.
+#include <grpcpp/support/status.h>
+
 #include <atomic>
 
 #include "server/engine/registry.h"
@@ -25,5 +27,13 @@ struct Runtime {
   const JobManager* jobs;  // null when jobs are off
   std::atomic<bool> accepting{false};  // a model is ready and we are not shutting down
 };
+
+// Whether a MotionSynthesis call may start: its streaming token, then a server that serves.
+inline grpc::Status admit(const Runtime& rt, const grpc::ServerContextBase& ctx) {
+  if (grpc::Status denied = rt.streaming.check(ctx); !denied.ok()) return denied;
+  if (!rt.accepting.load())
+    return {grpc::StatusCode::UNAVAILABLE, "server is not serving (starting or shutting down)"};
+  return grpc::Status::OK;
+}
 
 }  // namespace motion::server

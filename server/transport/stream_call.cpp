@@ -13,11 +13,8 @@ namespace motion::server {
 StreamCall* StreamCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
   auto call = std::make_shared<StreamCall>(rt, ctx);
   call->self_ = call;
-  if (grpc::Status denied = rt.streaming.check(*ctx); !denied.ok())
-    call->finish(denied, "unauthenticated");
-  else if (!rt.accepting.load())
-    call->finish({grpc::StatusCode::UNAVAILABLE, "server is not serving (starting or shutting down)"},
-                 "unavailable");
+  if (grpc::Status refused = admit(rt, *ctx); !refused.ok())
+    call->finish(refused, "refused");
   else
     call->read_next();
   return call.get();
@@ -38,20 +35,6 @@ StreamCall::Stats StreamCall::stats() const {
   for (const auto& o : queue_) s.buffered_frames += o.frame ? 1 : 0;
   if (writing_ && current_.frame) ++s.buffered_frames;
   return s;
-}
-
-void StreamCall::read_next() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (finishing_) return;
-    ++starting_reads_;
-  }
-  StartRead(&request_);
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    --starting_reads_;
-  }
-  pump();
 }
 
 void StreamCall::OnReadDone(bool ok) {

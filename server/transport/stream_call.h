@@ -14,7 +14,7 @@
 #include "server/engine/scheduler.h"
 #include "server/transport/runtime.h"
 #include "server/transport/session_steps.h"
-#include "server/transport/write_queue.h"
+#include "server/transport/bidi_call.h"
 
 namespace motion::server {
 
@@ -27,7 +27,7 @@ struct StreamItem {
 };
 
 class StreamCall
-    : public WriteQueue<grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>, StreamItem>,
+    : public BidiCall<v1::StreamRequest, v1::StreamResponse, StreamItem>,
       public LiveSession,
       public FrameSink,
       public std::enable_shared_from_this<StreamCall> {
@@ -57,12 +57,10 @@ class StreamCall
 
   // WriteQueue.
   void before_write_locked(StreamItem& item) override;
-  bool may_finish_locked() const override { return starting_reads_ == 0; }
   void on_finish(const grpc::Status& status) override;
 
   void open(const v1::OpenSession& open);           // throws on a bad request
   void command(const v1::StreamRequest& request);  // throws on a bad request
-  void read_next();
   // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.
   void close_session(const std::string& reason);
   // Queues a SessionEnd and moves to kEnded.
@@ -80,7 +78,6 @@ class StreamCall
 
   // Under mu_ (WriteQueue's):
   Phase phase_ = Phase::kOpening;
-  int starting_reads_ = 0;
   bool session_closed_ = false;
   bool registered_ = false;
   OpenedSession s_;  // set once by open, under mu_, before the scheduler has the session
@@ -91,8 +88,6 @@ class StreamCall
   // A written (or replaced) frame, kept so the next frame reuses its Frame message, timestamps
   // and values capacity instead of allocating them again.
   StreamItem spare_;
-
-  v1::StreamRequest request_;  // the read in progress
 };
 
 }  // namespace motion::server

@@ -1,0 +1,38 @@
+#pragma once
+// What both bidirectional reactors (StreamCall, GroupCall) add to the write queue: one read at a
+// time into `request_`, and Finish held back while a StartRead is being started (gRPC may run
+// OnReadDone inline, and Finish must not overtake it).
+#include <grpcpp/grpcpp.h>
+
+#include <mutex>
+
+#include "server/transport/write_queue.h"
+
+namespace motion::server {
+
+template <typename Request, typename Response, typename Item>
+class BidiCall : public WriteQueue<grpc::ServerBidiReactor<Request, Response>, Item> {
+ protected:
+  // Starts the next read unless the call is finishing.
+  void read_next() {
+    {
+      std::lock_guard<std::mutex> lock(this->mu_);
+      if (this->finishing_) return;
+      ++starting_reads_;
+    }
+    this->StartRead(&request_);
+    {
+      std::lock_guard<std::mutex> lock(this->mu_);
+      --starting_reads_;
+    }
+    this->pump();
+  }
+  bool may_finish_locked() const override { return starting_reads_ == 0; }
+
+  Request request_;  // the read in progress
+
+ private:
+  int starting_reads_ = 0;  // under mu_
+};
+
+}  // namespace motion::server
