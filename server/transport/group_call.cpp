@@ -369,14 +369,6 @@ void GroupCall::OnWriteDone(bool ok) {
   pump();
 }
 
-void GroupCall::OnCancel() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    queue_.clear();
-  }
-  finish({grpc::StatusCode::CANCELLED, "cancelled"}, "cancelled");
-}
-
 void GroupCall::OnDone() {
   end_all("cancelled", false);
   auto self = std::move(self_);  // may be the last reference: nothing may follow

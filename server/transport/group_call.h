@@ -60,7 +60,6 @@ class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem
  private:
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
-  void OnCancel() override;
   void OnDone() override;
 
   // WriteQueue.
@@ -78,7 +77,7 @@ class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem
   void close_member(GroupMember& member, const std::string& why);
   // Ends every running member with `reason` (no SessionEnd unless queue_end) and closes them.
   void end_all(const std::string& reason, bool queue_end);
-  void finish(const grpc::Status& status, const std::string& reason);
+  void finish(const grpc::Status& status, const std::string& reason) override;  // BidiCall
   // On a step loop's thread: send_group_steps() sends what the step added.
   void join_step();
   void touch() { last_progress_ = Clock::now().time_since_epoch().count(); }

@@ -250,14 +250,6 @@ void StreamCall::OnWriteDone(bool ok) {
   pump();
 }
 
-void StreamCall::OnCancel() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    queue_.clear();
-  }
-  finish({grpc::StatusCode::CANCELLED, "cancelled"}, "cancelled");
-}
-
 void StreamCall::OnDone() {
   close_session("cancelled");
   auto self = std::move(self_);  // may be the last reference: nothing may follow

@@ -52,7 +52,6 @@ class StreamCall
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
-  void OnCancel() override;
   void OnDone() override;
 
   // WriteQueue.
@@ -65,8 +64,7 @@ class StreamCall
   void close_session(const std::string& reason);
   // Queues a SessionEnd and moves to kEnded.
   void end_locked(v1::EndReason reason, const std::string& message);
-  // Flushes the queue, then finishes with `status`.
-  void finish(const grpc::Status& status, const std::string& reason);
+  void finish(const grpc::Status& status, const std::string& reason) override;  // BidiCall
   void touch() { last_progress_ = Clock::now().time_since_epoch().count(); }
 
   Runtime& rt_;

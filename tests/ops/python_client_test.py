@@ -1,8 +1,10 @@
 """The Python client (client/python) against real servers: stubs generated from proto/ with
 protoc and grpc_python_plugin, the batch Generate example, and the stream example steering a
 session (pause, reseed, noise) over a round_robin channel to two replicas while the one serving
-it gets SIGTERM: the example reconnects with its last pose and the BVH file continues."""
+it gets SIGTERM: the example reconnects with its last pose and the BVH file continues; then the
+group example's four characters on one StreamGroup call, one of them stopped half way."""
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -54,7 +56,22 @@ def main():
         assert len(rows) + dropped_frames(log) == FRAMES, (len(rows), log)
         check_switch(names, rows, reconnected_after(log), real)
         assert sample(h.metrics(survivor), "motion_sessions_started_total") == 1
-        print(f"python stream example: {len(rows)} frames across the switch, steered; generate: 3 clips")
+
+        crowd = example(h, "group_example.py", "--server", survivor.address, "--characters", "4",
+                        "--frames", "40", "--fps", "30", "--out-dir", h.path("crowd"), log="group.log")
+        assert crowd.wait(timeout=120) == 0, h.log(crowd)
+        log = h.log(crowd)
+        for k in range(4):
+            got = len(read_bvh(h.path("crowd", f"character_{k:03d}.bvh"))[2])
+            lost = int(re.search(rf"character_{k:03d}\.bvh: \d+ frames, (\d+) dropped", log).group(1))
+            if k == 0:  # stopped after 20 frames; a few more may be on their way
+                assert 20 <= got + lost < 40, (got, log)
+            else:
+                assert got + lost == 40, (k, got, log)
+        assert "frames per message: " in log, log
+        assert sample(h.metrics(survivor), "motion_sessions_started_total") == 5
+        print(f"python stream example: {len(rows)} frames across the switch, steered; generate: 3 clips; "
+              "group: 4 characters on one stream")
 
 
 if __name__ == "__main__":
