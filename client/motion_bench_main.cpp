@@ -395,7 +395,7 @@ int main(int argc, char** argv) {
   app.add_option("--group", o.group,
                  "sessions per StreamGroup call (their frames of a step in one message); 0: one "
                  "Stream call per session")
-      ->capture_default_str()->check(CLI::Range(0, 1024));
+      ->capture_default_str()->check(CLI::Range(0, 100000));
   app.add_option("--fps", o.fps, "pace of each stream (0: unpaced; --ramp: 30)")->capture_default_str();
   app.add_option("--seconds", o.seconds, "measurement window")->capture_default_str()
       ->check(CLI::PositiveNumber);

@@ -164,9 +164,6 @@ void GroupCall::open(uint32_t key, const v1::OpenSession& req) {
     if (auto it = members_.find(key); it != members_.end())
       throw InvalidArgument("open: key " + std::to_string(key) + " already holds session " +
                             it->second->s.id);
-    if (members_.size() >= kMaxGroupSessions)
-      throw ResourceExhausted("open: the group holds " + std::to_string(members_.size()) +
-                              " sessions, its most; open another StreamGroup");
   }
   auto m = std::make_shared<GroupMember>(weak_from_this(), key);
   OpenedSession s = open_session(rt_, req, m, m);

@@ -22,10 +22,6 @@
 
 namespace motion::server {
 
-// Sessions one group holds at once: a step's message of features frames stays far below gRPC's
-// default 4 MB receive limit.
-inline constexpr size_t kMaxGroupSessions = 1024;
-
 class GroupMember;
 
 // What waits in a group's write queue: one message and, for each frame in it, its member (to
