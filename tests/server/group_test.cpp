@@ -154,6 +154,42 @@ TEST(StreamGroup, SessionsMatchTheGeneratorRunAloneAndShareMessages) {
   EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }));
 }
 
+// 300 opens while the client does not read: their headers (each with the skeleton, ~11 KB) wait
+// behind the first write, in messages of about 1 MB, which a client reading at most 1.5 MB per
+// message then receives.
+TEST(StreamGroup, HeadersWaitingForTheReaderAreSplitIntoMessagesOfAboutOneMegabyte) {
+  TestServer t([](server::ServerConfig& c) { c.max_sessions = 300; });
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(3 << 19);
+  auto stub = v1::MotionSynthesis::NewStub(
+      grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args));
+  grpc::ClientContext ctx;
+  auto stream = stub->StreamGroup(&ctx);
+  constexpr int kSessions = 300;
+  v1::GroupRequest opens;
+  for (int k = 0; k < kSessions; ++k) {
+    auto* c = opens.add_commands();
+    c->set_key(static_cast<uint32_t>(k));
+    *c->mutable_command() = open_command(static_cast<uint64_t>(k) + 1, 2, 0.5);  // 2 s apart
+  }
+  ASSERT_TRUE(stream->Write(opens));
+  ASSERT_TRUE(eventually([&] { return t.server().sessions().size() == kSessions; }));
+  std::map<uint32_t, int64_t> frames;  // received, plus those the end says were dropped
+  int ends = 0, messages = 0;
+  for (v1::GroupResponse msg; ends < kSessions && stream->Read(&msg); ++messages)
+    for (const v1::GroupEvent& e : msg.events()) {
+      frames[e.key()] += e.has_frame() ? 1 : e.has_end() ? e.end().dropped_frames() : 0;
+      ends += e.has_end() ? 1 : 0;
+      EXPECT_FALSE(e.has_error()) << e.error().message();
+    }
+  ASSERT_EQ(ends, kSessions);
+  stream->WritesDone();
+  const grpc::Status status = stream->Finish();
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  for (int k = 0; k < kSessions; ++k) EXPECT_EQ(frames[static_cast<uint32_t>(k)], 2) << "key " << k;
+  EXPECT_GE(messages, 4);  // 3.3 MB of headers alone
+}
+
 TEST(StreamGroup, ARefusedCommandEndsOnlyItself) {
   TestServer t;
   LiveGroup group(t.channel());
