@@ -1,10 +1,10 @@
 // motion-bench: load generator for motion-server. Opens N concurrent sessions (callback reactors
-// on gRPC's threads), one Stream call each or --group of them per StreamGroup call, measures delivered frames/s and, for paced sessions, frame lateness
-// (receipt time - the frame's due_time; client and server share this machine's clock). With
-// --metrics it reads the server's process_cpu_seconds_total at both ends of the window and
-// prints the server's CPU per delivered frame (and always its own, which shares the cores of a
-// server on the same machine); --ramp searches the largest paced session count that stays on
-// time. Everything is measured over the window: frames dropped while the sessions open (all at
+// on gRPC's threads), one Stream call each or --group of them per StreamGroup call, measures
+// delivered frames/s and, for paced sessions, frame lateness (receipt time - the frame's
+// due_time; client and server share this machine's clock). With --metrics it reads the server's
+// process_cpu_seconds_total at both ends of the window and prints the server's CPU per delivered
+// frame (and always its own, which shares the cores of a server on the same machine); --ramp
+// searches the largest paced session count that stays on time. Everything is measured over the window: frames dropped while the sessions open (all at
 // once, a burst the steady state never sees) or stop are counted apart.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>

@@ -4,7 +4,8 @@
 // member's on_frame adds its frame to the message being built, and once the step loop has handed
 // the whole step on, send_group_steps() (its after_frames hook) hands the message to gRPC. One
 // write is in flight; behind it a member's newer frame replaces its older one, so a reader that
-// stops reading makes the server hold at most one frame per member (plus headers and ends).
+// stops reading makes the server hold at most two frames per member (one in the message in
+// flight, one waiting) besides headers, ends and errors.
 #include <grpcpp/grpcpp.h>
 
 #include <atomic>

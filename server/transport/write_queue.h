@@ -1,7 +1,7 @@
 #pragma once
-// The write side both MotionSynthesis reactors share (StreamCall, GenerateCall): one write in
-// flight, the messages after it waiting in order, and Finish only once the last is written (or
-// the queue was dropped because the transport is gone). Back-pressure is the reactors' part:
+// The write side the MotionSynthesis reactors share (StreamCall, GroupCall, GenerateCall): one
+// write in flight, the messages after it waiting in order, and Finish only once the last is
+// written (or the queue was dropped because the transport is gone). Back-pressure is the reactors' part:
 // what they queue while a slow reader holds up the write in flight.
 #include <grpcpp/grpcpp.h>
 
