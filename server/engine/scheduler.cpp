@@ -21,6 +21,10 @@ Clock::duration period_of(double fps) {
 // p99 lateness passed 15 ms at 68 sessions while a core was still two-thirds idle
 // (docs/PERFORMANCE.md). Costs a new session at most one period of start delay.
 constexpr int kPacedSlots = 8;
+// A group's sessions per loop and phase: a group of up to 16 gets its tick's frames from one
+// step, and 1,000 in one group still fill the two loops' eight phases evenly (docs/PERFORMANCE.md,
+// session 21).
+constexpr int kGroupPlacement = 16;
 
 Clock::time_point next_on_grid(Clock::time_point now, double fps, int slot) {
   const auto period = period_of(fps);
@@ -56,14 +60,25 @@ void StepLoop::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void StepLoop::add(const std::vector<std::shared_ptr<Session>>& sessions) {
+int StepLoop::take_slot() {
+  std::lock_guard<std::mutex> lock(mu_);
+  const int slot = next_slot_;
+  next_slot_ = (next_slot_ + 1) % kPacedSlots;
+  return slot;
+}
+
+void StepLoop::add(const std::vector<std::shared_ptr<Session>>& sessions, int slot) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     const auto now = Clock::now();
     for (const auto& s : sessions) {
       if (s->options_.fps > 0) {
-        s->slot_ = next_slot_;
-        next_slot_ = (next_slot_ + 1) % kPacedSlots;
+        if (slot >= 0) {
+          s->slot_ = slot;
+        } else {
+          s->slot_ = next_slot_;
+          next_slot_ = (next_slot_ + 1) % kPacedSlots;
+        }
         s->due_ = next_on_grid(now, s->options_.fps, s->slot_);
       } else {
         s->due_ = now;
@@ -305,15 +320,38 @@ Scheduler::Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metr
     loops_.push_back(std::make_unique<StepLoop>(max_batch, max_queue_delay_ms, metrics, after_frames));
 }
 
-void Scheduler::add(const std::shared_ptr<Session>& s) { add(std::vector{s}); }
-
-void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
-  std::lock_guard<std::mutex> lock(add_mu_);
+size_t Scheduler::least_loaded() const {
   size_t best = 0, fewest = loops_[0]->size();
   for (size_t i = 1; i < loops_.size() && fewest > 0; ++i)
     if (const size_t n = loops_[i]->size(); n < fewest) best = i, fewest = n;
+  return best;
+}
+
+void Scheduler::add(const std::shared_ptr<Session>& s) {
+  const void* group = s->options_.group;
+  if (group == nullptr) return add(std::vector{s});
+  std::lock_guard<std::mutex> lock(add_mu_);
+  Placement& p = groups_[group];
+  if (p.sessions == 0 || p.sessions == kGroupPlacement) {
+    p.loop = least_loaded();
+    p.slot = loops_[p.loop]->take_slot();
+    p.sessions = 0;
+  }
+  ++p.sessions;
+  s->loop_ = p.loop;
+  loops_[p.loop]->add({s}, p.slot);
+}
+
+void Scheduler::add(const std::vector<std::shared_ptr<Session>>& sessions) {
+  std::lock_guard<std::mutex> lock(add_mu_);
+  const size_t best = least_loaded();
   for (const auto& s : sessions) s->loop_ = best;
   loops_[best]->add(sessions);
+}
+
+void Scheduler::forget_group(const void* group) {
+  std::lock_guard<std::mutex> lock(add_mu_);
+  groups_.erase(group);
 }
 
 size_t Scheduler::size() const {

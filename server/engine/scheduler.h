@@ -45,6 +45,10 @@ struct SessionOptions {
   double fps = 0;               // > 0: paced, a frame due every 1/fps s; 0: unpaced
   int64_t max_frames = 0;       // 0 = unbounded
   bool flow_controlled = true;  // unpaced: next frame only after writable(); false: always due
+  // Sessions with the same non-null tag (a StreamGroup call) are placed together,
+  // kGroupPlacement at a time on one loop and phase, so a tick's frames of a small group come
+  // from one step and a large group still spreads over loops and phases.
+  const void* group = nullptr;
 };
 
 // The scheduler's record of one session. All mutable fields belong to its step loop: they are
@@ -86,8 +90,11 @@ class StepLoop {
   StepLoop(const StepLoop&) = delete;
   StepLoop& operator=(const StepLoop&) = delete;
 
-  // Adds all under one lock, so they fall due together (a Generate's sequences).
-  void add(const std::vector<std::shared_ptr<Session>>& sessions);
+  // Adds all under one lock, so they fall due together (a Generate's sequences); paced ones on
+  // phase `slot`, or round robin when it is -1.
+  void add(const std::vector<std::shared_ptr<Session>>& sessions, int slot = -1);
+  // The phase the next round-robin session would get, taken.
+  int take_slot();
   void remove(const Session* session);
   void writable(const Session* session);
   void pause(const Session* session);
@@ -147,6 +154,8 @@ class Scheduler {
 
   void add(const std::shared_ptr<Session>& session);
   void add(const std::vector<std::shared_ptr<Session>>& sessions);
+  // The group (SessionOptions::group) has ended: its placement is forgotten.
+  void forget_group(const void* group);
   // No frames are produced for the session after the batch in progress (if any).
   void remove(const Session* session) { loop(session).remove(session); }
   // Flow control: the session's previous frame has been written; it is due again.
@@ -163,9 +172,17 @@ class Scheduler {
   void stop();
 
  private:
+  // Where a group's sessions go until kGroupPlacement are there.
+  struct Placement {
+    size_t loop = 0;
+    int slot = 0;
+    int sessions = 0;
+  };
   StepLoop& loop(const Session* session) { return *loops_[session->loop_]; }
+  size_t least_loaded() const;
   std::vector<std::unique_ptr<StepLoop>> loops_;
   std::mutex add_mu_;  // one add at a time picks the least loaded loop
+  std::unordered_map<const void*, Placement> groups_;  // under add_mu_
 };
 
 }  // namespace motion::server

@@ -166,7 +166,7 @@ void GroupCall::open(uint32_t key, const v1::OpenSession& req) {
                             it->second->s.id);
   }
   auto m = std::make_shared<GroupMember>(weak_from_this(), key);
-  OpenedSession s = open_session(rt_, req, m, m);
+  OpenedSession s = open_session(rt_, req, m, m, this);
   std::lock_guard<std::mutex> lock(mu_);
   if (finishing_ || members_.count(key) > 0) {  // ended, or the key taken meanwhile
     rt_.sessions.remove(s.id);
@@ -368,6 +368,7 @@ void GroupCall::OnWriteDone(bool ok) {
 
 void GroupCall::OnDone() {
   end_all("cancelled", false);
+  rt_.scheduler.forget_group(this);
   auto self = std::move(self_);  // may be the last reference: nothing may follow
 }
 

@@ -45,7 +45,8 @@ const char* command_name(v1::StreamRequest::CommandCase c) {
 // cheaply, and again when the id is registered. The generator checks the seed and noise scale
 // again; its errors get "open: ".
 OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
-                           std::shared_ptr<LiveSession> live, std::weak_ptr<FrameSink> sink) {
+                           std::shared_ptr<LiveSession> live, std::weak_ptr<FrameSink> sink,
+                           const void* group) {
   OpenedSession s;
   s.params = check_open(req, rt.config);
   if (rt.sessions.size() >= static_cast<size_t>(rt.config.max_sessions))
@@ -63,6 +64,7 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   SessionOptions options;
   options.fps = s.params.fps;
   options.max_frames = s.params.max_frames;
+  options.group = group;
   s.session = std::make_shared<Session>(s.model, std::move(state), options, std::move(sink));
   return s;
 }

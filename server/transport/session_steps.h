@@ -26,9 +26,11 @@ struct OpenedSession {
 };
 
 // Checks `open`, makes the start state and registers `live` under a fresh id; throws with the
-// field named (RESOURCE_EXHAUSTED at the session cap). Frames start with start_frames.
+// field named (RESOURCE_EXHAUSTED at the session cap). Frames start with start_frames. `group`:
+// the StreamGroup call it belongs to (SessionOptions::group), if any.
 OpenedSession open_session(Runtime& rt, const v1::OpenSession& open,
-                           std::shared_ptr<LiveSession> live, std::weak_ptr<FrameSink> sink);
+                           std::shared_ptr<LiveSession> live, std::weak_ptr<FrameSink> sink,
+                           const void* group = nullptr);
 void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader* out);
 // Counted, logged and handed to the scheduler, which produces the frames from here on.
 void start_frames(Runtime& rt, const OpenedSession& s, const std::string& peer);

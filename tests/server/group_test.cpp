@@ -154,6 +154,26 @@ TEST(StreamGroup, SessionsMatchTheGeneratorRunAloneAndShareMessages) {
   EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }));
 }
 
+// A small paced group shares one loop and phase: each tick's frames arrive as one message.
+TEST(StreamGroup, ASmallPacedGroupsTickArrivesInOneMessage) {
+  TestServer t([](server::ServerConfig& c) { c.inference_threads = 2; });
+  constexpr int kSessions = 8, kFrames = 12;
+  LiveGroup group(t.channel());
+  std::vector<std::pair<uint32_t, v1::StreamRequest>> opens;
+  for (uint32_t k = 0; k < kSessions; ++k) opens.emplace_back(k, open_command(k + 1, kFrames, 30));
+  group.send(opens);
+  ASSERT_TRUE(group.wait([](const auto& keys) {
+    int n = 0;
+    for (const auto& [key, k] : keys) n += ended(k) ? 1 : 0;
+    return n == kSessions;
+  }));
+  EXPECT_TRUE(group.finish().ok());
+  const std::vector<int> messages = group.frame_messages();
+  // The opens may straddle the first tick; every tick after it is whole.
+  EXPECT_GE(std::count(messages.begin(), messages.end(), kSessions), kFrames - 3)
+      << ::testing::PrintToString(messages);
+}
+
 // 300 opens while the client does not read: their headers (each with the skeleton, ~11 KB) wait
 // behind the first write, in messages of about 1 MB, which a client reading at most 1.5 MB per
 // message then receives.
