@@ -62,16 +62,6 @@ thread_local std::vector<std::shared_ptr<GroupCall>> step_groups;
 
 }  // namespace
 
-GroupCall* GroupCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
-  auto call = std::make_shared<GroupCall>(rt, ctx);
-  call->self_ = call;
-  if (grpc::Status refused = admit(rt, *ctx); !refused.ok())
-    call->finish(refused, "refused");
-  else
-    call->read_next();
-  return call.get();
-}
-
 GroupCall::GroupCall(Runtime& rt, grpc::CallbackServerContext* ctx)
     : rt_(rt), ctx_(ctx), peer_(ctx->peer()), socket_(connection_socket(peer_)) {
   touch();
@@ -369,7 +359,7 @@ void GroupCall::OnWriteDone(bool ok) {
 void GroupCall::OnDone() {
   end_all("cancelled", false);
   rt_.scheduler.forget_group(this);
-  auto self = std::move(self_);  // may be the last reference: nothing may follow
+  release();  // nothing may follow
 }
 
 void send_group_steps() {

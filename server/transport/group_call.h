@@ -42,7 +42,6 @@ struct GroupItem {
 class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem>,
       public std::enable_shared_from_this<GroupCall> {
  public:
-  static GroupCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
   GroupCall(Runtime& rt, grpc::CallbackServerContext* ctx);
 
   // A member's scheduler and session-manager calls, forwarded.
@@ -81,7 +80,6 @@ class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem
 
   Runtime& rt_;
   grpc::CallbackServerContext* ctx_;
-  std::shared_ptr<GroupCall> self_;  // released in OnDone
   std::string peer_;
   int socket_ = -1;  // the connection's, for tcp_cork.h
   std::atomic<Clock::rep> last_progress_;

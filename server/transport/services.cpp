@@ -48,12 +48,12 @@ void fill_detail(const Runtime& rt, const std::shared_ptr<LoadedModel>& model,
 
 grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* MotionSynthesisService::Stream(
     grpc::CallbackServerContext* ctx) {
-  return StreamCall::create(rt_, ctx);
+  return StreamCall::start<StreamCall>(rt_, ctx);
 }
 
 grpc::ServerBidiReactor<v1::GroupRequest, v1::GroupResponse>* MotionSynthesisService::StreamGroup(
     grpc::CallbackServerContext* ctx) {
-  return GroupCall::create(rt_, ctx);
+  return GroupCall::start<GroupCall>(rt_, ctx);
 }
 
 grpc::ServerWriteReactor<v1::GenerateResponse>* MotionSynthesisService::Generate(

@@ -10,16 +10,6 @@
 
 namespace motion::server {
 
-StreamCall* StreamCall::create(Runtime& rt, grpc::CallbackServerContext* ctx) {
-  auto call = std::make_shared<StreamCall>(rt, ctx);
-  call->self_ = call;
-  if (grpc::Status refused = admit(rt, *ctx); !refused.ok())
-    call->finish(refused, "refused");
-  else
-    call->read_next();
-  return call.get();
-}
-
 StreamCall::StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx)
     : rt_(rt), ctx_(ctx), peer_(ctx->peer()) {
   touch();
@@ -252,7 +242,7 @@ void StreamCall::OnWriteDone(bool ok) {
 
 void StreamCall::OnDone() {
   close_session("cancelled");
-  auto self = std::move(self_);  // may be the last reference: nothing may follow
+  release();  // nothing may follow
 }
 
 }  // namespace motion::server

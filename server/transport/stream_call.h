@@ -32,8 +32,8 @@ class StreamCall
       public FrameSink,
       public std::enable_shared_from_this<StreamCall> {
  public:
-  // Creates the reactor and starts reading the open message; gRPC owns it until OnDone.
-  static StreamCall* create(Runtime& rt, grpc::CallbackServerContext* ctx);
+  // Made by BidiCall::start, which reads the open message first.
+  StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx);
 
   // LiveSession.
   Stats stats() const override;
@@ -44,8 +44,6 @@ class StreamCall
   // FrameSink (scheduler thread).
   void on_frame(const GeneratedFrame& frame) override;
   void on_end(bool error, const std::string& message) override;
-
-  StreamCall(Runtime& rt, grpc::CallbackServerContext* ctx);
 
  private:
   enum class Phase { kOpening, kRunning, kEnded };
@@ -69,7 +67,6 @@ class StreamCall
 
   Runtime& rt_;
   grpc::CallbackServerContext* ctx_;
-  std::shared_ptr<StreamCall> self_;  // released in OnDone
   std::string peer_;
   int socket_ = -1;  // the connection's, for tcp_cork.h; set by open before frames flow
   std::atomic<Clock::rep> last_progress_;

@@ -109,6 +109,12 @@ v1::StreamRequest stop_command() {
 
 bool ended(const KeyEvents& k) { return !k.ends.empty(); }
 
+int ended_count(const std::map<uint32_t, KeyEvents>& keys) {
+  int n = 0;
+  for (const auto& [key, k] : keys) n += ended(k) ? 1 : 0;
+  return n;
+}
+
 TEST(StreamGroup, SessionsMatchTheGeneratorRunAloneAndShareMessages) {
   TestServer t([](server::ServerConfig& c) { c.inference_threads = 2; });
   constexpr int kSessions = 8, kFrames = 12;
@@ -116,11 +122,7 @@ TEST(StreamGroup, SessionsMatchTheGeneratorRunAloneAndShareMessages) {
   std::vector<std::pair<uint32_t, v1::StreamRequest>> opens;
   for (uint32_t k = 0; k < kSessions; ++k) opens.emplace_back(100 + k, open_command(500 + k, kFrames));
   group.send(opens);
-  ASSERT_TRUE(group.wait([](const auto& keys) {
-    int n = 0;
-    for (const auto& [key, k] : keys) n += ended(k) ? 1 : 0;
-    return n == kSessions;
-  }));
+  ASSERT_TRUE(group.wait([](const auto& keys) { return ended_count(keys) == kSessions; }));
   EXPECT_TRUE(group.finish().ok());
 
   auto direct = load_native_generator(default_model_dir());
@@ -162,11 +164,7 @@ TEST(StreamGroup, ASmallPacedGroupsTickArrivesInOneMessage) {
   std::vector<std::pair<uint32_t, v1::StreamRequest>> opens;
   for (uint32_t k = 0; k < kSessions; ++k) opens.emplace_back(k, open_command(k + 1, kFrames, 30));
   group.send(opens);
-  ASSERT_TRUE(group.wait([](const auto& keys) {
-    int n = 0;
-    for (const auto& [key, k] : keys) n += ended(k) ? 1 : 0;
-    return n == kSessions;
-  }));
+  ASSERT_TRUE(group.wait([](const auto& keys) { return ended_count(keys) == kSessions; }));
   EXPECT_TRUE(group.finish().ok());
   const std::vector<int> messages = group.frame_messages();
   // The opens may straddle the first tick; every tick after it is whole.
