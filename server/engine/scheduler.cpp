@@ -60,11 +60,15 @@ void StepLoop::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-int StepLoop::take_slot() {
-  std::lock_guard<std::mutex> lock(mu_);
+int StepLoop::take_slot_locked() {
   const int slot = next_slot_;
   next_slot_ = (next_slot_ + 1) % kPacedSlots;
   return slot;
+}
+
+int StepLoop::take_slot() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return take_slot_locked();
 }
 
 void StepLoop::add(const std::vector<std::shared_ptr<Session>>& sessions, int slot) {
@@ -73,12 +77,7 @@ void StepLoop::add(const std::vector<std::shared_ptr<Session>>& sessions, int sl
     const auto now = Clock::now();
     for (const auto& s : sessions) {
       if (s->options_.fps > 0) {
-        if (slot >= 0) {
-          s->slot_ = slot;
-        } else {
-          s->slot_ = next_slot_;
-          next_slot_ = (next_slot_ + 1) % kPacedSlots;
-        }
+        s->slot_ = slot >= 0 ? slot : take_slot_locked();
         s->due_ = next_on_grid(now, s->options_.fps, s->slot_);
       } else {
         s->due_ = now;

@@ -113,6 +113,7 @@ class StepLoop {
     bool last;
   };
   void run();
+  int take_slot_locked();
   // Picks batch_ under the lock; leaves it empty with `wake` set when nothing should run yet.
   void select_locked(Clock::time_point now, Clock::time_point& wake);
   void execute();

@@ -204,9 +204,8 @@ void GroupCall::on_frame(GroupMember& m, const GeneratedFrame& frame) {
       ++m.frames_dropped;
       rt_.metrics.frames_dropped.Increment();
     } else {
-      GroupItem& item = building_locked(frame.values.size() * sizeof(float) + 64);
-      v1::GroupEvent* e = item.message.add_events();
-      e->set_key(m.key);
+      v1::GroupEvent* e = add_event_locked(m.key, frame.values.size() * sizeof(float) + 64);
+      GroupItem& item = queue_.back();
       fill_frame(frame, fps, e->mutable_frame());
       m.pending_message = messages_queued_ - 1;
       m.pending_frame = item.frames.size();
@@ -234,10 +233,14 @@ void GroupCall::on_end(GroupMember& m, bool error, const std::string& message) {
   join_step();
 }
 
-void GroupCall::end_locked(GroupMember& m, v1::EndReason reason, const std::string& message) {
+void GroupCall::free_key_locked(GroupMember& m) {
   m.running = false;
   if (auto it = members_.find(m.key); it != members_.end() && it->second.get() == &m)
     members_.erase(it);
+}
+
+void GroupCall::end_locked(GroupMember& m, v1::EndReason reason, const std::string& message) {
+  free_key_locked(m);
   auto* e = add_event_locked(m.key, 64 + message.size())->mutable_end();
   e->set_reason(reason);
   e->set_frames(m.frames_sent + m.buffered);
@@ -263,12 +266,10 @@ void GroupCall::end_all(const std::string& reason, bool queue_end) {
     std::lock_guard<std::mutex> lock(mu_);
     for (const auto& [key, m] : members_) running.push_back(m);
     for (const auto& m : running) {
-      if (queue_end) {
+      if (queue_end)
         end_locked(*m, v1::END_REASON_SHUTDOWN, "server shutting down");
-      } else {
-        m->running = false;
-        members_.erase(m->key);
-      }
+      else
+        free_key_locked(*m);
     }
   }
   for (const auto& m : running) close_member(*m, reason);

@@ -67,7 +67,9 @@ class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem
   // The message being built (queue_'s last), a new one when there is none or it is full.
   GroupItem& building_locked(size_t bytes);
   v1::GroupEvent* add_event_locked(uint32_t key, size_t bytes);
-  // Queues the member's SessionEnd and frees its key (the caller holds a reference to it).
+  // The member stops running and its key is free (the caller holds a reference to it).
+  void free_key_locked(GroupMember& member);
+  // free_key_locked, and the member's SessionEnd queued.
   void end_locked(GroupMember& member, v1::EndReason reason, const std::string& message);
   // The scheduler and manager side of a member's end (once per member).
   void close_member(GroupMember& member, const std::string& why);

@@ -1,8 +1,8 @@
 #pragma once
 // The write side the MotionSynthesis reactors share (StreamCall, GroupCall, GenerateCall): one
 // write in flight, the messages after it waiting in order, and Finish only once the last is
-// written (or the queue was dropped because the transport is gone). Back-pressure is the reactors' part:
-// what they queue while a slow reader holds up the write in flight.
+// written (or the queue was dropped because the transport is gone). Back-pressure is the
+// reactors' part: what they queue while a slow reader holds up the write in flight.
 #include <grpcpp/grpcpp.h>
 
 #include <deque>
