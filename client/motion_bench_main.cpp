@@ -109,6 +109,14 @@ class FrameCounter {
   int64_t last_index_ = -1;
 };
 
+// The open of the bench's session `index` (its noise seed index + 1, so runs repeat).
+v1::OpenSession bench_open(double fps, int index) {
+  v1::OpenSession open;
+  open.set_fps(fps);
+  open.set_rng_seed(static_cast<uint64_t>(index) + 1);
+  return open;
+}
+
 // The write side both bench reactors share: the open, then (once each, when no write is in
 // flight) the stop and WritesDone.
 template <typename Request, typename Response>
@@ -177,8 +185,7 @@ class BenchSession : public BenchWrites<v1::StreamRequest, v1::StreamResponse> {
   BenchSession(v1::MotionSynthesis::Stub& stub, double fps, double window_start, double window_end,
                int index, SessionResult& out)
       : counter_(window_start, window_end, out) {
-    open_.mutable_open()->set_fps(fps);
-    open_.mutable_open()->set_rng_seed(static_cast<uint64_t>(index) + 1);
+    *open_.mutable_open() = bench_open(fps, index);
     stop_.mutable_stop();
     stub.async()->Stream(&ctx_, this);
     start(&open_);
@@ -214,8 +221,7 @@ class BenchGroup : public BenchWrites<v1::GroupRequest, v1::GroupResponse> {
       counters_.emplace_back(window_start, window_end, out[k]);
       auto* open = open_.add_commands();
       open->set_key(static_cast<uint32_t>(k));
-      open->mutable_command()->mutable_open()->set_fps(fps);
-      open->mutable_command()->mutable_open()->set_rng_seed(static_cast<uint64_t>(first + k) + 1);
+      *open->mutable_command()->mutable_open() = bench_open(fps, first + k);
       auto* stop = stop_.add_commands();
       stop->set_key(static_cast<uint32_t>(k));
       stop->mutable_command()->mutable_stop();
