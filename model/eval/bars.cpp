@@ -16,7 +16,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const std::vector<std::pair<const char*, BarTest>> kTests = {
     {"max_ratio", BarTest::kMaxRatio},       {"min_ratio", BarTest::kMinRatio},
-    {"within_ratio", BarTest::kWithinRatio}, {"max_abs_each", BarTest::kMaxAbsEach},
+    {"within_ratio", BarTest::kWithinRatio}, {"ratio_between", BarTest::kRatioBetween},
+    {"within_abs", BarTest::kWithinAbs},     {"max_abs_each", BarTest::kMaxAbsEach},
     {"min_each", BarTest::kMinEach},         {"max_each", BarTest::kMaxEach},
     {"min_mean", BarTest::kMinMean},         {"inside_real_range", BarTest::kInsideRealRange},
     {"max_floor_ratio", BarTest::kMaxFloorRatio}, {"below_copy", BarTest::kBelowCopy}};
@@ -35,7 +36,7 @@ void check_only(const json& table, std::initializer_list<const char*> keys, cons
 // `per` is a copy: operator[] of a missing key gives null instead of undefined behaviour.
 BarResult check_label(const Bar& bar, const std::string& label, json per) {
   BarResult r{bar.name, label, kNaN, kNaN, bar.value, false, ""};
-  const char* source = bar.raw ? "raw" : "generated";
+  const char* source = bar.raw ? "raw" : bar.alone ? "alone" : "generated";
   if (bar.test == BarTest::kInsideRealRange) {
     json& range = per["real_range"];
     if (!range.contains(bar.metric)) return r.detail = "no real range of " + bar.metric, r;
@@ -44,7 +45,7 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
     r.real = lo, r.threshold = hi;
     std::string worst;
     double worst_out = -INFINITY;  // the window nearest the range's edge, inside or out
-    for (json& w : per["posture_windows"]) {
+    for (json& w : per[bar.alone ? "alone_posture_windows" : "posture_windows"]) {
       const double v = as_number(w[bar.metric]["mean"]);
       const double out = !std::isfinite(v) ? INFINITY : std::max(lo - v, v - hi);
       if (out > worst_out) worst_out = out, worst = w["name"].get<std::string>(), r.measured = v;
@@ -75,15 +76,23 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
   switch (bar.test) {
     case BarTest::kMaxRatio:
     case BarTest::kMinRatio:
-    case BarTest::kWithinRatio: {
+    case BarTest::kWithinRatio:
+    case BarTest::kRatioBetween: {
       r.measured = mean / real;
       const bool ok = std::isfinite(r.measured) && real != 0;
-      r.pass = ok && (bar.test == BarTest::kMaxRatio   ? r.measured <= bar.value
-                      : bar.test == BarTest::kMinRatio ? r.measured >= bar.value
-                                                       : std::abs(r.measured - 1) <= bar.value);
+      r.pass = ok && (bar.test == BarTest::kMaxRatio       ? r.measured <= bar.value
+                      : bar.test == BarTest::kMinRatio     ? r.measured >= bar.value
+                      : bar.test == BarTest::kRatioBetween ? r.measured >= bar.value && r.measured <= bar.max
+                                                           : std::abs(r.measured - 1) <= bar.value);
       r.detail = fmt::format("{} {:.4g} / real {:.4g}", source, mean, real);
+      if (bar.test == BarTest::kRatioBetween) r.detail += fmt::format(", within [{:.4g}, {:.4g}]", bar.value, bar.max);
       break;
     }
+    case BarTest::kWithinAbs:
+      r.measured = mean - real;
+      r.pass = std::isfinite(r.measured) && std::abs(r.measured) <= bar.value;
+      r.detail = fmt::format("{} {:.4g} - real {:.4g}", source, mean, real);
+      break;
     case BarTest::kMaxAbsEach: each([](double x) { return std::abs(x); }, "|x| <="); break;
     case BarTest::kMinEach: each([](double x) { return -x; }, ">="); break;
     case BarTest::kMaxEach: each([](double x) { return x; }, "<="); break;
@@ -98,6 +107,12 @@ BarResult check_label(const Bar& bar, const std::string& label, json per) {
 }
 
 }  // namespace
+
+const std::vector<std::string>& variety_metric_names() {
+  static const std::vector<std::string> names = {"crowd_m", "self_repeat_m", "novelty_m", "noise_gap_m",
+                                                 "filter_change_ratio"};
+  return names;
+}
 
 Bars read_bars(const std::string& path) {
   const json j = read_toml_file(path);
@@ -118,7 +133,7 @@ Bars read_bars(const std::string& path) {
     int i = 0;
     for (const json& e : j.value("bar", json::array())) {
       const std::string where = fmt::format("{}: bar {}", path, ++i);
-      check_only(e, {"name", "metric", "test", "value", "raw"}, where);
+      check_only(e, {"name", "metric", "test", "value", "max", "raw", "alone"}, where);
       Bar bar;
       bar.name = e.at("name").get<std::string>();
       bar.metric = e.value("metric", "");
@@ -129,9 +144,17 @@ Bars read_bars(const std::string& path) {
       if (!found) throw InvalidArgument(where + " (" + bar.name + "): unknown test '" + test + "'");
       bar.value = e.value("value", 0.0);
       bar.raw = e.value("raw", false);
+      bar.alone = e.value("alone", false);
+      bar.max = e.value("max", 0.0);
+      if (bar.raw && bar.alone) throw InvalidArgument(where + " (" + bar.name + "): raw and alone are two rollout sets; give one");
+      if (bar.test == BarTest::kRatioBetween && !(bar.max > bar.value))
+        throw InvalidArgument(where + " (" + bar.name + "): ratio_between needs max > value");
       const bool whole = bar.test == BarTest::kMaxFloorRatio || bar.test == BarTest::kBelowCopy;
       if (!whole && bar.metric.empty()) throw InvalidArgument(where + " (" + bar.name + "): needs a metric");
-      if (!whole && bar.test != BarTest::kInsideRealRange && std::find(metric_names().begin(), metric_names().end(), bar.metric) == metric_names().end())
+      const auto known = [&](const std::vector<std::string>& names) {
+        return std::find(names.begin(), names.end(), bar.metric) != names.end();
+      };
+      if (!whole && bar.test != BarTest::kInsideRealRange && !known(metric_names()) && !known(variety_metric_names()))
         throw InvalidArgument(where + " (" + bar.name + "): unknown metric '" + bar.metric + "'");
       b.bars.push_back(bar);
     }

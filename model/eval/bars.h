@@ -15,6 +15,8 @@ enum class BarTest {
   kMaxRatio,         // generated mean / real median <= value
   kMinRatio,         // generated mean / real median >= value
   kWithinRatio,      // |generated mean / real median - 1| <= value
+  kRatioBetween,     // value <= generated mean / real median <= max (two-sided, not symmetric)
+  kWithinAbs,        // |generated mean - real median| <= value (shares, e.g. airborne frames)
   kMaxAbsEach,       // every rollout's |metric| <= value
   kMinEach,          // every rollout's metric >= value
   kMaxEach,          // every rollout's metric <= value
@@ -28,8 +30,12 @@ struct Bar {
   std::string name, metric;
   BarTest test = BarTest::kMaxRatio;
   double value = 0;
-  bool raw = false;  // measure the rollouts without the joint-limit clamp
+  bool raw = false;    // measure the rollouts without the joint-limit clamp
+  bool alone = false;  // measure the network alone: no filters, the joint clamp on
+  double max = 0;      // the upper bound of ratio_between
 };
+// The variety figures (variety.h) a bar may name beside metric_names().
+const std::vector<std::string>& variety_metric_names();
 
 struct Bars {
   ReportConfig rollouts;  // what the gate rolls out: [rollouts] count, seconds, noise

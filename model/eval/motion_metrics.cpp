@@ -131,24 +131,29 @@ std::vector<int> window_starts_of(int frames, int length) {
 
 void feet_metrics(const Frames& f, int T, const MetricOptions& o, std::map<std::string, double>& m) {
   std::vector<double> lowest(T);
-  double contact_feet = 0, skate = 0;
-  int skate_n = 0, airborne = 0;
+  double contact_feet = 0, skate = 0, low = 0;
+  int skate_n = 0, low_n = 0, airborne = 0;
   for (int t = 0; t < T; ++t) {
     lowest[t] = std::min(f.foot_height(t, 0), f.foot_height(t, 1));
     if (lowest[t] >= o.contact_height) ++airborne;
     for (int side = 0; side < 2; ++side) {
       bool foot_down = false;
-      for (int p : f.bp.foot[side])
+      for (int p : f.bp.foot[side]) {
+        if (f.height(t, p) < o.contact_height) low += f.horizontal_speed(t, p), ++low_n;
         if (f.height(t, p) < o.contact_height && f.speed(t, p) < o.contact_speed) {
           foot_down = true;
           skate += f.horizontal_speed(t, p);
           ++skate_n;
         }
+      }
       contact_feet += foot_down;
     }
   }
   m["contact_fraction"] = contact_feet / (2.0 * T);
   m["skating_mps"] = skate_n ? skate / skate_n : kNaN;
+  // Whatever its speed: a foot point low enough to touch the ground that slides fast is skating
+  // too (skating_mps, held to slow points, cannot see a 2.7 m/s glide).
+  m["skating_low_mps"] = low_n ? low / low_n : kNaN;
   m["hover_m"] = median(lowest);
   m["airborne_fraction"] = static_cast<double>(airborne) / T;
 }
@@ -401,8 +406,8 @@ Gait window_gait(const std::vector<double>& left, const std::vector<double>& rig
 
 const std::vector<std::string>& metric_names() {
   static const std::vector<std::string> names = {
-      "hover_m",        "contact_fraction", "skating_mps",       "airborne_fraction", "acceleration_mps2",
-      "jerk_mps3",      "root_speed_mps",   "straightness",      "abs_turn_dps",      "net_turn_dps",
+      "hover_m",        "contact_fraction", "skating_mps",       "skating_low_mps",   "airborne_fraction",
+      "acceleration_mps2", "jerk_mps3",      "root_speed_mps",   "straightness",      "abs_turn_dps",      "net_turn_dps",
       "step_hz",        "phase_deg",        "anti_phase_share",  "hand_shoulder_m",   "lean_deg",
       "hip_height_m",   "hand_shoulder_m_drift", "lean_deg_drift", "hip_height_m_drift", "frozen_share",
       "frozen",         "exploded",         "non_finite",        "first_non_finite_s", "max_extent_m"};

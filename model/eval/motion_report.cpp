@@ -8,6 +8,8 @@
 #include <limits>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "model/data/bvh.h"
 #include "model/data/dataset.h"
 #include "model/data/error.h"
@@ -16,6 +18,7 @@
 #include "model/eval/frechet.h"
 #include "model/eval/kinematic_checks.h"
 #include "model/eval/real_data.h"
+#include "model/eval/variety.h"
 #include "model/generate/generator.h"
 #include "model/train/trainer.h"
 
@@ -24,6 +27,8 @@ namespace {
 
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kCrowdSize = 8;
+const std::vector<float> kCrowdNoise = {0, 0.5, 1, 1.5};  // the report's noise must be one of them
 
 // NaN is not JSON: it is written as null and read back as NaN.
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -77,6 +82,10 @@ struct Real {
   BodyPoints points;
   Ground ground;
   std::map<std::string, std::vector<BodyTrack>> floor;         // by label
+  std::map<std::string, std::vector<BodyTrack>> train_takes;   // by label, as the files hold them
+  std::map<std::string, std::vector<std::string>> floor_trials, train_trials;  // of floor, train_takes
+  std::map<std::string, std::string> group;                    // trial -> its subject (variety.h)
+  PoseWindows train_windows;                                   // every frame of every train take
   std::map<std::string, std::vector<const FeatureClip*>> seeds;  // by label, the evaluated split
   std::vector<PositionClip> split_clips;                         // every phase, for FID windows
 };
@@ -106,7 +115,7 @@ BodyTrack original_track(const Dataset& ds, const std::string& trial) {
 
 Real load_real(DatasetConfig data, const std::string& split, const std::string& model_dir) {
   data.mirror = false;
-  Real r{Dataset::load(data), {}, {}, {}, {}, {}, {}};
+  Real r{Dataset::load(data), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
   const Dataset& ds = r.ds;
   if (split == "validation" && ds.validation.empty())
     throw InvalidArgument("model " + model_dir + " was trained without a validation split (its data has "
@@ -117,10 +126,22 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
   std::vector<BodyTrack> train;
   for (const std::string& trial : ds.train_trials) train.push_back(original_track(ds, trial));
   r.ground = estimate_ground(train, r.points);
+  for (size_t i = 0; i < train.size(); ++i) {
+    r.train_windows.append(pose_windows(train[i], r.points, r.ground, 0, 1));
+    for (const IndexRow& row : ds.rows)
+      if (row.trial == ds.train_trials[i]) {
+        r.train_takes[row.label].push_back(train[i]);
+        r.train_trials[row.label].push_back(row.trial);
+      }
+  }
+  for (const IndexRow& row : ds.rows) r.group[row.trial] = row.trial.substr(0, row.trial.find('_'));
   for (const auto* trials : {&ds.validation_trials, &ds.test_trials})
     for (const std::string& trial : *trials)
       for (const IndexRow& row : ds.rows)
-        if (row.trial == trial) r.floor[row.label].push_back(original_track(ds, trial));
+        if (row.trial == trial) {
+          r.floor[row.label].push_back(original_track(ds, trial));
+          r.floor_trials[row.label].push_back(trial);
+        }
   // "train": in-sample seeds, for tuning what follows the network of a model that has no
   // validation split (docs/MODEL.md, "Foot locking"), never for reporting.
   const std::vector<FeatureClip>& seeds = split == "validation" ? ds.validation : split == "train" ? ds.train : ds.test;
@@ -155,31 +176,68 @@ double max_extent(const std::vector<BodyTrack>& tracks, int joints) {
 struct Rollout {
   std::string label, trial;
   int frame = 0;
-  BodyTrack served, raw;
+  BodyTrack served, raw, alone;  // with the filters; without the joint clamp; the network alone
+  double filter_change = kNaN;   // median change the filters made / median joint motion
 };
 
-// Every rollout of one generator in one batched step per frame; channel output -> FK with End Sites.
-void roll(const Generator& gen, const std::vector<Seed>& seeds, const ReportConfig& c, int frames, bool raw,
-          std::vector<Rollout>& rollouts, const std::function<void(int)>& tick) {
+// Root-relative RMS over joints of a - b (points x 3 each, the first `joints` points).
+double pose_rms(const float* a, const float* b, int joints, int root) {
+  double s = 0;
+  for (int j = 0; j < joints; ++j)
+    for (int k = 0; k < 3; ++k) {
+      const double d = (a[3 * j + k] - a[3 * root + k]) - (b[3 * j + k] - b[3 * root + k]);
+      s += d * d;
+    }
+  return std::sqrt(s / joints);
+}
+
+// Sessions from `seeds` (rng seeds `rng`, one latent temperature), one batched step per frame;
+// channel output -> FK with End Sites. With `network` (the same model without its filters),
+// each step is also taken by it from a copy of the state, and `filter_change` receives each
+// session's median change the filters made to the network's pose over its median joint motion
+// between frames (both root-relative joint positions).
+std::vector<BodyTrack> roll(const Generator& gen, const std::vector<Seed>& seeds, const std::vector<uint64_t>& rng,
+                            float noise, int frames, const std::function<void(int)>& tick,
+                            const Generator* network = nullptr, std::vector<double>* filter_change = nullptr) {
   BodyKinematics fk(parse_bvh(gen.info().bvh_hierarchy + "MOTION\nFrames: 0\nFrame Time: 0.0333333\n",
                               "model " + gen.info().version, gen.info().unit_metres).skeleton);
+  const int joints = static_cast<int>(gen.info().joint_names.size()), P = fk.points();
   std::vector<SessionState> states;
+  std::vector<BodyTrack> tracks;
   for (size_t i = 0; i < seeds.size(); ++i) {
-    states.push_back(gen.start(seeds[i], c.seed * 1000003 + i + 1, c.noise, gen.info().default_style,
-                               OutputFormat::kChannels));
-    BodyTrack& tr = raw ? rollouts[i].raw : rollouts[i].served;
-    tr = BodyTrack{gen.info().fps, frames, fk.points(), {}};
-    tr.values.reserve(static_cast<size_t>(frames) * fk.points() * 3);
-    fk.append(gen.output(states.back()).data(), tr.values);
+    states.push_back(gen.start(seeds[i], rng[i], noise, gen.info().default_style, OutputFormat::kChannels));
+    tracks.push_back(BodyTrack{gen.info().fps, frames, P, {}});
+    tracks.back().values.reserve(static_cast<size_t>(frames) * P * 3);
+    fk.append(gen.output(states.back()).data(), tracks.back().values);
   }
-  std::vector<SessionState*> ptrs;
+  std::vector<SessionState*> ptrs, copy_ptrs;
   for (auto& s : states) ptrs.push_back(&s);
-  std::vector<std::vector<float>> out;
+  std::vector<SessionState> copies;
+  std::vector<std::vector<double>> change(seeds.size()), motion(seeds.size());
+  std::vector<std::vector<float>> out, net_out;
+  std::vector<float> net_points;
   for (int t = 1; t < frames; ++t) {
+    if (network) {
+      copies = states;
+      copy_ptrs.clear();
+      for (auto& s : copies) s.shown.clear(), copy_ptrs.push_back(&s);  // the network's own pose, unsmoothed
+      network->step(copy_ptrs, net_out);
+    }
     gen.step(ptrs, out);
-    for (size_t i = 0; i < seeds.size(); ++i) fk.append(out[i].data(), (raw ? rollouts[i].raw : rollouts[i].served).values);
+    for (size_t i = 0; i < seeds.size(); ++i) {
+      fk.append(out[i].data(), tracks[i].values);
+      if (!network) continue;
+      net_points.clear();
+      fk.append(net_out[i].data(), net_points);
+      const float* now = tracks[i].point(t, 0);
+      change[i].push_back(pose_rms(now, net_points.data(), joints, 0));
+      motion[i].push_back(pose_rms(now, tracks[i].point(t - 1, 0), joints, 0));
+    }
     tick(t);
   }
+  if (filter_change)
+    for (size_t i = 0; i < seeds.size(); ++i) filter_change->push_back(median_of(change[i]) / median_of(motion[i]));
+  return tracks;
 }
 
 // The joints (the first `joints` points) of frames [start, start + length) as the feature network's clip.
@@ -276,6 +334,91 @@ json distribution(const FeatureNetwork* net, const Real& real, const std::vector
 }
 
 // Per-second means of each per-frame series, per rollout.
+// The variety figures of one label (variety.h) beside the metrics of each rollout set.
+// The real variety reference of one label: every take of it (train and held out) grouped by
+// subject.
+RealVariety label_real_variety(const std::string& label, const Real& real, const VarietyOptions& o) {
+  std::vector<std::pair<std::string, const BodyTrack*>> takes;
+  std::vector<const BodyTrack*> held_out;
+  if (const auto it = real.train_takes.find(label); it != real.train_takes.end())
+    for (size_t i = 0; i < it->second.size(); ++i)
+      takes.emplace_back(real.group.at(real.train_trials.at(label)[i]), &it->second[i]);
+  const std::vector<BodyTrack>& floor = real.floor.at(label);
+  for (size_t i = 0; i < floor.size(); ++i) {
+    takes.emplace_back(real.group.at(real.floor_trials.at(label)[i]), &floor[i]);
+    held_out.push_back(&floor[i]);
+  }
+  return real_variety(takes, held_out, real.train_windows, real.points, real.ground, o);
+}
+
+// Where a label's takes are too short for a reference (CMU runs last 1.1-1.5 s: no two windows
+// 1 s apart, too few window starts to cover a stride), it takes the walk's; `borrowed` says so.
+void borrow_short_references(std::map<std::string, RealVariety>& real, std::map<std::string, json>& borrowed) {
+  const auto finite = [](const std::vector<double>& v) {
+    return std::count_if(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  const auto walk = real.find("walk");
+  for (auto& [label, rv] : real) {
+    if (walk == real.end() || label == "walk") continue;
+    if (finite(rv.crowd) < 3) rv.crowd = walk->second.crowd, borrowed[label]["crowd_m"] = "walk";
+    if (finite(rv.self_repeat) < 3) {
+      rv.self_repeat = walk->second.self_repeat;
+      rv.separation_used_s = walk->second.separation_used_s;
+      borrowed[label]["self_repeat_m"] = "walk";
+    }
+  }
+}
+
+void add_variety(json& per, const std::string& label, const Real& real, const std::vector<Rollout>& rollouts,
+                 const std::map<float, std::vector<BodyTrack>>& crowds, const std::vector<BodyTrack>& alone_crowd,
+                 const RealVariety& rv, const json& borrowed, const ReportConfig& c) {
+  const VarietyOptions& o = c.variety_options;
+  auto pointers = [](const std::vector<BodyTrack>& v) {
+    std::vector<const BodyTrack*> p;
+    for (const BodyTrack& t : v) p.push_back(&t);
+    return p;
+  };
+  const double fps = real.ds.config.fps;
+  const int first = static_cast<int>(std::lround(o.from_s * fps)), stride = static_cast<int>(std::lround(o.query_stride_s * fps));
+  const int separation = static_cast<int>(std::lround(o.separation_s * fps));
+  auto own = [&](BodyTrack Rollout::*which, json& into) {
+    std::vector<double> repeat, novel;
+    for (const Rollout& r : rollouts)
+      if (r.label == label) {
+        repeat.push_back(self_repeat(r.*which, real.points, real.ground, first, stride, separation, o.shape));
+        novel.push_back(novelty(r.*which, real.points, real.ground, first, stride, real.train_windows, o.shape));
+      }
+    into["self_repeat_m"] = summary(repeat);
+    into["novelty_m"] = summary(novel);
+  };
+  own(&Rollout::served, per["generated"]);
+  if (c.network_alone) {
+    own(&Rollout::alone, per["alone"]);
+    per["alone"]["crowd_m"] = summary(crowd_distances(pointers(alone_crowd), real.points, real.ground, o));
+  }
+  std::vector<double> change;
+  for (const Rollout& r : rollouts)
+    if (r.label == label) change.push_back(r.filter_change);
+  per["generated"]["filter_change_ratio"] = summary(change);
+  json by_noise = json::object();
+  for (const auto& [noise, tracks] : crowds)
+    by_noise[fmt::format("{:g}", noise)] = median_of(crowd_distances(pointers(tracks), real.points, real.ground, o));
+  per["generated"]["crowd_m"] = summary(crowd_distances(pointers(crowds.at(c.noise)), real.points, real.ground, o));
+  // Noise 0 and the report's noise from one seed and rng: the crowds' first sessions.
+  const PoseWindows a = pose_windows(crowds.at(c.noise).front(), real.points, real.ground, first, stride, o.shape);
+  const PoseWindows b = pose_windows(crowds.at(0.0f).front(), real.points, real.ground, first, 1, o.shape);
+  per["generated"]["noise_gap_m"] = summary({median_of(nearest_window_distances(a, b))});
+  per["real"]["crowd_m"] = summary(rv.crowd);
+  per["real"]["self_repeat_m"] = summary(rv.self_repeat);
+  per["real"]["novelty_m"] = summary(rv.novelty);
+  per["variety"] = {{"crowd_by_noise_m", by_noise},
+                    {"crowd_size", crowds.at(c.noise).size()},
+                    {"real_self_repeat_separation_s", rv.separation_used_s},
+                    {"real_same_group_pairs", rv.crowd.size()},
+                    {"real_reference_borrowed_from", borrowed.is_null() ? json::object() : borrowed},
+                    {"from_s", o.from_s}};
+}
+
 json time_series(const std::vector<Rollout>& rollouts, const Real& real) {
   json out = json::object();
   for (const Rollout& r : rollouts) {
@@ -317,6 +460,10 @@ void ReportConfig::validate() const {
   if (rollouts < 1 || rollouts > 1024) fail("rollouts must be in [1, 1024]");
   if (!(noise >= 0 && noise <= 10)) fail("noise must be in [0, 10]");
   if (!(distribution_span_s > 0) || distribution_stride < 1) fail("distribution span > 0 and stride >= 1 are required");
+  if (variety && std::find(kCrowdNoise.begin(), kCrowdNoise.end(), noise) == kCrowdNoise.end())
+    fail("variety: noise must be 0, 0.5, 1 or 1.5 (the crowd's noise levels)");
+  if (variety && !(variety_options.from_s >= 0 && variety_options.from_s + 4 < seconds))
+    fail("variety: rollouts must last 4 s past variety_options.from_s");
 }
 
 ReportConfig ReportConfig::quick() {
@@ -324,6 +471,7 @@ ReportConfig ReportConfig::quick() {
   c.seconds = 20;
   c.rollouts = 4;
   c.distribution_stride = 8;
+  c.variety_options.from_s = 5;
   return c;
 }
 
@@ -335,7 +483,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   std::ifstream manifest_in((std::filesystem::path(model_dir) / "manifest.json").string());
   const json manifest = json::parse(manifest_in);  // read_model_record has checked it parses
   const Real real = load_real(record.data, c.split, model_dir);
-  const auto served = load_generator(model_dir, 1, true, c.filters);
+  const auto served = load_engine(c.engine, model_dir, 1, true, c.filters);
   const ModelInfo& info = served->info();
   if (info.joint_names != std::vector<std::string>(real.points.names.begin(), real.points.names.begin() + real.points.joints))
     throw InvalidArgument("model " + model_dir + ": its skeleton differs from its data's");
@@ -360,18 +508,61 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
     s.pose.assign(m.frame(frame), m.frame(frame) + ch);
     if (frame > 0) s.previous_pose.assign(m.frame(frame - 1), m.frame(frame - 1) + ch);
     seeds.push_back(std::move(s));
-    rollouts.push_back({label, clip->trial, frame, {}, {}});
+    rollouts.push_back({label, clip->trial, frame, {}, {}, {}, kNaN});
   }
-  const int passes = c.raw ? 2 : 1, every = std::max(1, frames / 50);
-  auto tick = [&](int pass) {
-    return [&, pass](int t) {
+  // Passes: served (the network stepped beside it), raw, alone; then per label the crowds at each
+  // noise level and the network's own crowd.
+  const int crowd_passes = static_cast<int>(kCrowdNoise.size()) + c.network_alone;
+  const int passes = 1 + c.raw + c.network_alone + (c.variety ? static_cast<int>(labels.size()) * crowd_passes : 0);
+  const int every = std::max(1, frames / 50);
+  int pass = 0;
+  auto tick = [&]() {
+    const int p = pass++;
+    return [&, p](int t) {
       if (progress && t % every == 0)
-        progress({{"event", "progress"}, {"step", pass * frames + t}, {"steps", passes * frames}, {"frame", t}});
+        progress({{"event", "progress"}, {"step", p * frames + t}, {"steps", passes * frames}, {"frame", t}});
     };
   };
-  roll(*served, seeds, c, frames, false, rollouts, tick(0));
-  if (c.raw) roll(*load_generator(model_dir, 1, false, c.filters), seeds, c, frames, true, rollouts, tick(1));
+  std::vector<uint64_t> rng;
+  for (size_t i = 0; i < seeds.size(); ++i) rng.push_back(c.seed * 1000003 + i + 1);
+  // The network alone: no filters, the joint clamp on (not `raw`, which is the clamp off).
+  const auto alone = load_engine(c.engine, model_dir, 1, true, false);
+  std::vector<double> filter_change;
+  std::vector<BodyTrack> tracks = roll(*served, seeds, rng, c.noise, frames, tick(),
+                                       c.filters && c.variety ? alone.get() : nullptr, &filter_change);
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    rollouts[i].served = std::move(tracks[i]);
+    if (i < filter_change.size()) rollouts[i].filter_change = filter_change[i];
+  }
+  if (c.raw) {
+    tracks = roll(*load_engine(c.engine, model_dir, 1, false, c.filters), seeds, rng, c.noise, frames, tick());
+    for (size_t i = 0; i < seeds.size(); ++i) rollouts[i].raw = std::move(tracks[i]);
+  }
+  if (c.network_alone) {
+    tracks = roll(*alone, seeds, rng, c.noise, frames, tick());
+    for (size_t i = 0; i < seeds.size(); ++i) rollouts[i].alone = std::move(tracks[i]);
+  }
+  // Crowds: kCrowdSize sessions from one seed pose per label (the label's first rollout seed),
+  // rng seeds 100, 101, ..., at each noise level; and the network alone's at the report's noise.
+  std::map<std::string, std::map<float, std::vector<BodyTrack>>> crowds;
+  std::map<std::string, std::vector<BodyTrack>> alone_crowds;
+  if (c.variety)
+    for (const std::string& label : labels) {
+      size_t first = 0;
+      while (rollouts[first].label != label) ++first;
+      const std::vector<Seed> same(kCrowdSize, seeds[first]);
+      std::vector<uint64_t> crowd_rng;
+      for (int i = 0; i < kCrowdSize; ++i) crowd_rng.push_back(100 + i);
+      for (float noise : kCrowdNoise) crowds[label][noise] = roll(*served, same, crowd_rng, noise, frames, tick());
+      if (c.network_alone) alone_crowds[label] = roll(*alone, same, crowd_rng, c.noise, frames, tick());
+    }
 
+  std::map<std::string, RealVariety> real_variety_of;
+  std::map<std::string, json> borrowed;
+  if (c.variety) {
+    for (const std::string& label : labels) real_variety_of[label] = label_real_variety(label, real, c.variety_options);
+    borrow_short_references(real_variety_of, borrowed);
+  }
   json per_label = json::object();
   const std::vector<std::string> posture_keys = {"hand_shoulder_m", "lean_deg", "hip_height_m"};
   for (const std::string& label : labels) {
@@ -379,11 +570,12 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
     const std::vector<BodyTrack>& floor = real.floor.at(label);
     o.real_joint_speed = mean_joint_speed(floor, real.points);
     o.real_max_extent = max_extent(floor, real.points.joints);
-    std::vector<MotionMetrics> gen, raw, ref;
+    std::vector<MotionMetrics> gen, raw, alone, ref;
     for (const Rollout& r : rollouts)
       if (r.label == label) {
         gen.push_back(measure(r.served, real.points, real.ground, o));
         if (c.raw) raw.push_back(measure(r.raw, real.points, real.ground, o));
+        if (c.network_alone) alone.push_back(measure(r.alone, real.points, real.ground, o));
       }
     for (const BodyTrack& tr : floor) ref.push_back(measure(tr, real.points, real.ground, o));
     json range = json::object();
@@ -391,17 +583,20 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
     for (const BodyTrack& tr : floor)
       for (const auto& [k, v] : frame_series(tr, real.points, real.ground)) frames_of[k].insert(frames_of[k].end(), v.begin(), v.end());
     for (const auto& [k, v] : frames_of) range[k] = {num(percentile(v, 5)), num(percentile(v, 95))};
-    json windows = json::array();
-    for (size_t w = 0; !gen.empty() && w < gen.front().posture.size(); ++w) {
-      const PostureWindow& pw = gen.front().posture[w];
-      json entry = {{"name", pw.name}, {"start_s", pw.start_s}, {"end_s", pw.end_s}};
-      for (const std::string& k : posture_keys) {
-        std::vector<double> v;
-        for (const MotionMetrics& m : gen) v.push_back(w < m.posture.size() ? m.posture[w].values.at(k) : kNaN);
-        entry[k] = summary(v);
+    const auto posture_windows = [&](const std::vector<MotionMetrics>& set) {
+      json windows = json::array();
+      for (size_t w = 0; !set.empty() && w < set.front().posture.size(); ++w) {
+        const PostureWindow& pw = set.front().posture[w];
+        json entry = {{"name", pw.name}, {"start_s", pw.start_s}, {"end_s", pw.end_s}};
+        for (const std::string& k : posture_keys) {
+          std::vector<double> v;
+          for (const MotionMetrics& m : set) v.push_back(w < m.posture.size() ? m.posture[w].values.at(k) : kNaN);
+          entry[k] = summary(v);
+        }
+        windows.push_back(entry);
       }
-      windows.push_back(entry);
-    }
+      return windows;
+    };
     json seeds_json = json::array();
     for (const Rollout& r : rollouts)
       if (r.label == label) seeds_json.push_back({{"trial", r.trial}, {"frame", r.frame}});
@@ -411,15 +606,23 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
                         {"real_range", range},
                         {"real_joint_speed_mps", o.real_joint_speed},
                         {"real_max_extent_m", o.real_max_extent},
-                        {"posture_windows", windows},
+                        {"posture_windows", posture_windows(gen)},
                         {"seeds", seeds_json}};
     if (c.raw) per_label[label]["raw"] = metric_summaries(raw);
+    if (c.network_alone) {
+      per_label[label]["alone"] = metric_summaries(alone);
+      per_label[label]["alone_posture_windows"] = posture_windows(alone);
+    }
+    if (c.variety)
+      add_variety(per_label[label], label, real, rollouts, crowds[label], alone_crowds[label], real_variety_of[label],
+                  borrowed[label], c);
   }
   json report = {
       {"model", model_dir},
       {"filters", c.filters ? manifest.at("config").value("filters", json::object()) : json("off")},
       {"version", info.version},
       {"variant", info.variant},
+      {"engine", engine_name(c.engine)},
       {"split", c.split},
       {"seconds", c.seconds},
       {"fps", info.fps},

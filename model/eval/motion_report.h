@@ -10,6 +10,8 @@
 
 #include "model/eval/evaluator_training.h"
 #include "model/eval/motion_metrics.h"
+#include "model/eval/variety.h"
+#include "model/generate/engine.h"
 
 namespace motion::eval {
 
@@ -23,6 +25,10 @@ struct ReportConfig {
   uint64_t seed = 1;             // of the sessions' noise and the floor's sampling
   bool raw = true;               // also roll out without the joint-limit clamp (health bars)
   bool filters = true;           // the model's filters (motion_filters.h) on; off: the raw network
+  Engine engine = Engine::kNative;  // what the server runs; torch for training-time checks
+  bool network_alone = true;     // also roll out the network alone: no filters, the joint clamp on
+  bool variety = true;           // crowds, self-repeat, novelty, noise (variety.h)
+  VarietyOptions variety_options;
   double distribution_span_s = 4;  // FID windows start within this span before each time point
   int distribution_stride = 4;   // frames between those window starts
   MetricOptions metrics;

@@ -106,7 +106,7 @@ double mean_joint_speed(const std::string& model_dir, const std::vector<float>& 
 
 RolloutReport check_rollouts(const std::string& model_dir, const RolloutOptions& o, int threads) {
   const ModelSpec spec = read_model_spec(model_dir);
-  const auto generator = load_generator(model_dir, threads, o.joint_limits);
+  const auto generator = load_engine(o.engine, model_dir, threads, o.joint_limits, o.filters);
   const int D = spec.layout.dim();
   const double fps = spec.train.data.fps;
   RolloutReport report;

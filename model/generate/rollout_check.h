@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "model/generate/engine.h"
 #include "model/generate/generator.h"
 
 namespace motion {
@@ -21,6 +22,8 @@ struct RolloutOptions {
   int max_seeds = 0;             // 0: every seed trial of the model
   int seed_frame = 1;            // frame of each seed trial to start at
   bool joint_limits = true;      // the generator's clamp to the training range (off: raw model)
+  bool filters = true;           // the model's filters (off: the network alone)
+  Engine engine = Engine::kNative;
 };
 
 struct RolloutResult {

@@ -76,8 +76,11 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string progress_mode = "auto";
   int threads = 1;
+  std::string engine_flag = "native";
   app.add_option("--progress", progress_mode, "auto (bar on a terminal, else JSON lines) | bar | json");
   app.add_option("--threads", threads, "intra-op threads of torch")->check(CLI::Range(1, 256));
+  app.add_option("--engine", engine_flag,
+                 "what runs the model in evaluate, report and gate: native (the engine the server runs) | torch");
 
   EvaluatorBuildConfig build;
   build.data_root = default_data_root();
@@ -184,6 +187,7 @@ int main(int argc, char** argv) {
   try {
     at::set_num_threads(threads);
     const auto mode = ProgressReporter::parse_mode(progress_mode);
+    const Engine engine = parse_engine(engine_flag);
     if (*train) {
       if (!split_like.empty()) {
         const nlohmann::json config = read_toml_file(split_like);
@@ -218,6 +222,7 @@ int main(int argc, char** argv) {
       if (v2.seed) rc.seed = *v2.seed;
       rc.raw = !v2.no_raw;
       rc.filters = !v2.no_filters;
+      rc.engine = engine;
       nlohmann::json report;
       if (!v2.report_json.empty()) {
         std::ifstream in(v2.report_json);
@@ -299,7 +304,7 @@ int main(int argc, char** argv) {
       context["data"]["real_max_extent_m"] = ref.limits.real_max_extent;
       for (size_t i = 0; i < records.size(); ++i) {
         reporter.set_phase("evaluate " + model_dirs[i]);
-        const auto gen = load_generator(model_dirs[i], threads);
+        const auto gen = load_engine(engine, model_dirs[i], threads);
         const std::string& style_name = style_names[style_names.size() == 1 ? 0 : i];
         const StyleMode style = style_name == "default" ? gen->info().default_style : parse_style(style_name);
         EvaluationResult r = evaluate_generator(*gen, style, noise_scale, net, ref, protocol, std::ref(reporter));

@@ -14,6 +14,7 @@
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
 #include "model/data/filmstrip.h"
+#include "model/generate/engine.h"
 #include "model/generate/generator.h"
 #include "model/generate/rollout_check.h"
 
@@ -43,12 +44,17 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "intra-op threads")->check(CLI::Range(1, 256));
   app.add_flag("--check", check, "roll out --frames frames from every test seed and report the "
                "freeze/explode bounds as JSON (exit 1 when they fail)");
+  std::string engine_flag = "native";
+  app.add_option("--engine", engine_flag, "native (the engine the server runs) | torch (libtorch)");
+  bool no_filters = false;
+  app.add_flag("--no-filters", no_filters, "without the model's filters: the network alone");
   bool no_joint_limits = false;
   app.add_flag("--no-joint-limits", no_joint_limits,
                "do not clamp channels to the training range (to see what the raw model does)");
   CLI11_PARSE(app, argc, argv);
 
   try {
+    const motion::Engine engine = motion::parse_engine(engine_flag);
     // Unset: the model's default style.
     std::optional<motion::StyleMode> requested_style;
     if (style_name != "default")
@@ -61,6 +67,8 @@ int main(int argc, char** argv) {
       o.style = requested_style;
       o.rng_seed = seed;
       o.joint_limits = !no_joint_limits;
+      o.filters = !no_filters;
+      o.engine = engine;
       const motion::RolloutReport report = motion::check_rollouts(model_dir, o, threads);
       nlohmann::json j = {{"real_speed", report.real_speed}, {"real_label_speed", report.real_label_speed},
                           {"real_drift", report.real_drift},
@@ -70,6 +78,7 @@ int main(int argc, char** argv) {
                           {"real_foot_height", report.real_foot_height},
                           {"pass", report.pass()},
                           {"frames", frames}, {"joint_limits", !no_joint_limits},
+                          {"filters", !no_filters}, {"engine", motion::engine_name(engine)},
                           {"style", report.style == motion::StyleMode::kOnes ? "ones" : "current"}};
       for (const auto& r : report.results)
         j["rollouts"].push_back({{"trial", r.trial}, {"label", r.label}, {"tail_speed", r.tail_speed},
@@ -82,7 +91,7 @@ int main(int argc, char** argv) {
       std::cout << j.dump(1) << "\n";
       return report.pass() ? 0 : 1;
     }
-    const auto generator = motion::load_generator(model_dir, threads, !no_joint_limits);
+    const auto generator = motion::load_engine(engine, model_dir, threads, !no_joint_limits, !no_filters);
     const motion::ModelInfo& info = generator->info();
     const motion::StyleMode style = requested_style.value_or(info.default_style);
     if (out_dir.empty() && preview.empty()) throw motion::InvalidArgument("give --out and/or --preview");

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "model/data/error.h"
 #include "model/eval/bars.h"
@@ -53,10 +54,21 @@ TEST(Bars, TheShippedBarsFileHoldsTheModelIssuesBars) {
   EXPECT_EQ(b.rollouts.rollouts, 16);
   EXPECT_EQ(b.rollouts.seconds, 300);
   EXPECT_EQ(b.rollouts.split, "validation");
-  EXPECT_EQ(b.bars.size(), 16u);
-  int raw = 0;
-  for (const Bar& bar : b.bars) raw += bar.raw;
-  EXPECT_EQ(raw, 2);  // the health bars run without the joint-limit clamp
+  EXPECT_EQ(b.bars.size(), 37u);
+  int raw = 0, alone = 0, two_sided = 0;
+  std::set<std::string> variety;
+  for (const Bar& bar : b.bars) {
+    raw += bar.raw, alone += bar.alone;
+    two_sided += bar.test == BarTest::kRatioBetween || bar.test == BarTest::kWithinAbs;
+    if (std::find(variety_metric_names().begin(), variety_metric_names().end(), bar.metric) != variety_metric_names().end())
+      variety.insert(bar.metric);
+  }
+  EXPECT_EQ(raw, 2);     // the health bars run without the joint-limit clamp
+  EXPECT_EQ(alone, 14);  // the network alone: health, path, posture, gait, smoothness, novelty, crowd, loop
+  // Feet and smoothness bounded on both sides (hover, contact, airborne, jerk, acceleration; the
+  // network alone's jerk and acceleration) and novelty.
+  EXPECT_EQ(two_sided, 8);
+  EXPECT_EQ(variety.size(), variety_metric_names().size());
 }
 
 TEST(Bars, BadFilesAreRefusedByName) {
@@ -74,6 +86,11 @@ TEST(Bars, BadFilesAreRefusedByName) {
             std::string::npos);
   EXPECT_NE(invalid_argument_message(dir.file("empty.toml", "[rollouts]\ncount = 4\n")).find("no [[bar]]"),
             std::string::npos);
+  EXPECT_NE(invalid_argument_message(
+                dir.file("between.toml", "[[bar]]\nname = \"b\"\nmetric = \"hover_m\"\ntest = \"ratio_between\"\nvalue = 0.5\n"))
+                .find("bar 1 (b): ratio_between needs max > value"), std::string::npos);
+  EXPECT_NE(invalid_argument_message(dir.file("both.toml", bar + "raw = true\nalone = true\n")).find("give one"),
+            std::string::npos);
 }
 
 // A report of one label with two rollouts, in the shape build_report writes.
@@ -87,6 +104,8 @@ json known_report() {
   };
   json walk = {{"generated", {{"hover_m", s({0.03, 0.05})}, {"net_turn_dps", s({-1.0, 4.0})}, {"straightness", s({0.9, 0.95})}}},
                {"raw", {{"non_finite", s({0, 1})}}},
+               {"alone", {{"hover_m", s({0.3, 0.5})}, {"lean_deg", s({1, 2})}}},
+               {"alone_posture_windows", json::array({{{"name", "0-4 s"}, {"lean_deg", s({2, 4})}}})},
                // real hover: median 0.02 of three clips, one of them far off (mean 0.1)
                {"real", {{"hover_m", s({0.02, 0.015, 0.265})}, {"net_turn_dps", s({0.5})}, {"straightness", s({0.97})}}},
                {"real_range", {{"lean_deg", {0.0, 10.0}}}},
@@ -130,6 +149,18 @@ TEST(Bars, ChecksAgainstTheRealFloorOfEachLabel) {
   EXPECT_EQ(straight.measured, 0.9);
   EXPECT_FALSE(check_one({"s", "straightness", BarTest::kMinEach, 0.92}).pass);
   EXPECT_TRUE(check_one({"s", "straightness", BarTest::kMinMean, 0.92}).pass);
+  // Two-sided: 2x real is outside [0.5, 1.5] and inside [0.5, 2.5]; 0.4x real is below both.
+  EXPECT_FALSE(check_one({"h", "hover_m", BarTest::kRatioBetween, 0.5, false, false, 1.5}).pass);
+  EXPECT_TRUE(check_one({"h", "hover_m", BarTest::kRatioBetween, 0.5, false, false, 2.5}).pass);
+  EXPECT_FALSE(check_one({"h", "hover_m", BarTest::kRatioBetween, 2.5, false, false, 3.0}).pass);
+  // Within an absolute distance: 0.04 - 0.02 = 0.02.
+  const BarResult share = check_one({"a", "hover_m", BarTest::kWithinAbs, 0.025});
+  EXPECT_TRUE(share.pass);
+  EXPECT_NEAR(share.measured, 0.02, 1e-12);
+  EXPECT_FALSE(check_one({"a", "hover_m", BarTest::kWithinAbs, 0.015}).pass);
+  // The network alone has its own rollouts and posture windows: 0.4 / 0.02 = 20x real.
+  EXPECT_NEAR(check_one({"h", "hover_m", BarTest::kMaxRatio, 2.5, false, true}).measured, 20.0, 1e-9);
+  EXPECT_TRUE(check_one({"l", "lean_deg", BarTest::kInsideRealRange, 0, false, true}).pass);
   // Raw rollouts: one of them went non-finite.
   EXPECT_FALSE(check_one({"n", "non_finite", BarTest::kMaxEach, 0, true}).pass);
   // A metric the report does not hold fails, saying so.
@@ -162,8 +193,21 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   EXPECT_EQ(r["split"], "validation");
   EXPECT_EQ(r["rollouts"], 4);
   EXPECT_EQ(r["frames"], 600);
+  EXPECT_EQ(r["engine"], "native");  // what the server runs
   for (const char* label : {"walk", "run"}) {
     const json& p = r["per_label"][label];
+    // The network alone and the variety figures, each beside its real reference.
+    EXPECT_EQ(p["alone"]["jerk_mps3"]["values"].size(), 2u) << label;
+    EXPECT_EQ(p["alone_posture_windows"].size(), 4u) << label;
+    EXPECT_EQ(p["generated"]["crowd_m"]["values"].size(), 28u) << label;  // pairs of 8 sessions
+    EXPECT_EQ(p["alone"]["crowd_m"]["values"].size(), 28u) << label;
+    for (const char* m : {"crowd_m", "self_repeat_m", "novelty_m"})
+      EXPECT_GT(p["real"][m]["median"].get<double>(), 0.005) << label << " " << m;  // real takes differ
+    EXPECT_TRUE(p["generated"]["noise_gap_m"]["mean"].is_number()) << label;
+    EXPECT_TRUE(p["generated"]["filter_change_ratio"]["mean"].is_number()) << label;
+    EXPECT_EQ(p["variety"]["crowd_by_noise_m"].size(), 4u) << label;  // noise 0, 0.5, 1, 1.5
+    // At noise 0 the rng draws nothing: the crowd is clones whatever the model.
+    EXPECT_LT(p["variety"]["crowd_by_noise_m"]["0"].get<double>(), 1e-4) << label;
     EXPECT_EQ(p["generated"]["hover_m"]["values"].size(), 2u) << label;
     EXPECT_EQ(p["raw"]["non_finite"]["values"].size(), 2u) << label;
     EXPECT_GE(p["real_clips"].get<int>(), 1) << label;
