@@ -29,6 +29,10 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
       knob("root_height", &C::root_height,
            "state (the root's height is read and added to) | output (only predicted, from the "
            "body); may change on --resume"),
+      knob("posterior", &C::posterior,
+           "pose (training draws z from the encoder of the current state) | transition (from a "
+           "posterior that also reads x_t+1; the current-state encoder is its learned prior)")
+          .run_scope(),
   };
   return table;
 }

@@ -18,6 +18,11 @@ enum class Variant { kAdain, kNone, kGru, kLstm };
 enum class StyleStats { kJoint, kPose };
 // A root feature read from the state like every feature, or only predicted (output).
 enum class RootMode { kState, kOutput };
+// Where training draws z from: the encoder of the current state, the paper's reading (pose), or a
+// posterior encoder that also reads the next pose, with the current-state encoder as a learned
+// prior p(z | x_t, x_t-1) fitted to it by KL(q || p) (transition; docs/MODEL.md "Model v3").
+// Inference is the same either way: z from the current-state encoder and the session's noise.
+enum class Posterior { kPose, kTransition };
 
 template <>
 struct Choices<Variant> {
@@ -26,6 +31,10 @@ struct Choices<Variant> {
 template <>
 struct Choices<StyleStats> {
   static constexpr std::array<const char*, 2> names{"joint", "pose"};
+};
+template <>
+struct Choices<Posterior> {
+  static constexpr std::array<const char*, 2> names{"pose", "transition"};
 };
 template <>
 struct Choices<RootMode> {
@@ -56,6 +65,7 @@ struct ModelConfig {
   // The root's height (feature 0), the same two readings: output predicts it from the body (and
   // the latent) without reading it, so it cannot random-walk away from the legs' reach.
   RootMode root_height = RootMode::kState;
+  Posterior posterior = Posterior::kPose;
 
   bool recurrent() const { return variant == Variant::kGru || variant == Variant::kLstm; }
   // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.

@@ -96,6 +96,8 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
   if (c.root_height == RootMode::kOutput) seen[FeatureLayout::kHeight] = 0;
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
   encoder = register_module("encoder", Encoder(c, in_channels, shape.positions, c.latent));
+  if (c.posterior == Posterior::kTransition)
+    posterior = register_module("posterior", Encoder(c, in_channels + shape.width, shape.positions, c.latent));
   const int style_size = c.style_stats == StyleStats::kPose ? 1 : shape.joints;
   int decoder_input = c.latent;
   if (c.variant == Variant::kGru) {
@@ -113,13 +115,19 @@ int MotionVaeImpl::state_size() const { return config.state_size(); }
 
 VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& prev,
                                  const torch::Tensor& style, const torch::Tensor& eps,
-                                 const torch::Tensor& hidden) {
+                                 const torch::Tensor& hidden, const torch::Tensor& next) {
   VaeOutput out;
   const auto seen_cur = cur * seen;
   auto input = packer.pack(seen_cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
   std::tie(out.mu, out.logvar) = encoder(input);
-  torch::Tensor z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+  torch::Tensor z;
+  if (next.defined() && posterior) {
+    std::tie(out.q_mu, out.q_logvar) = posterior(torch::cat({input, packer.pack(next * seen - seen_cur)}, 1));
+    z = out.q_mu + torch::exp(0.5 * out.q_logvar) * eps;
+  } else {
+    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+  }
   const int64_t B = cur.size(0);
   if (config.variant == Variant::kGru) {
     auto h = hidden.defined() ? hidden : torch::zeros({B, state_size()});
@@ -145,7 +153,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
 double MotionVaeImpl::macs_per_frame() const {
   double macs = 0;
   for (const auto& p : named_parameters()) {
-    if (p.key().find("weight") == std::string::npos) continue;
+    if (p.key().find("weight") == std::string::npos || p.key().rfind("posterior.", 0) == 0) continue;
     // Each weight element is used once per output position of its layer.
     const std::string& name = p.key();
     double uses = 1;

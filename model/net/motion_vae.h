@@ -51,7 +51,8 @@ TORCH_MODULE(Discriminator);
 
 struct VaeOutput {
   torch::Tensor next;    // (B, D) predicted x_t+1, normalised features (constants zero)
-  torch::Tensor mu, logvar;
+  torch::Tensor mu, logvar;          // of the current-state encoder: the prior when posterior is on
+  torch::Tensor q_mu, q_logvar;      // of the posterior, when it drew z (else undefined)
   torch::Tensor hidden;  // (B, state_size) recurrent state after the step; undefined if none
 };
 
@@ -59,10 +60,12 @@ struct MotionVaeImpl : torch::nn::Module {
   MotionVaeImpl(const ModelConfig& config, const PoseShape& shape);
   // cur, prev, style: (B, D) normalised poses (style: x_t+1 in training, ones or x_t at
   // inference); eps: (B, latent) standard normal noise already scaled by the temperature;
-  // hidden: (B, state_size) or undefined (zeros) for gru/lstm, ignored otherwise.
+  // hidden: (B, state_size) or undefined (zeros) for gru/lstm, ignored otherwise. `next`: the
+  // real x_t+1 (training) from which a posterior = transition model draws z; undefined: z from
+  // the current-state encoder, as at inference.
   VaeOutput forward(const torch::Tensor& cur, const torch::Tensor& prev,
                     const torch::Tensor& style, const torch::Tensor& eps,
-                    const torch::Tensor& hidden = {});
+                    const torch::Tensor& hidden = {}, const torch::Tensor& next = {});
   int state_size() const;  // floats of recurrent state per session (0 for adain/none)
   double macs_per_frame() const;  // multiply-accumulates of one generator step (batch 1)
 
@@ -70,6 +73,7 @@ struct MotionVaeImpl : torch::nn::Module {
   PosePacker packer;
   torch::Tensor seen;  // (D) 1 for the features the network reads (root_path "output": not 4-6; root_height: not 0)
   Encoder encoder{nullptr};
+  Encoder posterior{nullptr};  // reads x_t, x_t - x_t-1 and x_t+1 - x_t; training only, not exported
   Decoder decoder{nullptr};
   torch::nn::GRUCell gru{nullptr};
   torch::nn::LSTMCell lstm{nullptr};

@@ -156,6 +156,7 @@ void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,
 std::string native_weights_bytes(const torch::nn::Module& vae) {
   std::vector<NativeTensor> tensors;
   for (const auto& p : vae.named_parameters()) {
+    if (p.key().rfind("posterior.", 0) == 0) continue;  // training only (model_config.h, Posterior)
     const torch::Tensor value = p.value().detach().to(torch::kFloat).contiguous();
     NativeTensor t;
     t.name = p.key();

@@ -14,6 +14,13 @@ torch::Tensor kl_loss(const torch::Tensor& mu, const torch::Tensor& logvar, doub
   return per_dim.mean(0).clamp_min(free_bits).sum();
 }
 
+torch::Tensor kl_loss(const torch::Tensor& q_mu, const torch::Tensor& q_logvar, const torch::Tensor& p_mu,
+                      const torch::Tensor& p_logvar, double free_bits) {
+  auto per_dim = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu).pow(2)) / p_logvar.exp() - 1);
+  if (free_bits <= 0) return per_dim.sum(1).mean();
+  return per_dim.mean(0).clamp_min(free_bits).sum();
+}
+
 torch::Tensor speed_loss(const torch::Tensor& generated_speed, const torch::Tensor& real_speed) {
   return (generated_speed - real_speed).pow(2).mean();
 }

@@ -235,9 +235,11 @@ struct Trainer::Impl {
         style = torch::where(drop, inference_style(cur), target);
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
-      auto out = vae->forward(cur, prev, style, eps, hidden);
+      auto out = vae->forward(cur, prev, style, eps, hidden, target);
       r.loss_t = r.loss_t + temporal_loss(out.next, target, mask);
-      r.loss_kl = r.loss_kl + kl_loss(out.mu, out.logvar, config.free_bits);
+      r.loss_kl = r.loss_kl + (out.q_mu.defined()
+                                   ? kl_loss(out.q_mu, out.q_logvar, out.mu, out.logvar, config.free_bits)
+                                   : kl_loss(out.mu, out.logvar, config.free_bits));
       // At k = 0 the input carries input noise; the change the model made is from the clean pose.
       if (k > 0) from = cur;
       if (config.w_d > 0) r.loss_adv = r.loss_adv + adversarial_loss(disc->forward(out.next));

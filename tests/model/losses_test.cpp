@@ -31,6 +31,20 @@ TEST(Losses, KlIsBatchMeanOfSummedTerms) {
   EXPECT_NEAR(kl_loss(mu, logvar, 0.1).item<float>(), d0 + d1, 1e-5);
 }
 
+TEST(Losses, KlOfPosteriorAgainstALearnedPrior) {
+  auto q_mu = torch::tensor({{0.0f, 1.0f}, {2.0f, 0.0f}});
+  auto q_logvar = torch::tensor({{0.0f, std::log(2.0f)}, {0.0f, 0.0f}});
+  // Against N(0, 1) it is the standard term.
+  EXPECT_NEAR(kl_loss(q_mu, q_logvar, torch::zeros({2, 2}), torch::zeros({2, 2})).item<float>(),
+              kl_loss(q_mu, q_logvar).item<float>(), 1e-6);
+  // Against itself: nothing.
+  EXPECT_NEAR(kl_loss(q_mu, q_logvar, q_mu, q_logvar).item<float>(), 0, 1e-7);
+  // One dimension, q = N(1, 1), p = N(0, 4): 1/2 (ln 4 - 0 + (1 + 1) / 4 - 1) = ln(2) - 1/4.
+  EXPECT_NEAR(kl_loss(torch::ones({1, 1}), torch::zeros({1, 1}), torch::zeros({1, 1}),
+                      torch::full({1, 1}, std::log(4.0f))).item<float>(),
+              std::log(2.0) - 0.25, 1e-6);
+}
+
 TEST(Losses, DiscriminatorIsMeanOfTwoMses) {
   auto real = torch::tensor({{0.9f}, {0.5f}});
   auto fake = torch::tensor({{0.2f}, {0.4f}});

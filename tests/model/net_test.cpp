@@ -243,6 +243,34 @@ TEST(MotionVae, StyleInputChangesOnlyAdainOutput) {
   EXPECT_TRUE(torch::equal(none->forward(x, x, x, eps).next, none->forward(x, x, other, eps).next));
 }
 
+// posterior "transition": training draws z from a second encoder that reads x_t+1 too; without
+// x_t+1 (inference) z comes from the current-state encoder, the learned prior, as with "pose".
+TEST(MotionVae, TransitionPosteriorReadsTheNextPoseOnlyWhenGiven) {
+  ModelConfig c;
+  const PoseShape s = mb_shape();
+  torch::NoGradGuard no_grad;
+  auto x = torch::randn({3, s.dim}), next = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
+  MotionVae pose(c, s);
+  EXPECT_FALSE(pose->posterior);
+  c.posterior = Posterior::kTransition;
+  MotionVae transition(c, s);
+  ASSERT_TRUE(transition->posterior);
+  auto to = transition->named_parameters();
+  for (const auto& p : pose->named_parameters()) to[p.key()].copy_(p.value());
+  // The inference path is the same network.
+  const auto prior = transition->forward(x, x, x, eps);
+  EXPECT_TRUE(torch::allclose(prior.next, pose->forward(x, x, x, eps).next));
+  EXPECT_FALSE(prior.q_mu.defined());
+  // Given x_t+1, z is the posterior's, and it depends on x_t+1.
+  const auto a = transition->forward(x, x, x, eps, {}, next), b = transition->forward(x, x, x, eps, {}, x);
+  EXPECT_EQ(a.q_mu.sizes(), prior.mu.sizes());
+  EXPECT_TRUE(torch::allclose(a.mu, prior.mu));  // the prior is still returned for the KL
+  EXPECT_FALSE(torch::allclose(a.next, b.next));
+  EXPECT_FALSE(torch::allclose(a.q_mu, b.q_mu));
+  // Not counted in a generator step's work.
+  EXPECT_EQ(transition->macs_per_frame(), pose->macs_per_frame());
+}
+
 // A span of root features read as "output" (`set` switches it on): not read from x_t, x_t-1 or
 // the style, and predicted absolutely. With the same weights the model equals "state" fed poses
 // whose span is zero; the body is still read.
@@ -279,7 +307,7 @@ TEST(MotionVae, OutputRootHeightIsNotRead) {
 TEST(ModelConfig, RejectsBadValuesByName) {
   // A choice spelt wrong is refused with the allowed ones, naming the key.
   for (const auto& [key, bad] : {std::pair{"variant", "transformer"}, {"root_path", "input"}, {"root_height", "input"},
-                                 {"style_stats", "frame"}}) {
+                                 {"style_stats", "frame"}, {"posterior", "future"}}) {
     nlohmann::json j = ModelConfig{};
     j[key] = bad;
     try {

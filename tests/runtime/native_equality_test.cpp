@@ -86,6 +86,9 @@ TEST(NativeEquality, AdainStepsEqualTorch) { expect_equal_steps(testing::tiny_mo
 TEST(NativeEquality, NoneStepsEqualTorch) { expect_equal_steps(testing::tiny_model("none")); }
 TEST(NativeEquality, GruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru")); }
 TEST(NativeEquality, LstmStepsEqualTorch) { expect_equal_steps(testing::tiny_model("lstm")); }
+// Trained with a posterior that reads x_t+1: its weights stay out of weights.native (the server's
+// engine would refuse a tensor it does not use), and inference is the prior's on both engines.
+TEST(NativeEquality, TransitionPosteriorStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition")); }
 TEST(NativeEquality, ShippedModelStepsEqualTorch) { expect_equal_steps(testing::kShippedModel); }
 
 // A batch larger than the native workspace runs in chunks with the same result.
