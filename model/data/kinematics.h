@@ -1,7 +1,8 @@
 #pragma once
 // Forward kinematics: joint world positions from BVH channel values. A joint's rotation channels
 // compose in file order (Z Y X means R = Rz * Ry * Rx); its position channels, if any, replace the
-// matching components of its offset (the usual reading of a BVH root).
+// matching components of its offset (the usual reading of a BVH root, and bandai's reading of
+// every joint: bvh.h, fold_translation_channels).
 #include <vector>
 
 #include "model/data/rotation.h"
