@@ -45,12 +45,15 @@ Dataset Dataset::load(const DatasetConfig& config) {
   const std::string index = config.index_path.empty() ? config.data_root + "/index.tsv" : config.index_path;
   const std::set<std::string> labels(config.labels.begin(), config.labels.end()),
       excluded(config.exclude_subjects.begin(), config.exclude_subjects.end());
-  for (IndexRow& r : read_index(index))
-    if (r.release == config.release && (labels.empty() || labels.count(r.label)) &&
-        !excluded.count(r.trial.substr(0, r.trial.find('_'))))
+  std::set<std::string> releases;
+  for (IndexRow& r : read_index(index)) {
+    releases.insert(r.release);
+    if (r.release == config.release && (labels.empty() || labels.count(r.label)) && !excluded.count(subject_of(r.trial)))
       ds.rows.push_back(std::move(r));
+  }
   if (ds.rows.empty())
-    throw NotFound(index + ": no trials with release '" + config.release + "' and labels '" + join(config.labels) + "'");
+    throw NotFound(index + ": no trials with release '" + config.release + "' and labels '" + join(config.labels) +
+                   "' (its releases: " + join({releases.begin(), releases.end()}) + ")");
   std::sort(ds.rows.begin(), ds.rows.end(), [](const IndexRow& a, const IndexRow& b) { return a.trial < b.trial; });
 
   // Split by trial, stratified by label; held-out subjects first.
@@ -59,7 +62,7 @@ Dataset Dataset::load(const DatasetConfig& config) {
   std::map<std::string, Split> split_of;
   std::map<std::string, std::vector<std::string>> by_label;
   for (const IndexRow& r : ds.rows) {
-    const std::string subject = r.trial.substr(0, r.trial.find('_'));
+    const std::string subject = subject_of(r.trial);
     if (test_subjects.count(subject)) split_of[r.trial] = Split::kTest;
     else if (validation_subjects.count(subject)) split_of[r.trial] = Split::kValidation;
     else by_label[r.label].push_back(r.trial);

@@ -12,25 +12,38 @@ namespace motion {
 
 struct IndexRow {
   std::string trial, release, file, skeleton, label, description;
+  std::string style;                       // from a description ending ", NAME style" (bandai's), else empty
   int frames = 0;
 };
 // Reads index.tsv; file paths stay relative to the index's folder. Throws ParseError.
 std::vector<IndexRow> read_index(const std::string& index_path);
+// The subject a trial belongs to: its name's part before the first '_' (CMU "35_01": 35). A
+// bandai take names no performer; its part before '_' is its set ("dataset-2_walk_elderly_001":
+// dataset-2), so a bandai subject is one of the two sets.
+std::string subject_of(const std::string& trial);
 
 // Metres per file unit of a release (docs/DATA.md): mb, other and asfamc use CMU's ASF unit
-// (0.0254 / 0.45 m, about 5.644 cm); daz is in centimetres. NotFound for an unknown release.
+// (0.0254 / 0.45 m, about 5.644 cm); daz and bandai are in centimetres. NotFound for an unknown
+// release.
 double release_unit_metres(const std::string& release);
-// The release a path belongs to, from its folder (".../mb/...") or extension (.amc: asfamc);
-// empty when it cannot tell.
+// The release a path belongs to, from its folder (".../mb/...", ".../bandai/...") or extension
+// (.amc: asfamc); empty when it cannot tell.
 std::string release_of_path(const std::string& path);
 // True for the cgspeed conversions (mb, daz), whose first frame is a rest pose, not motion.
 bool has_rest_frame(const std::string& release);
-// Reads one index row (BVH or ASF+AMC under data_root) with its release's unit; drops the
+// True for bandai, whose every joint's position channels replace its OFFSET under a static root:
+// its files are read through fold_translation_channels (bvh.h). Other releases' BVH are read as
+// they are.
+bool has_translation_channels(const std::string& release);
+// A BVH file of `release` in its unit, folded when has_translation_channels; an empty release
+// (release_of_path could not tell) reads it as it is, in centimetres.
+Motion read_release_bvh(const std::string& path, const std::string& release);
+// Reads one index row (BVH or ASF+AMC under data_root) as read_release_bvh does; drops the
 // cgspeed rest frame when `drop_rest_frame`, and any all-zero frames right after it.
 Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_rest_frame = true);
 
 struct DatasetConfig {
-  std::string data_root;                   // folder holding index.tsv (../shared/data/cmu)
+  std::string data_root;                   // folder holding index.tsv (../shared/data/cmu or .../bandai)
   std::string index_path;                  // empty: data_root/index.tsv
   std::string release = "mb";
   std::vector<std::string> labels = {"walk", "run"};  // empty: every label of the release
@@ -49,8 +62,8 @@ struct DatasetConfig {
 const std::vector<Knob<DatasetConfig>>& dataset_knobs();
 void to_json(nlohmann::json& j, const DatasetConfig& c);
 void from_json(const nlohmann::json& j, DatasetConfig& c);  // missing keys keep their defaults
-// Trials of test_subjects / validation_subjects (the trial name's part before '_') go to that
-// split whole. Of the rest, per label, round(test_fraction * trials) go to test and then
+// Trials of test_subjects / validation_subjects (subject_of) go to that split whole. Of the
+// rest, per label, round(test_fraction * trials) go to test and then
 // round(validation_fraction * trials) to validation (at least one each when its fraction is
 // positive and the label has trials to spare, never all of them), chosen by one seeded shuffle of
 // the sorted trial names: test is the same with or without a validation split, so adding one

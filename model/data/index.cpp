@@ -1,4 +1,4 @@
-// index.tsv and what each row's release means (unit, rest frame).
+// index.tsv and what each row's release means (unit, rest frame, translation channels).
 #include <algorithm>
 
 #include "model/data/asf_amc.h"
@@ -19,6 +19,16 @@ std::vector<std::string_view> split_tabs(std::string_view line) {
     if (e == std::string_view::npos) return out;
     b = e + 1;
   }
+}
+
+// "walk, elderly style" -> elderly: the last comma-separated part, when it is "NAME style".
+std::string style_of(std::string_view description) {
+  const size_t comma = description.rfind(',');
+  if (comma == std::string_view::npos) return "";
+  const std::string_view last = trim(description.substr(comma + 1));
+  constexpr std::string_view suffix = " style";
+  if (last.size() <= suffix.size() || last.substr(last.size() - suffix.size()) != suffix) return "";
+  return std::string(last.substr(0, last.size() - suffix.size()));
 }
 
 }  // namespace
@@ -50,6 +60,7 @@ std::vector<IndexRow> read_index(const std::string& index_path) {
     r.skeleton = f[col[3]];
     r.label = f[col[5]];
     r.description = f[col[6]];
+    r.style = style_of(r.description);
     auto frames = parse_int(f[col[4]]);
     if (!frames || *frames < 0 || *frames > 100'000'000) lines.fail("bad frame count '" + std::string(f[col[4]]) + "'");
     r.frames = static_cast<int>(*frames);
@@ -59,15 +70,17 @@ std::vector<IndexRow> read_index(const std::string& index_path) {
   return rows;
 }
 
+std::string subject_of(const std::string& trial) { return trial.substr(0, trial.find('_')); }
+
 double release_unit_metres(const std::string& release) {
   if (release == "mb" || release == "other" || release == "asfamc") return 0.0254 / 0.45;
-  if (release == "daz") return 0.01;
-  throw NotFound("unknown release '" + release + "' (known: mb, daz, other, asfamc)");
+  if (release == "daz" || release == "bandai") return 0.01;
+  throw NotFound("unknown release '" + release + "' (known: mb, daz, other, asfamc, bandai)");
 }
 
 std::string release_of_path(const std::string& path) {
   if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".amc") == 0) return "asfamc";
-  for (const char* r : {"mb", "daz", "other", "asfamc"}) {
+  for (const char* r : {"mb", "daz", "other", "asfamc", "bandai"}) {
     const std::string dir = std::string("/") + r + "/";
     if (path.find(dir) != std::string::npos || path.compare(0, dir.size() - 1, dir.substr(1)) == 0) return r;
   }
@@ -76,9 +89,16 @@ std::string release_of_path(const std::string& path) {
 
 bool has_rest_frame(const std::string& release) { return release == "mb" || release == "daz"; }
 
+bool has_translation_channels(const std::string& release) { return release == "bandai"; }
+
+Motion read_release_bvh(const std::string& path, const std::string& release) {
+  const Motion m = read_bvh(path, release.empty() ? 0.01 : release_unit_metres(release));
+  return has_translation_channels(release) ? fold_translation_channels(m, path) : m;
+}
+
 Motion read_trial(const std::string& data_root, const IndexRow& row, bool drop_rest_frame) {
   const std::string path = data_root + "/" + row.file;
-  Motion m = row.skeleton.empty() ? read_bvh(path, release_unit_metres(row.release))
+  Motion m = row.skeleton.empty() ? read_release_bvh(path, row.release)
                                   : read_asf_amc(data_root + "/" + row.skeleton, path);
   if (drop_rest_frame && has_rest_frame(row.release)) {
     if (m.frames < 2) throw ParseError(path + ": has no frame after the rest frame");

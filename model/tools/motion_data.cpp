@@ -1,4 +1,5 @@
-// motion-data: inspect the CMU data, convert between formats, dump pose features, preview a clip.
+// motion-data: inspect the data (CMU, Bandai-Namco), convert between formats, dump pose features,
+// preview a clip.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -31,15 +32,11 @@ std::string default_asf(const std::string& amc) {
   return dir + base.substr(0, base.find('_')) + ".asf";
 }
 
-// Reads BVH or AMC (+ASF); drops the cgspeed rest frame when asked.
+// Reads BVH (as its release reads, from the path) or AMC (+ASF); drops the cgspeed rest frame when
+// asked.
 Motion read_any(const std::string& path, std::string asf, bool drop_rest_frame) {
-  const std::string release = release_of_path(path);
-  Motion m;
-  if (ends_with(path, ".amc")) {
-    m = read_asf_amc(asf.empty() ? default_asf(path) : asf, path);
-  } else {
-    m = read_bvh(path, release.empty() ? 0.01 : release_unit_metres(release));
-  }
+  Motion m = ends_with(path, ".amc") ? read_asf_amc(asf.empty() ? default_asf(path) : asf, path)
+                                     : read_release_bvh(path, release_of_path(path));
   if (drop_rest_frame) {
     if (m.frames < 2) throw InvalidArgument(path + ": no frame after the rest frame");
     m.values.erase(m.values.begin(), m.values.begin() + m.skeleton.channel_count());
@@ -55,10 +52,12 @@ std::string order_of(const Joint& j) {
   return (pos.empty() ? "" : "pos " + pos + " ") + "rot " + rot;
 }
 
-int inspect(const std::string& root, const DatasetConfig& base, int stride) {
+// `release_given`: false lets an index of one release (bandai's) stand for the default mb.
+int inspect(const std::string& root, const DatasetConfig& base, bool release_given, int stride) {
   const auto rows = read_index(root + "/index.tsv");
   struct Stat { int trials = 0; long frames = 0; double seconds = 0; std::set<long> fps; };
   std::map<std::string, std::map<std::string, Stat>> stats;
+  std::map<std::string, std::map<std::string, int>> styles;  // release -> style -> takes
   std::map<std::string, Motion> first;  // one motion per release, for the skeleton summary
   for (const IndexRow& r : rows) {
     const Motion m = read_trial(root, r);
@@ -67,16 +66,22 @@ int inspect(const std::string& root, const DatasetConfig& base, int stride) {
     s.frames += m.frames;
     s.seconds += m.frames * m.frame_time;
     s.fps.insert(std::lround(m.fps()));
+    if (!r.style.empty()) ++styles[r.release][r.style];
     if (!first.count(r.release)) first.emplace(r.release, m);
   }
-  fmt::print("CMU motion capture in {} ({} files; cgspeed rest frames and the zero frames after them dropped)\n\n", root, rows.size());
-  fmt::print("{:<8} {:<13} {:>6} {:>8} {:>8} {:>5}\n", "release", "label", "trials", "frames", "seconds", "fps");
+  fmt::print("Motion capture in {} ({} files; cgspeed rest frames and the zero frames after them dropped)\n\n", root, rows.size());
+  fmt::print("{:<8} {:<15} {:>6} {:>8} {:>8} {:>5}\n", "release", "label", "trials", "frames", "seconds", "fps");
   for (const auto& [release, labels] : stats) {
     for (const auto& [label, s] : labels) {
       std::string fps;
       for (long f : s.fps) fps += (fps.empty() ? "" : ",") + std::to_string(f);
-      fmt::print("{:<8} {:<13} {:>6} {:>8} {:>8.1f} {:>5}\n", release, label, s.trials, s.frames, s.seconds, fps);
+      fmt::print("{:<8} {:<15} {:>6} {:>8} {:>8.1f} {:>5}\n", release, label, s.trials, s.frames, s.seconds, fps);
     }
+  }
+  for (const auto& [release, counts] : styles) {
+    std::string list;
+    for (const auto& [style, n] : counts) list += fmt::format("{}{} {}", list.empty() ? "" : ", ", style, n);
+    fmt::print("\nStyles of {} (takes): {}\n", release, list);
   }
   fmt::print("\nSkeletons (first file of each release):\n");
   for (const auto& [release, m] : first) {
@@ -86,9 +91,12 @@ int inspect(const std::string& root, const DatasetConfig& base, int stride) {
     fmt::print("  {:<7} {} joints, {} end sites, {} channels/frame, root {} ({}), other joints {}, unit {:.6g} m\n", release,
                sk.joints.size(), end_sites, sk.channel_count(), sk.joints[0].name, order_of(sk.joints[0]),
                sk.joints.size() > 1 ? order_of(sk.joints[1]) : "-", sk.unit_metres);
+    if (has_translation_channels(release))
+      fmt::print("          as folded: the file's static root dropped, its joints' position channels made their offsets\n");
   }
   DatasetConfig config = base;
   config.data_root = root;
+  if (!release_given && stats.size() == 1) config.release = stats.begin()->first;
   const Dataset ds = Dataset::load(config);
   auto frames = [](const std::vector<FeatureClip>& clips) {
     long n = 0;
@@ -170,7 +178,7 @@ int preview(const std::string& in, const std::string& asf, double fps, int start
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"motion-data: inspect CMU motion capture, convert BVH and ASF/AMC, dump pose features"};
+  CLI::App app{"motion-data: inspect motion capture (CMU, Bandai-Namco), convert BVH and ASF/AMC, dump pose features"};
   app.require_subcommand(1);
 
   auto* ins = app.add_subcommand("inspect", "per-label statistics, skeletons, and the dataset at the model's fps");
@@ -178,7 +186,8 @@ int main(int argc, char** argv) {
   DatasetConfig config;
   int stride = 0;
   ins->add_option("root", root, "folder holding index.tsv")->capture_default_str();
-  ins->add_option("--release", config.release, "dataset release (mb, daz, other, asfamc)")->capture_default_str();
+  ins->add_option("--release", config.release, "dataset release (mb, daz, other, asfamc, bandai; an index of one release: it)")
+      ->capture_default_str();
   ins->add_option("--labels", config.labels, "dataset labels")->delimiter(',')->capture_default_str();
   ins->add_option("--fps", config.fps, "model fps")->capture_default_str();
   ins->add_option("--window", config.window, "evaluation window, frames")->capture_default_str();
@@ -225,7 +234,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*ins) return inspect(root, config, stride > 0 ? stride : std::max(1, config.window / 2));
+    if (*ins) return inspect(root, config, ins->count("--release") > 0, stride > 0 ? stride : std::max(1, config.window / 2));
     if (*conv) return convert(in, out, asf, fps, phase, do_mirror, drop_rest, precision);
     if (*feat) return features(in, asf, feat_fps, phase, keep_rest, out_csv);
     if (*prev) return preview(in, asf, preview_fps, start, preview_frames, every, png);

@@ -111,5 +111,20 @@ TEST_F(Cli, InspectPrintsLabelsSkeletonsAndTheDataset) {
     EXPECT_TRUE(std::regex_search(log, std::regex(want))) << want << "\n" << log;
 }
 
+TEST_F(Cli, InspectsTheBandaiRootAsItsOwnRelease) {
+  std::string log;
+  ASSERT_EQ(run("inspect " + test::kBandai, log), 0) << log;
+  const auto count = [](const std::string& label) { return test::raw_index_count(5, label, "bandai", test::kBandai); };
+  const int walks = count("walk"), runs = count("run");
+  const long train = walks + runs - std::lround(0.2 * walks) - std::lround(0.2 * runs);
+  for (const std::string& want : {"bandai\\s+walk\\s+" + std::to_string(walks) + "\\b",
+                                  "bandai\\s+walk-turn-left\\s+" + std::to_string(count("walk-turn-left")) + "\\b",
+                                  std::string("Styles of bandai \\(takes\\): active \\d+, .*elderly \\d+"),
+                                  std::string("bandai\\s+21 joints.*root Hips \\(pos XYZ rot ZXY\\)"),
+                                  std::string("Dataset: release bandai, labels walk\\+run"),
+                                  "train\\s+" + std::to_string(train) + "\\b"})
+    EXPECT_TRUE(std::regex_search(log, std::regex(want))) << want << "\n" << log;
+}
+
 }  // namespace
 }  // namespace motion

@@ -13,11 +13,12 @@
 namespace motion::test {
 
 inline const std::string kCmu = MOTION_DATA_DIR "/cmu";
+inline const std::string kBandai = MOTION_DATA_DIR "/bandai";
 
-// index.tsv's data rows split at tabs, read with nothing but getline, so tests count what the
-// data holds today (it grows) independently of read_index.
-inline std::vector<std::vector<std::string>> raw_index_rows() {
-  std::ifstream in(kCmu + "/index.tsv");
+// index.tsv's data rows (of the data root `root`) split at tabs, read with nothing but getline, so
+// tests count what the data holds today (it grows) independently of read_index.
+inline std::vector<std::vector<std::string>> raw_index_rows(const std::string& root = kCmu) {
+  std::ifstream in(root + "/index.tsv");
   std::vector<std::vector<std::string>> rows;
   std::string line;
   for (bool header = true; std::getline(in, line); header = false) {
@@ -31,9 +32,10 @@ inline std::vector<std::vector<std::string>> raw_index_rows() {
 }
 // Rows of index.tsv whose column `column` (0 trial, 1 release, 5 label) equals `value`, and
 // optionally whose release (column 1) is `release` too.
-inline int raw_index_count(int column, const std::string& value, const std::string& release = "") {
+inline int raw_index_count(int column, const std::string& value, const std::string& release = "",
+                           const std::string& root = kCmu) {
   int n = 0;
-  for (const auto& r : raw_index_rows())
+  for (const auto& r : raw_index_rows(root))
     n += r.size() > 5 && r[column] == value && (release.empty() || r[1] == release);
   return n;
 }
