@@ -78,7 +78,13 @@ Dataset Dataset::load(const DatasetConfig& config) {
 
   for (const IndexRow& r : ds.rows) {
     const Motion m = read_trial(config.data_root, r);
-    if (ds.layout.names.empty()) ds.layout = FeatureLayout::for_skeleton(m.skeleton, parse_rotation_format(config.rotation));
+    if (ds.layout.names.empty()) {
+      ds.layout = FeatureLayout::for_skeleton(m.skeleton, parse_rotation_format(config.rotation));
+      if (config.mirror && !mirror_keeps_rig(m.skeleton))
+        throw InvalidArgument("dataset: mirror is on, but " + config.data_root + "/" + r.file +
+                              "'s rig is not its own mirror image (its bones do not keep their direction under "
+                              "x -> -x), so mirrored clips would not fit its skeleton");
+    }
     if (!same_layout(ds.layout.skeleton, m.skeleton))
       throw ParseError(config.data_root + "/" + r.file + ": its skeleton differs from " + ds.rows[0].file +
                        " (joints or channels); a dataset needs one skeleton");

@@ -82,10 +82,14 @@ int resample_phases(const Motion& motion, double fps);
 bool euler_axes(const Joint& joint, std::array<int, 3>& axes);
 
 // Left/right mirror (x negated), joints swapped by name (Left*/Right*, left*/right*, L*/R*,
-// l*/r*; the first swap that names an existing joint). FK of the mirror is FK of the original
-// with x negated and the joint pairs exchanged. Throws InvalidArgument for an asymmetric rig.
+// l*/r*, *_L/*_R; the first swap that names an existing joint). FK of the mirror is FK of the
+// original with x negated and the joint pairs exchanged. Throws InvalidArgument for an asymmetric rig.
 Motion mirror(const Motion& motion);
 std::vector<int> mirror_pairs(const Skeleton& skeleton);  // counterpart of each joint (itself if none)
+// True when every bone of the mirrored rig points within 25 degrees of the original's (CMU's: 14
+// at most), so a mirrored clip's features pose the original skeleton as its mirror image. False
+// for bandai's rig: its bones lie along their joints' local x, which the mirror reverses.
+bool mirror_keeps_rig(const Skeleton& skeleton);
 
 // Per-channel normalisation with a std floor; channels constant over the training set are
 // marked constant: they keep their value and are not modelled.

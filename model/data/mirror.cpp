@@ -1,4 +1,5 @@
 // Left/right mirroring across the x = 0 plane, as training augmentation.
+#include <cmath>
 #include <string>
 
 #include "model/data/error.h"
@@ -7,28 +8,46 @@
 namespace motion {
 namespace {
 
-bool starts_with(const std::string& s, const std::string& p) { return s.compare(0, p.size(), p) == 0; }
+// `name` with `from` swapped for `to` at its start (`prefix`) or end; empty when it has no such part.
+std::string swapped(const std::string& name, const std::string& from, const std::string& to, bool prefix) {
+  if (name.size() < from.size()) return "";
+  if (prefix) return name.compare(0, from.size(), from) == 0 ? to + name.substr(from.size()) : "";
+  const size_t stem = name.size() - from.size();
+  return name.compare(stem, from.size(), from) == 0 ? name.substr(0, stem) + to : "";
+}
 
 }  // namespace
 
 std::vector<int> mirror_pairs(const Skeleton& sk) {
-  static const std::pair<const char*, const char*> swaps[] = {
-      {"Left", "Right"}, {"left", "right"}, {"L", "R"}, {"l", "r"}};
+  static const struct { const char *a, *b; bool prefix; } swaps[] = {
+      {"Left", "Right", true}, {"left", "right", true}, {"L", "R", true}, {"l", "r", true}, {"_L", "_R", false}};
   std::vector<int> pair(sk.joints.size());
   for (size_t j = 0; j < sk.joints.size(); ++j) {
     const std::string& name = sk.joints[j].name;
     pair[j] = static_cast<int>(j);
-    for (auto [a, b] : swaps) {
+    for (const auto& s : swaps) {
       for (int dir = 0; dir < 2; ++dir) {
-        const std::string from = dir ? b : a, to = dir ? a : b;
-        if (!starts_with(name, from)) continue;
-        const int other = sk.find(to + name.substr(from.size()));
+        const std::string to = swapped(name, dir ? s.b : s.a, dir ? s.a : s.b, s.prefix);
+        const int other = to.empty() ? -1 : sk.find(to);
         if (other >= 0 && pair[j] == static_cast<int>(j)) pair[j] = other;
       }
       if (pair[j] != static_cast<int>(j)) break;
     }
   }
   return pair;
+}
+
+bool mirror_keeps_rig(const Skeleton& sk) {
+  const double min_cos = std::cos(25 * kDegToRad);
+  const std::vector<int> pair = mirror_pairs(sk);
+  for (size_t j = 0; j < sk.joints.size(); ++j) {
+    const Vec3 &own = sk.joints[j].offset, &src = sk.joints[pair[j]].offset;
+    const Vec3 mirrored{-src[0], src[1], src[2]};
+    const double dot = own[0] * mirrored[0] + own[1] * mirrored[1] + own[2] * mirrored[2];
+    const double lengths = std::hypot(own[0], own[1], own[2]) * std::hypot(src[0], src[1], src[2]);
+    if (lengths > 1e-18 && dot < min_cos * lengths) return false;
+  }
+  return true;
 }
 
 Motion mirror(const Motion& motion) {

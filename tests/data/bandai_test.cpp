@@ -1,6 +1,6 @@
 // The bandai release on its real takes: every take folded with FK kept, hips and feet where a body
 // has them, the fold keyed on the release, styles and subjects from the index, the dataset and its
-// split, bad files as clear errors.
+// split, mirroring refused, bad files as clear errors.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -195,6 +195,31 @@ TEST(Bandai, SubjectsAreTheTwoSets) {
   const Dataset excluded = Dataset::load(c);
   for (const IndexRow& r : excluded.rows) EXPECT_EQ(subject_of(r.trial), "dataset-2") << r.trial;
   EXPECT_EQ(excluded.rows.size() + set1, held_out.rows.size());
+}
+
+TEST(Bandai, MirroredClipsAreRefusedForItsRig) {
+  const Motion m = read_trial(test::kBandai, first_take("walk"));
+  EXPECT_FALSE(mirror_keeps_rig(m.skeleton));
+  const std::vector<int> pair = mirror_pairs(m.skeleton);
+  EXPECT_EQ(pair[m.skeleton.find("Foot_L")], m.skeleton.find("Foot_R"));
+  EXPECT_EQ(pair[m.skeleton.find("Hips")], m.skeleton.find("Hips"));
+  // The mirror itself is exact on its mirrored rig: FK with x negated and the sides exchanged.
+  const std::vector<double> p = joint_positions(m), q = joint_positions(mirror(m));
+  const size_t n = m.skeleton.joints.size();
+  double worst = 0;
+  for (int f = 0; f < m.frames; ++f)
+    for (size_t j = 0; j < n; ++j) {
+      const double* a = &p[(f * n + pair[j]) * 3];
+      const double* b = &q[(f * n + j) * 3];
+      worst = std::max(worst, std::hypot(a[0] + b[0], a[1] - b[1], a[2] - b[2]));
+    }
+  EXPECT_LT(worst, 1e-9);
+  DatasetConfig c = bandai_config();
+  c.labels = {"dash"};
+  c.mirror = true;
+  EXPECT_THROW(Dataset::load(c), InvalidArgument);
+  EXPECT_TRUE(mirror_keeps_rig(read_bvh(test::kCmu + "/mb/07/07_05.bvh").skeleton));
+  EXPECT_TRUE(mirror_keeps_rig(read_bvh(test::kCmu + "/daz/35/35_01.bvh").skeleton));
 }
 
 class BandaiBadFile : public ::testing::Test {
