@@ -285,13 +285,13 @@ BodyPoints body_points_for(const Skeleton& sk) {
       bp.names.push_back(sk.joints[j].name + ".end");
     }
   bp.root = 0;
-  bp.left_hip = find_any(sk, {"LeftUpLeg", "lThigh", "lfemur"}, "left hip");
-  bp.right_hip = find_any(sk, {"RightUpLeg", "rThigh", "rfemur"}, "right hip");
+  bp.left_hip = find_any(sk, {"LeftUpLeg", "lThigh", "lfemur", "UpperLeg_L"}, "left hip");
+  bp.right_hip = find_any(sk, {"RightUpLeg", "rThigh", "rfemur", "UpperLeg_R"}, "right hip");
   bp.neck = find_any(sk, {"Neck", "neck", "lowerneck"}, "neck");
-  bp.left_shoulder = find_any(sk, {"LeftArm", "lShldr", "lhumerus"}, "left shoulder");
-  bp.right_shoulder = find_any(sk, {"RightArm", "rShldr", "rhumerus"}, "right shoulder");
-  bp.left_hand = find_any(sk, {"LeftHand", "lHand", "lhand", "lwrist"}, "left hand");
-  bp.right_hand = find_any(sk, {"RightHand", "rHand", "rhand", "rwrist"}, "right hand");
+  bp.left_shoulder = find_any(sk, {"LeftArm", "lShldr", "lhumerus", "UpperArm_L"}, "left shoulder");
+  bp.right_shoulder = find_any(sk, {"RightArm", "rShldr", "rhumerus", "UpperArm_R"}, "right shoulder");
+  bp.left_hand = find_any(sk, {"LeftHand", "lHand", "lhand", "lwrist", "Hand_L"}, "left hand");
+  bp.right_hand = find_any(sk, {"RightHand", "rHand", "rhand", "rwrist", "Hand_R"}, "right hand");
   // The points the generator's foot lock holds to the ground (foot_lock.h), as track indices.
   std::array<std::vector<FootPoint>, 2> feet;
   try {

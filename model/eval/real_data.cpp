@@ -35,22 +35,23 @@ std::vector<PositionClip> position_clips(const FeatureLayout& layout, const std:
 WindowFrame window_frame_for(const Skeleton& sk) {
   WindowFrame f;
   f.root = 0;
-  f.left_hip = find_any(sk, {"LeftUpLeg", "lThigh", "lfemur", "LHipJoint"});
-  f.right_hip = find_any(sk, {"RightUpLeg", "rThigh", "rfemur", "RHipJoint"});
+  f.left_hip = find_any(sk, {"LeftUpLeg", "lThigh", "lfemur", "UpperLeg_L", "LHipJoint"});
+  f.right_hip = find_any(sk, {"RightUpLeg", "rThigh", "rfemur", "UpperLeg_R", "RHipJoint"});
   if (f.left_hip < 0 || f.right_hip < 0)
     throw InvalidArgument("evaluation: the skeleton has no hip joints (looked for LeftUpLeg/RightUpLeg, "
-                          "lThigh/rThigh, lfemur/rfemur)");
+                          "lThigh/rThigh, lfemur/rfemur, UpperLeg_L/UpperLeg_R)");
   return f;
 }
 
 FootJoints foot_joints_for(const Skeleton& sk) {
   FootJoints f;
-  for (auto names : {std::initializer_list<const char*>{"LeftToeBase", "lToe", "ltoes", "LeftFoot", "lFoot", "lfoot"},
-                     std::initializer_list<const char*>{"RightToeBase", "rToe", "rtoes", "RightFoot", "rFoot", "rfoot"}})
+  for (auto names :
+       {std::initializer_list<const char*>{"LeftToeBase", "lToe", "ltoes", "Toes_L", "LeftFoot", "lFoot", "lfoot", "Foot_L"},
+        std::initializer_list<const char*>{"RightToeBase", "rToe", "rtoes", "Toes_R", "RightFoot", "rFoot", "rfoot", "Foot_R"}})
     if (int j = find_any(sk, names); j >= 0) f.feet.push_back(j);
   if (f.feet.empty())
     throw InvalidArgument("evaluation: the skeleton has no foot joints (looked for LeftToeBase/RightToeBase, "
-                          "LeftFoot/RightFoot and their daz/ASF names)");
+                          "LeftFoot/RightFoot and their daz/ASF/bandai names)");
   return f;
 }
 

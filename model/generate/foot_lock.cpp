@@ -68,11 +68,11 @@ void decay_offset(Vec3& x, Vec3& v, double halflife, double dt) {
 }
 
 int find_ankle(const Skeleton& sk, int side) {
-  static const char* names[2][3] = {{"LeftFoot", "lFoot", "lfoot"}, {"RightFoot", "rFoot", "rfoot"}};
+  static const char* names[2][4] = {{"LeftFoot", "lFoot", "lfoot", "Foot_L"}, {"RightFoot", "rFoot", "rfoot", "Foot_R"}};
   for (const char* n : names[side])
     if (int j = sk.find(n); j >= 0) return j;
-  throw InvalidArgument(fmt::format("the skeleton has no {} foot joint (looked for {}, {}, {})",
-                                    side ? "right" : "left", names[side][0], names[side][1], names[side][2]));
+  throw InvalidArgument(fmt::format("the skeleton has no {} foot joint (looked for {})", side ? "right" : "left",
+                                    fmt::join(names[side], ", ")));
 }
 
 }  // namespace
