@@ -10,7 +10,7 @@ const std::vector<Knob<DatasetConfig>>& dataset_knobs() {
            "--resume or --from: where the run's data are now (they must be the same data)")
           .with_flag("--data"),
       knob("index_path", &C::index_path, "index file (empty: DATA/index.tsv)").run_scope(),
-      knob("release", &C::release, "data release (mb, daz, ...)").run_scope(),
+      knob("release", &C::release, "data release (mb, daz, asfamc, other, bandai)").run_scope(),
       knob("labels", &C::labels, "labels trained on, comma-separated (empty: every label)").run_scope(),
       knob("fps", &C::fps, "model frame rate").run_scope().range(0, 240, "(]"),
       knob("test_fraction", &C::test_fraction, "share of each label's trials held out for test").run_scope(),
