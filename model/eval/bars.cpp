@@ -121,7 +121,8 @@ Bars read_bars(const std::string& path) {
   try {
     if (j.contains("rollouts")) {
       const json& r = j["rollouts"];
-      check_only(r, {"count", "seconds", "noise", "split"}, path + ": [rollouts]");
+      check_only(r, {"count", "seconds", "noise", "split", "labels"}, path + ": [rollouts]");
+      b.rollouts.labels = r.value("labels", b.rollouts.labels);
       b.rollouts.rollouts = r.value("count", b.rollouts.rollouts);
       b.rollouts.seconds = r.value("seconds", b.rollouts.seconds);
       b.rollouts.noise = r.value("noise", b.rollouts.noise);

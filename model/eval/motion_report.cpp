@@ -84,7 +84,7 @@ struct Real {
   std::map<std::string, std::vector<BodyTrack>> floor;         // by label
   std::map<std::string, std::vector<BodyTrack>> train_takes;   // by label, as the files hold them
   std::map<std::string, std::vector<std::string>> floor_trials, train_trials;  // of floor, train_takes
-  std::map<std::string, std::string> group;                    // trial -> its subject (variety.h)
+  std::map<std::string, std::string> group;                    // trial -> its subject or style (variety.h)
   PoseWindows train_windows;                                   // every frame of every train take
   std::map<std::string, std::vector<const FeatureClip*>> seeds;  // by label, the evaluated split
   std::vector<PositionClip> split_clips;                         // every phase, for FID windows
@@ -134,7 +134,9 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
         r.train_trials[row.label].push_back(row.trial);
       }
   }
-  for (const IndexRow& row : ds.rows) r.group[row.trial] = row.trial.substr(0, row.trial.find('_'));
+  // Takes of one group are the "two takes of one performer" of the crowd's reference: a CMU
+  // subject, a Bandai-Namco style (its takes name no performer).
+  for (const IndexRow& row : ds.rows) r.group[row.trial] = row.style.empty() ? subject_of(row.trial) : row.style;
   for (const auto* trials : {&ds.validation_trials, &ds.test_trials})
     for (const std::string& trial : *trials)
       for (const IndexRow& row : ds.rows)
@@ -492,7 +494,12 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   // Seeds: rollouts spread evenly over the labels, cycling over each label's clips of the split
   // and, on later rounds, over later frames of them.
   std::vector<std::string> labels;
-  for (const auto& [label, clips] : real.seeds) labels.push_back(label);
+  for (const auto& [label, clips] : real.seeds)
+    if (c.labels.empty() || std::count(c.labels.begin(), c.labels.end(), label)) labels.push_back(label);
+  for (const std::string& label : c.labels)
+    if (!real.seeds.count(label))
+      throw InvalidArgument("report: label '" + label + "' has no seed clip in the " + c.split + " split of model " +
+                            model_dir);
   std::vector<Rollout> rollouts;
   std::vector<Seed> seeds;
   for (int i = 0; i < c.rollouts; ++i) {

@@ -5,6 +5,7 @@
 // it; `motion-eval gate` checks it against a bars file (bars.h).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -20,7 +21,8 @@ class FeatureNetwork;
 struct ReportConfig {
   std::string split = "test";    // validation | test: where the rollout seeds come from
   double seconds = 300;          // length of each rollout
-  int rollouts = 16;             // split evenly over the model's labels
+  int rollouts = 16;             // split evenly over the labels
+  std::vector<std::string> labels;  // of the model's labels, those rolled out (empty: all)
   float noise = 1;               // latent noise scale
   uint64_t seed = 1;             // of the sessions' noise and the floor's sampling
   bool raw = true;               // also roll out without the joint-limit clamp (health bars)

@@ -153,6 +153,7 @@ int main(int argc, char** argv) {
     std::optional<int> rollouts;
     std::optional<float> noise;
     std::optional<uint64_t> seed;
+    std::vector<std::string> labels;
     bool quick = false, no_raw = false, no_filters = false;
   } v2;
   auto add_v2 = [&](CLI::App* cmd) {
@@ -162,6 +163,8 @@ int main(int argc, char** argv) {
     cmd->add_option("--rollouts", v2.rollouts, "rollouts, spread evenly over the labels (default 16)")->check(CLI::Range(1, 1024));
     cmd->add_option("--noise", v2.noise, "latent noise scale (default 1)")->check(CLI::Range(0.0, 10.0));
     cmd->add_option("--seed", v2.seed, "seed of the sessions' noise");
+    cmd->add_option("--labels", v2.labels, "of the model's labels, those rolled out (default: all, or the bars')")
+        ->delimiter(',');
     cmd->add_option("--data", data_root, "folder holding index.tsv (default: the model's)");
     cmd->add_option("--evaluator", evaluator_dir,
                     "feature network directory (FID; default models/evaluator-RELEASE when it exists, else "
@@ -213,13 +216,14 @@ int main(int argc, char** argv) {
       if (*gate_cmd) {
         bars = read_bars(v2.bars);
         if (!v2.quick) rc = bars->rollouts;
-        else rc.split = bars->rollouts.split;
+        else rc.split = bars->rollouts.split, rc.labels = bars->rollouts.labels;
       }
       if (!v2.split.empty()) rc.split = v2.split;
       if (v2.seconds) rc.seconds = *v2.seconds;
       if (v2.rollouts) rc.rollouts = *v2.rollouts;
       if (v2.noise) rc.noise = *v2.noise;
       if (v2.seed) rc.seed = *v2.seed;
+      if (!v2.labels.empty()) rc.labels = v2.labels;
       rc.raw = !v2.no_raw;
       rc.filters = !v2.no_filters;
       rc.engine = engine;

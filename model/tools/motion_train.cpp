@@ -130,11 +130,13 @@ int main(int argc, char** argv) {
     } else {
       motion::TrainConfig c;
       if (!config_path.empty()) c = motion::read_train_config(config_path);
-      if (c.data.data_root.empty()) {
-        const char* env_data = std::getenv("MOTION_DATA_DIR");
-        c.data.data_root = env_data ? std::string(env_data) + "/cmu" : "../shared/data/cmu";
-      }
       apply_flags(c);
+      if (c.data.data_root.empty()) {
+        // The data's own folder: bandai/ for Bandai-Namco's release, cmu/ for CMU's.
+        const char* env_data = std::getenv("MOTION_DATA_DIR");
+        c.data.data_root = (env_data ? std::string(env_data) : std::string("../shared/data")) +
+                           (c.data.release == "bandai" ? "/bandai" : "/cmu");
+      }
       c.validate();
       trainer = std::make_unique<motion::Trainer>(c, motion::Dataset::load(c.data));
     }
