@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "model/data/data_licence.h"
+
 namespace motion {
 
 // Style input of the decoder's adaptive blocks at inference (paper section 3.6).
@@ -44,6 +46,7 @@ struct ModelInfo {
   std::vector<std::string> seed_trials;    // trials usable as Seed::Kind::kDataset
   std::vector<int> seed_trial_frames;      // frames of each seed trial at the model's fps
   std::vector<std::string> seed_trial_labels;  // label of each seed trial (walk, run, ...)
+  std::vector<DataSource> data_sources;    // what it was trained on, under which licences
 };
 
 // One foot's contact and lock (foot_lock.h), world coordinates in file units.

@@ -55,6 +55,7 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     info_.seed_trial_frames.push_back(s.clip.frames);
     info_.seed_trial_labels.push_back(s.label);
   }
+  info_.data_sources = spec_.data_sources;
 }
 
 SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noise_scale,

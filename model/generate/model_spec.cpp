@@ -1,5 +1,6 @@
 #include "model/generate/model_spec.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -74,6 +75,52 @@ static T field(const nlohmann::json& j, const std::string& key, const std::strin
   }
 }
 
+void record_data_sources(nlohmann::json& manifest, const std::vector<DataSource>& sources) {
+  nlohmann::json entries = nlohmann::json::array();
+  for (const DataSource& s : sources)
+    entries.push_back({{"release", s.release}, {"dataset", s.dataset}, {"licence", s.licence},
+                       {"commercial_use", s.commercial_use}, {"attribution", s.attribution},
+                       {"description", s.description}});
+  manifest["data_sources"] = entries;
+  manifest["commercial_use"] = commercial_use(sources);
+}
+
+std::vector<DataSource> manifest_data_sources(const nlohmann::json& m, const std::string& path) {
+  const auto data = field<nlohmann::json>(field<nlohmann::json>(m, "config", path), "data", path + ": config");
+  const auto release = field<std::string>(data, "release", path + ": config.data");
+  auto source_of = [](const std::string& r, const std::string& where) -> const DataSource& {
+    try {
+      return data_source(r);
+    } catch (const InvalidArgument& e) {
+      throw ParseError(where + ": " + e.what());
+    }
+  };
+  std::vector<DataSource> sources;
+  if (!m.contains("data_sources")) {
+    sources.push_back(source_of(release, path + ": config.data"));  // written before it recorded them
+  } else {
+    const auto entries = field<nlohmann::json>(m, "data_sources", path);
+    if (!entries.is_array() || entries.empty()) throw ParseError(path + ": data_sources: not a non-empty list");
+    for (size_t i = 0; i < entries.size(); ++i) {
+      const std::string where = fmt::format("{}: data_sources[{}]", path, i);
+      const DataSource& s = source_of(field<std::string>(entries[i], "release", where), where);
+      // The terms a model was shipped under never change silently; the texts follow the table.
+      const auto licence = field<std::string>(entries[i], "licence", where);
+      const bool commercial = field<bool>(entries[i], "commercial_use", where);
+      if (licence != s.licence || commercial != s.commercial_use)
+        throw ParseError(fmt::format("{} ({}): licence '{}', commercial_use {} are not the table's '{}', {}",
+                                     where, s.release, licence, commercial, s.licence, s.commercial_use));
+      sources.push_back(s);
+    }
+    if (std::none_of(sources.begin(), sources.end(), [&](const DataSource& s) { return s.release == release; }))
+      throw ParseError(path + ": data_sources do not list config.data.release '" + release + "'");
+  }
+  if (m.contains("commercial_use") && field<bool>(m, "commercial_use", path) != commercial_use(sources))
+    throw ParseError(fmt::format("{}: commercial_use {} disagrees with its data_sources", path,
+                                 field<bool>(m, "commercial_use", path)));
+  return sources;
+}
+
 ModelSpec read_model_spec(const std::string& dir) {
   if (!fs::is_directory(dir)) throw NotFound("model directory " + dir + " does not exist");
   const std::string path = (fs::path(dir) / "manifest.json").string();
@@ -97,6 +144,7 @@ ModelSpec read_model_spec(const std::string& dir) {
   } catch (const InvalidArgument& e) {
     throw ParseError(path + ": " + e.what());
   }
+  spec.data_sources = manifest_data_sources(m, path);
   if (field<std::string>(m, "variant", path) != choice_name(spec.train.model.variant))
     throw ParseError(path + ": 'variant' disagrees with config.model.variant");
   Skeleton skeleton = skeleton_from_json(field<nlohmann::json>(m, "skeleton", path));

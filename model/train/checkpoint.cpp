@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "model/data/bvh.h"
+#include "model/data/data_licence.h"
 #include "model/data/error.h"
 #include "model/generate/foot_lock.h"
 #include "model/runtime/native_weights.h"
@@ -111,6 +112,8 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
       {"chosen_on", dataset.validation.empty() ? "test" : "validation"},
       {"git_commit", git_commit()},
   };
+  // One release today; a model pooling several would list each.
+  record_data_sources(manifest, {data_source(config.data.release)});
   return manifest;
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "model/data/data_licence.h"
 #include "model/data/error.h"
 #include "model/data/toml_file.h"
 
@@ -83,6 +84,8 @@ void TrainConfig::validate() const {
   if (const std::string why = check_knobs(all_train_config_knobs(), *this); !why.empty()) fail(why);
   if (!(lr_vae_final >= 0 && lr_vae_final <= lr_vae))
     fail(fmt::format("lr_vae_final {} out of range [0, lr_vae {}]", lr_vae_final, lr_vae));
+  // Refused before training, not at the first checkpoint: every manifest names its data's licence.
+  data_source(data.release);
 }
 
 void to_json(nlohmann::json& j, const TrainConfig& c) {

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 
 #include <unistd.h>
 
+#include "model/data/data_licence.h"
 #include "model/data/error.h"
 #include "model/generate/generator.h"
 #include "model/net/motion_vae.h"
@@ -195,6 +197,61 @@ TEST_F(CheckpointTest, MalformedManifestFieldsAreNamed) {
   m["config"]["model"]["variant"] = "transformer";
   write_manifest(dir, m);
   EXPECT_NE(load_error<ParseError>(dir).find("transformer"), std::string::npos);
+}
+
+// The manifest records the data a model was trained on and whether they allow commercial use;
+// a manifest written before it did is read as trained on its [data] release's source.
+TEST_F(CheckpointTest, ManifestRecordsItsDataSources) {
+  const nlohmann::json m = manifest(root_ / "mb");
+  ASSERT_EQ(m.at("data_sources").size(), 1u);
+  EXPECT_EQ(m.at("data_sources")[0].at("release"), "mb");
+  EXPECT_EQ(m.at("data_sources")[0].at("licence"), data_source("mb").licence);
+  EXPECT_EQ(m.at("data_sources")[0].at("attribution"), data_source("mb").attribution);
+  EXPECT_EQ(m.at("commercial_use"), true);
+  const auto info = load_generator((root_ / "mb").string(), 1)->info();
+  ASSERT_EQ(info.data_sources.size(), 1u);
+  EXPECT_EQ(info.data_sources[0].licence, data_source("mb").licence);
+  const fs::path old = copy_of("mb", "before_data_sources");
+  nlohmann::json o = m;
+  o.erase("data_sources");
+  o.erase("commercial_use");
+  write_manifest(old, o);
+  const ModelSpec spec = read_model_spec(old.string());
+  ASSERT_EQ(spec.data_sources.size(), 1u);
+  EXPECT_EQ(spec.data_sources[0].release, "mb");
+}
+
+// Every way a manifest's data sources can be wrong is a ParseError naming the manifest and the
+// release: a release nobody knows the licence of, terms that are not the table's, a list that
+// leaves out the data trained on, a commercial_use the sources do not allow.
+TEST_F(CheckpointTest, WrongDataSourcesAreNamed) {
+  const fs::path dir = copy_of("mb", "bad_sources");
+  const std::string path = (dir / "manifest.json").string();
+  auto error_of = [&](const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json m = manifest(root_ / "mb");
+    edit(m);
+    write_manifest(dir, m);
+    return load_error<ParseError>(dir);
+  };
+  for (const std::string& message : {
+           error_of([](nlohmann::json& m) { m["config"]["data"]["release"] = "kinect"; }),
+           error_of([](nlohmann::json& m) { m["data_sources"][0]["release"] = "kinect"; })}) {
+    EXPECT_NE(message.find(path), std::string::npos) << message;
+    EXPECT_NE(message.find("'kinect'"), std::string::npos) << message;
+  }
+  std::string message = error_of([](nlohmann::json& m) {
+    m["config"]["data"]["release"] = "bandai";
+    m["data_sources"][0]["release"] = "bandai";  // with CMU's terms
+  });
+  EXPECT_NE(message.find(path + ": data_sources[0] (bandai)"), std::string::npos) << message;
+  EXPECT_NE(message.find("CC-BY-NC-4.0"), std::string::npos) << message;
+  message = error_of([](nlohmann::json& m) { m["config"]["data"]["release"] = "daz"; });
+  EXPECT_NE(message.find("do not list config.data.release 'daz'"), std::string::npos) << message;
+  message = error_of([](nlohmann::json& m) {
+    m["config"]["data"]["release"] = "bandai";
+    m["data_sources"] = {{{"release", "bandai"}, {"licence", "CC-BY-NC-4.0"}, {"commercial_use", false}}};
+  });
+  EXPECT_NE(message.find(path + ": commercial_use true disagrees"), std::string::npos) << message;
 }
 
 TEST_F(CheckpointTest, SeedsAreValidated) {

@@ -8,6 +8,7 @@
 
 #include "model/data/bvh.h"
 #include "model/generate/generator.h"
+#include "model/generate/model_spec.h"
 #include "model/generate/rollout_check.h"
 #include "tests/temp_path.h"
 
@@ -79,6 +80,21 @@ TEST(ShippedModel, TenThousandFramesStayFiniteInBothStyleModes) {
     for (const auto& r : report.results)
       EXPECT_TRUE(r.finite) << r.trial << (style == StyleMode::kOnes ? " ones" : " current");
   }
+}
+
+// Trained on CMU's daz release: commercial use allowed. Its manifest's data_sources were added
+// by hand after training; they are what make_manifest writes today.
+TEST(ShippedModel, ListsItsCmuDataSource) {
+  const ModelSpec spec = read_model_spec(kModel);
+  ASSERT_EQ(spec.data_sources.size(), 1u);
+  EXPECT_EQ(spec.data_sources[0].release, "daz");
+  EXPECT_EQ(spec.data_sources[0].dataset, "CMU Graphics Lab Motion Capture Database");
+  EXPECT_TRUE(commercial_use(spec.data_sources));
+  nlohmann::json recorded;
+  record_data_sources(recorded, {data_source("daz")});
+  EXPECT_EQ(spec.manifest.at("data_sources"), recorded.at("data_sources"));
+  EXPECT_EQ(spec.manifest.at("commercial_use"), recorded.at("commercial_use"));
+  EXPECT_EQ(load_generator(kModel, 1)->info().data_sources.size(), 1u);
 }
 
 TEST(ShippedModel, MotionGenerateWritesReadableBvh) {
