@@ -14,6 +14,7 @@
 #include "client/bvh_text.h"
 #include "client/connection.h"
 #include "client/jobs_client.h"
+#include "client/licence_text.h"
 #include "client/seed_spec.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "motion/v1/models.grpc.pb.h"
@@ -80,6 +81,8 @@ grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1:
       const auto& h = msg.header();
       std::cerr << fmt::format("session {} model {} ({} values per frame, model fps {})\n",
                                h.session_id(), h.model_version(), h.value_names_size(), h.model_fps());
+      if (!have_header)
+        std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use());
       if (have_header && h.value_names_size() != header.value_names_size()) {
         ctx.TryCancel();
         stream->Finish();
@@ -215,6 +218,10 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   v1::GenerateResponse msg;
   int written = 0;
   while (reader->Read(&msg)) {
+    if (msg.has_header()) {
+      const auto& h = msg.header();
+      std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use());
+    }
     if (!msg.has_sequence()) continue;
     const auto path = (std::filesystem::path(a.out_dir) /
                        fmt::format("sequence_{:03d}.bvh", msg.sequence().index()))
@@ -234,9 +241,10 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
 }
 
 void print_summary(const v1::ModelSummary& s) {
-  std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}\n", s.version(),
+  std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}  {}\n", s.version(),
                            s.active() ? "active" : "", s.loaded() ? "loaded" : "", s.variant(),
-                           s.fps() > 0 ? fmt::format("{:g}", s.fps()) : "", s.sessions());
+                           s.fps() > 0 ? fmt::format("{:g}", s.fps()) : "", s.sessions(),
+                           motion::client::licence_column(s.data_sources()));
 }
 
 void print_detail(const v1::ModelDetail& d) {
@@ -247,7 +255,7 @@ void print_detail(const v1::ModelDetail& d) {
                            sk.unit_metres(), v1::StyleMode_Name(d.default_style()));
   std::cout << "seed trials:";
   for (const auto& t : d.seed_trials()) std::cout << fmt::format(" {}({})", t.trial(), t.frames());
-  std::cout << '\n';
+  std::cout << '\n' << motion::client::data_source_lines(d.data_sources(), d.commercial_use());
 }
 
 }  // namespace
@@ -419,8 +427,8 @@ int main(int argc, char** argv) {
         v1::ListModelsResponse resp;
         auto status = stub->List(&ctx, v1::ListModelsRequest(), &resp);
         if (!status.ok()) return fail("models list", status);
-        std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}\n", "VERSION", "ACTIVE",
-                                 "LOADED", "VARIANT", "FPS", "SESSIONS");
+        std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}  {}\n", "VERSION", "ACTIVE",
+                                 "LOADED", "VARIANT", "FPS", "SESSIONS", "LICENCE");
         for (const auto& m : resp.models()) print_summary(m);
         return 0;
       }

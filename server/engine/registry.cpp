@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "model/data/bvh.h"
 #include "model/data/error.h"
+#include "model/generate/model_spec.h"
 #include "model/runtime/native_generator.h"
 #include "server/engine/errors.h"
 #include "server/operations/metrics.h"
@@ -31,13 +33,15 @@ void set_blas_threads(int threads) {
 // Other artifacts share the models root (the evaluator's feature network): a directory is a
 // model version unless its manifest parses and is not a generator checkpoint (no "variant").
 // Hidden directories are versions being installed (a job's checkpoint copied in, then renamed).
-bool is_version_dir(const fs::path& dir) {
+// The manifest of a version (discarded when it does not parse); nothing for other directories.
+std::optional<nlohmann::json> version_manifest(const fs::path& dir) {
   std::error_code ec;
-  if (dir.filename().string().rfind('.', 0) == 0) return false;
-  if (!fs::is_directory(dir, ec) || !fs::exists(dir / "manifest.json", ec)) return false;
+  if (dir.filename().string().rfind('.', 0) == 0) return std::nullopt;
+  if (!fs::is_directory(dir, ec) || !fs::exists(dir / "manifest.json", ec)) return std::nullopt;
   std::ifstream in(dir / "manifest.json");
-  const auto manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  return manifest.is_discarded() || !manifest.is_object() || manifest.contains("variant");
+  auto manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (manifest.is_object() && !manifest.contains("variant")) return std::nullopt;
+  return manifest;
 }
 
 }  // namespace
@@ -59,9 +63,15 @@ std::vector<VersionStatus> ModelRegistry::list() const {
   std::vector<VersionStatus> out;
   std::error_code ec;
   for (fs::directory_iterator it(root_, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!is_version_dir(it->path())) continue;
+    const auto manifest = version_manifest(it->path());
+    if (!manifest) continue;
     VersionStatus s;
     s.version = it->path().filename().string();
+    try {
+      s.data_sources = manifest_data_sources(*manifest, (it->path() / "manifest.json").string());
+    } catch (const ParseError&) {
+      // Listed without sources, so never as fit for commercial use; loading it names the error.
+    }
     out.push_back(std::move(s));
   }
   std::sort(out.begin(), out.end(),
@@ -100,7 +110,7 @@ std::shared_ptr<LoadedModel> ModelRegistry::load(const std::string& version) {
       version.find('\\') != std::string::npos || version.find('\0') != std::string::npos)
     throw InvalidArgument("model version '" + version + "' is not a directory name");
   const fs::path dir = fs::path(root_) / version;
-  if (!is_version_dir(dir))
+  if (!version_manifest(dir))
     throw NotFound("model version '" + version + "' not found under " + root_);
 
   std::lock_guard<std::mutex> load_lock(load_mu_);

@@ -33,6 +33,8 @@ struct VersionStatus {
   std::string version;
   bool active = false;
   std::shared_ptr<LoadedModel> loaded;  // null when not in memory
+  // From its manifest, loaded or not (list()); empty when the manifest does not say.
+  std::vector<DataSource> data_sources;
 };
 
 class ModelRegistry {
@@ -44,6 +46,7 @@ class ModelRegistry {
   ModelRegistry(std::string root, int max_batch, int warmup_batch, Metrics* metrics);
 
   // Version directories (those holding a manifest.json), sorted, rescanned on each call.
+  // A manifest that does not say what its data are lists without sources; get() names why.
   std::vector<VersionStatus> list() const;
   // "" = the active version. Throws InvalidArgument (not a plain directory name), NotFound
   // (no such version; no active version yet), FailedPrecondition (the directory fails to load,

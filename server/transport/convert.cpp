@@ -44,6 +44,16 @@ void fill_model_detail(const ModelInfo& info, v1::ModelDetail* out) {
     t->set_trial(info.seed_trials[i]);
     t->set_frames(i < info.seed_trial_frames.size() ? info.seed_trial_frames[i] : 0);
   }
+  fill_data_sources(info.data_sources, out);
+}
+
+void fill_data_source(const DataSource& source, v1::DataSource* out) {
+  out->set_release(source.release);
+  out->set_dataset(source.dataset);
+  out->set_licence(source.licence);
+  out->set_commercial_use(source.commercial_use);
+  out->set_attribution(source.attribution);
+  out->set_description(source.description);
 }
 
 }  // namespace motion::server

@@ -79,6 +79,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   for (const auto& n : value_names(info, p.format)) h->add_value_names(n);
   h->set_model_fps(info.fps);
   h->set_rng_seed(rng_seed_);
+  fill_data_sources(info.data_sources, h);
   {
     std::lock_guard<std::mutex> lock(mu_);
     queue_.push_back(std::move(header));

@@ -22,6 +22,7 @@ void fill_summary(const VersionStatus& s, v1::ModelSummary* out) {
     out->set_fps(s.loaded->info().fps);
     out->set_sessions(s.loaded->sessions.load());
   }
+  fill_data_sources(s.loaded ? s.loaded->info().data_sources : s.data_sources, out);
 }
 
 void fill_detail(const Runtime& rt, const std::shared_ptr<LoadedModel>& model,

@@ -82,6 +82,7 @@ void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader
   h->set_style(to_proto(s.style));
   h->set_max_frames(s.params.max_frames);
   h->set_noise_scale(s.params.noise_scale);
+  fill_data_sources(info.data_sources, h);
 }
 
 void start_frames(Runtime& rt, const OpenedSession& s, const std::string& peer) {

@@ -1,9 +1,10 @@
 motion_test(server_test
   SOURCES test_server.cpp stream_test.cpp group_test.cpp steering_test.cpp batching_test.cpp errors_test.cpp generate_test.cpp
           models_test.cpp health_test.cpp metrics_test.cpp shutdown_test.cpp config_test.cpp
-          client_test.cpp
+          client_test.cpp licence_test.cpp
   LIBS server client CLI11::CLI11)
 add_dependencies(server_test motion-train)  # use_tiny_model() trains a second version
+add_dependencies(server_test motionctl)  # licence_test.cpp runs it
 motion_test(metrics_http_test SOURCES metrics_http_test.cpp LIBS metrics_http)
 # Jobs: the server runs the real motion-train and motion-eval (and, for kill -9, motion-server).
 motion_test(jobs_test SOURCES test_server.cpp jobs_test.cpp LIBS server client CLI11::CLI11)
