@@ -28,7 +28,7 @@ namespace {
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kCrowdSize = 8;
-const std::vector<float> kCrowdNoise = {0, 0.5, 1, 1.5};  // the report's noise must be one of them
+const std::vector<float> kCrowdNoise = {0, 0.5, 1, 1.5};  // and the report's own noise
 
 // NaN is not JSON: it is written as null and read back as NaN.
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -462,10 +462,7 @@ void ReportConfig::validate() const {
   if (rollouts < 1 || rollouts > 1024) fail("rollouts must be in [1, 1024]");
   if (!(noise >= 0 && noise <= 10)) fail("noise must be in [0, 10]");
   if (!(distribution_span_s > 0) || distribution_stride < 1) fail("distribution span > 0 and stride >= 1 are required");
-  if (variety && std::find(kCrowdNoise.begin(), kCrowdNoise.end(), noise) == kCrowdNoise.end())
-    fail("variety: noise must be 0, 0.5, 1 or 1.5 (the crowd's noise levels)");
-  if (variety && !(variety_options.from_s >= 0 && variety_options.from_s + 4 < seconds))
-    fail("variety: rollouts must last 4 s past variety_options.from_s");
+  if (!(variety_options.from_s >= 0)) fail("variety: from_s must be >= 0");
 }
 
 ReportConfig ReportConfig::quick() {
@@ -519,8 +516,13 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   }
   // Passes: served (the network stepped beside it), raw, alone; then per label the crowds at each
   // noise level and the network's own crowd.
-  const int crowd_passes = static_cast<int>(kCrowdNoise.size()) + c.network_alone;
-  const int passes = 1 + c.raw + c.network_alone + (c.variety ? static_cast<int>(labels.size()) * crowd_passes : 0);
+  // Variety needs windows past from_s to compare (2 s of them); shorter rollouts report why not,
+  // and a gate's variety bars then fail as unmeasured.
+  const bool variety = c.variety && c.seconds >= c.variety_options.from_s + 2;
+  std::vector<float> crowd_noise = kCrowdNoise;
+  if (!std::count(crowd_noise.begin(), crowd_noise.end(), c.noise)) crowd_noise.push_back(c.noise);
+  const int crowd_passes = static_cast<int>(crowd_noise.size()) + c.network_alone;
+  const int passes = 1 + c.raw + c.network_alone + (variety ? static_cast<int>(labels.size()) * crowd_passes : 0);
   const int every = std::max(1, frames / 50);
   int pass = 0;
   auto tick = [&]() {
@@ -536,7 +538,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   const auto alone = load_engine(c.engine, model_dir, 1, true, false);
   std::vector<double> filter_change;
   std::vector<BodyTrack> tracks = roll(*served, seeds, rng, c.noise, frames, tick(),
-                                       c.filters && c.variety ? alone.get() : nullptr, &filter_change);
+                                       c.filters && variety ? alone.get() : nullptr, &filter_change);
   for (size_t i = 0; i < seeds.size(); ++i) {
     rollouts[i].served = std::move(tracks[i]);
     if (i < filter_change.size()) rollouts[i].filter_change = filter_change[i];
@@ -553,20 +555,20 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   // rng seeds 100, 101, ..., at each noise level; and the network alone's at the report's noise.
   std::map<std::string, std::map<float, std::vector<BodyTrack>>> crowds;
   std::map<std::string, std::vector<BodyTrack>> alone_crowds;
-  if (c.variety)
+  if (variety)
     for (const std::string& label : labels) {
       size_t first = 0;
       while (rollouts[first].label != label) ++first;
       const std::vector<Seed> same(kCrowdSize, seeds[first]);
       std::vector<uint64_t> crowd_rng;
       for (int i = 0; i < kCrowdSize; ++i) crowd_rng.push_back(100 + i);
-      for (float noise : kCrowdNoise) crowds[label][noise] = roll(*served, same, crowd_rng, noise, frames, tick());
+      for (float noise : crowd_noise) crowds[label][noise] = roll(*served, same, crowd_rng, noise, frames, tick());
       if (c.network_alone) alone_crowds[label] = roll(*alone, same, crowd_rng, c.noise, frames, tick());
     }
 
   std::map<std::string, RealVariety> real_variety_of;
   std::map<std::string, json> borrowed;
-  if (c.variety) {
+  if (variety) {
     for (const std::string& label : labels) real_variety_of[label] = label_real_variety(label, real, c.variety_options);
     borrow_short_references(real_variety_of, borrowed);
   }
@@ -620,7 +622,7 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
       per_label[label]["alone"] = metric_summaries(alone);
       per_label[label]["alone_posture_windows"] = posture_windows(alone);
     }
-    if (c.variety)
+    if (variety)
       add_variety(per_label[label], label, real, rollouts, crowds[label], alone_crowds[label], real_variety_of[label],
                   borrowed[label], c);
   }
@@ -649,6 +651,9 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
       {"one_step", one_step(model_dir, data_root, c.split)},
       {"chosen_on", manifest.value("chosen_on", "unrecorded")},
   };
+  if (c.variety && !variety)
+    report["variety_missing"] = fmt::format("rollouts of {:g} s leave no 2 s of windows past {:g} s to compare",
+                                            c.seconds, c.variety_options.from_s);
   report["seconds_taken"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
 }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <random>
 #include <limits>
+#include <map>
 #include <set>
 #include <system_error>
 
@@ -59,9 +60,19 @@ static nlohmann::json float_array(const std::vector<float>& values) {
 nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) {
   const FeatureLayout& layout = dataset.layout;
   nlohmann::json seeds = nlohmann::json::array();
+  // One resampling phase per trial; with config.seed_clips, that many trials of each label,
+  // evenly spaced over its test trials in split order.
+  std::map<std::string, std::vector<const FeatureClip*>> by_label;
   std::set<std::string> seen;
+  for (const FeatureClip& clip : dataset.test)
+    if (seen.insert(clip.trial).second) by_label[label_of(clip)].push_back(&clip);
+  std::set<const FeatureClip*> kept;
+  for (const auto& [label, clips] : by_label) {
+    const size_t n = config.seed_clips > 0 ? std::min<size_t>(config.seed_clips, clips.size()) : clips.size();
+    for (size_t k = 0; k < n; ++k) kept.insert(clips[k * clips.size() / n]);
+  }
   for (const FeatureClip& clip : dataset.test) {
-    if (!seen.insert(clip.trial).second) continue;  // one resampling phase per trial
+    if (!kept.count(&clip)) continue;
     std::vector<float> rounded(clip.values);
     for (float& v : rounded) v = std::round(v * 1e5f) / 1e5f;
     seeds.push_back({{"trial", clip.trial}, {"label", label_of(clip)}, {"frames", clip.frames},

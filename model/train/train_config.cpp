@@ -52,6 +52,9 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
         knob("checkpoint_every", &C::checkpoint_every, "steps between checkpoints (0: only at the end)")
             .at_least(0),
         knob("log_every", &C::log_every, "steps between progress reports").range(1, 1e9),
+        knob("seed_clips", &C::seed_clips,
+             "test trials per label the manifest keeps as session seeds, spread over them (0: every one)")
+            .range(0, 1e6),
     };
     for (auto& k : t) k.section = "train";
     return t;

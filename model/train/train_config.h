@@ -89,6 +89,9 @@ struct TrainConfig {
   int val_every = 500;            // steps between validations (0: only at the end)
   int checkpoint_every = 0;       // steps between checkpoints (0: only at the end)
   int log_every = 50;             // steps between progress reports
+  // Test trials the manifest keeps as seed clips, per label, spread over them (0: every one). A
+  // large data set's test split (Bandai-Namco: ~200 takes, ~30 MB of features) would not ship.
+  int seed_clips = 0;
 
   void validate() const;          // throws InvalidArgument naming the bad field
 };

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <set>
 #include <string>
 
 #include <unistd.h>
@@ -283,6 +285,27 @@ TEST_F(CheckpointTest, SeedsAreValidated) {
           << e.what();
     }
   }
+}
+
+// seed_clips keeps that many test trials of each label as session seeds; 0 keeps every one.
+TEST_F(CheckpointTest, SeedClipsBoundsTheManifestsSeedsPerLabel) {
+  TrainConfig c = testing::tiny_config("mb");
+  const Dataset ds = Dataset::load(c.data);
+  std::map<std::string, std::set<std::string>> test_trials;
+  for (const FeatureClip& clip : ds.test) test_trials[clip.label].insert(clip.trial);
+  const auto seeds_per_label = [&](int seed_clips) {
+    c.seed_clips = seed_clips;
+    const nlohmann::json manifest = make_manifest(c, ds);
+    std::map<std::string, size_t> n;
+    for (const auto& s : manifest.at("seeds")) ++n[s.at("label").get<std::string>()];
+    return n;
+  };
+  const auto all = seeds_per_label(0);
+  EXPECT_EQ(all.size(), test_trials.size());
+  for (const auto& [label, n] : all) EXPECT_EQ(n, test_trials.at(label).size()) << label;
+  const auto one = seeds_per_label(1);
+  EXPECT_EQ(one.size(), test_trials.size());
+  for (const auto& [label, n] : one) EXPECT_EQ(n, 1u) << label;
 }
 
 TEST_F(CheckpointTest, PoseSeedContinuesFromTheGivenPose) {
