@@ -58,13 +58,18 @@ FootJoints foot_joints_for(const Skeleton& sk) {
 LabelledData load_labelled_data(const std::string& data_root, const std::string& release,
                                 const std::vector<std::string>& labels, double fps, const DatasetConfig& split) {
   if (labels.size() < 2) throw InvalidArgument("evaluator data: needs at least 2 labels");
-  // Two groups, each split by its own Dataset: walk/run (as the models split them) and the rest.
-  // The locomotion group is always loaded as {walk, run}: the split's seeded shuffle runs over
-  // the selected labels in order, so only the same selection reproduces the models' split.
+  // Two groups, each split by its own Dataset: the model's labels (`split.labels`, as the model
+  // splits them) and the rest. The model's group is always loaded with all of the model's labels:
+  // the split's seeded shuffle runs over the selected labels in order, so only the same
+  // selection reproduces the model's split.
+  const std::vector<std::string>& model_labels = split.labels;
+  const auto of_model = [&](const std::string& l) {
+    return std::find(model_labels.begin(), model_labels.end(), l) != model_labels.end();
+  };
   std::vector<std::string> locomotion, other;
   for (const std::string& l : labels)
-    if (l != "walk" && l != "run") other.push_back(l);
-  if (other.size() < labels.size()) locomotion = {"walk", "run"};
+    if (!of_model(l)) other.push_back(l);
+  if (other.size() < labels.size()) locomotion = model_labels;
   const auto wanted = [&](const std::string& l) { return std::find(labels.begin(), labels.end(), l) != labels.end(); };
   LabelledData out;
   out.labels = labels;

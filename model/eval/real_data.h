@@ -25,9 +25,9 @@ WindowFrame window_frame_for(const Skeleton& skeleton);
 FootJoints foot_joints_for(const Skeleton& skeleton);
 
 // The feature network's data: clips of the given labels from `release`, split by trial with the
-// split knobs of `split` (a model's [data] table: fractions, held-out and excluded subjects, seed;
-// its release, labels and fps are not read). Walk and run are split exactly as a walk/run-only
-// Dataset with those knobs splits them (the models' split), so the evaluator trains on none of a
+// split knobs of `split` (a model's [data] table: fractions, held-out and excluded subjects, seed,
+// and its labels; its release and fps are not read). The model's labels are split exactly as the
+// model's Dataset splits them (default walk and run), so the evaluator trains on none of a
 // model's validation or test trials; the other labels are split among themselves the same way.
 // `test` holds every held-out clip (validation and test).
 struct LabelledData {

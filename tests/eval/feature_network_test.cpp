@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "model/data/dataset.h"
 #include "model/data/error.h"
 #include "model/data/toml_file.h"
 #include "model/eval/evaluator_builder.h"
@@ -155,6 +156,21 @@ TEST(FeatureNetwork, DazEvaluatorNeverSawTheShippedModelsHeldOutTrials) {
   read_toml_file(MOTION_SOURCE_DIR "/models/default.toml").at("data").get_to(split);
   const LabelledData d = load_labelled_data(MOTION_DATA_DIR "/cmu", "daz", net.config().labels, 30, split);
   EXPECT_EQ(d.train_trials, recorded);
+}
+
+// evaluator-bandai holds out what the Bandai-Namco recipe holds out: its validation and test takes.
+TEST(FeatureNetwork, BandaiEvaluatorNeverSawTheRecipesHeldOutTakes) {
+  const FeatureNetwork net = FeatureNetwork::load(MOTION_SOURCE_DIR "/models/evaluator-bandai");
+  DatasetConfig recipe;
+  read_toml_file(MOTION_SOURCE_DIR "/models/bandai.toml").at("data").get_to(recipe);
+  recipe.data_root = MOTION_DATA_DIR "/bandai";
+  const Dataset ds = Dataset::load(recipe);
+  const auto recorded = net.manifest().at("data").at("train_trials").get<std::vector<std::string>>();
+  ASSERT_FALSE(recorded.empty());
+  for (const auto* held_out : {&ds.validation_trials, &ds.test_trials}) {
+    ASSERT_FALSE(held_out->empty());
+    for (const std::string& t : *held_out) EXPECT_FALSE(std::count(recorded.begin(), recorded.end(), t)) << t;
+  }
 }
 
 }  // namespace
