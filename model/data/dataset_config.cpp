@@ -6,8 +6,9 @@ const std::vector<Knob<DatasetConfig>>& dataset_knobs() {
   using C = DatasetConfig;
   static const std::vector<Knob<C>> table = {
       knob("data_root", &C::data_root,
-           "folder holding index.tsv (default $MOTION_DATA_DIR/cmu or ../shared/data/cmu); with "
-           "--resume or --from: where the run's data are now (they must be the same data)")
+           "folder holding index.tsv (default: the release's folder, bandai/ or cmu/, of $MOTION_DATA_DIR "
+           "or ../shared/data); with --resume or --from: where the run's data are now (they must be the "
+           "same data)")
           .with_flag("--data"),
       knob("index_path", &C::index_path, "index file (empty: DATA/index.tsv)").run_scope(),
       knob("release", &C::release, "data release (mb, daz, asfamc, other, bandai)").run_scope(),
