@@ -1,8 +1,9 @@
-// The evaluation v2 report as Markdown (motion_report.h).
+// The evaluation report as Markdown (motion_report.h).
 #include <cmath>
 
 #include <fmt/format.h>
 
+#include "model/eval/bars.h"
 #include "model/eval/motion_report.h"
 
 namespace motion::eval {
@@ -22,22 +23,33 @@ std::string cell(nlohmann::json& s, int digits, const char* centre = "mean") {
 std::string report_markdown(const nlohmann::json& report) {
   nlohmann::json r = report;  // operator[] of a missing key: null, not undefined behaviour
   std::string md = fmt::format(
-      "# Evaluation v2: {} ({})\n\n{} rollouts of {:.0f} s from {} seeds, noise {}, {} fps; real floor: held-out "
+      "# Evaluation: {} ({}, {} engine)\n\n{} rollouts of {:.0f} s from {} seeds, noise {}, {} fps; real floor: held-out "
       "clips (validation and test). Cells: mean [min, max] over rollouts; real: median [min, max] over clips. Raw: the same rollouts "
-      "without the joint-limit clamp. Chosen on: {}.\n",
-      r.value("version", ""), r.value("variant", ""), r.value("rollouts", 0), r.value("seconds", 0.0),
-      r.value("split", ""), r.value("noise", 0.0), r.value("fps", 0.0), r.value("chosen_on", "unrecorded"));
+      "without the joint-limit clamp; alone: the network without its filters. Variety figures (crowd, self-repeat, "
+      "novelty, noise gap) in metres, per pair or rollout. Chosen on: {}.\n",
+      r.value("version", ""), r.value("variant", ""), r.value("engine", ""), r.value("rollouts", 0),
+      r.value("seconds", 0.0), r.value("split", ""), r.value("noise", 0.0), r.value("fps", 0.0),
+      r.value("chosen_on", "unrecorded"));
   for (auto it = r["per_label"].begin(); it != r["per_label"].end(); ++it) {
     nlohmann::json& p = *it;
-    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | real | generated / real median |\n"
-                      "|---|---|---|---|---|\n", it.key(), p.value("real_clips", 0));
-    for (const std::string& k : metric_names()) {
+    md += fmt::format("\n## {} ({} real clips)\n\n| metric | generated | raw | alone | real | generated / real median |\n"
+                      "|---|---|---|---|---|---|\n", it.key(), p.value("real_clips", 0));
+    std::vector<std::string> names = metric_names();
+    if (p.contains("variety")) names.insert(names.end(), variety_metric_names().begin(), variety_metric_names().end());
+    for (const std::string& k : names) {
       nlohmann::json& g = p["generated"][k];
       nlohmann::json& re = p["real"][k];
       const double ratio = g["mean"].is_number() && re["median"].is_number() && re["median"].get<double>() != 0
                                ? g["mean"].get<double>() / re["median"].get<double>() : NAN;
-      md += fmt::format("| {} | {} | {} | {} | {} |\n", k, cell(g, 3), p.contains("raw") ? cell(p["raw"][k], 3) : "-",
-                        cell(re, 3, "median"), std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
+      const auto of = [&](const char* set) { return p.contains(set) ? cell(p[set][k], 3) : std::string("-"); };
+      md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", k, cell(g, 3), of("raw"), of("alone"), cell(re, 3, "median"),
+                        std::isfinite(ratio) ? fmt::format("{:.2f}", ratio) : "-");
+    }
+    if (p.contains("variety")) {
+      md += "\nCrowd (median, m) by noise:";
+      for (auto n = p["variety"]["crowd_by_noise_m"].begin(); n != p["variety"]["crowd_by_noise_m"].end(); ++n)
+        md += fmt::format(" {} -> {:.4f};", n.key(), n->is_number() ? n->get<double>() : NAN);
+      md += "\n";
     }
     md += "\n| posture window | hand - shoulder (m) | forward lean (deg) | hip height (m) |\n|---|---|---|---|\n";
     for (nlohmann::json& w : p["posture_windows"])
