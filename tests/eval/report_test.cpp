@@ -241,6 +241,8 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
 
   EXPECT_EQ(test::run_tool(kTool, "report --quick --split training --model " + kSource + "/models/default", log), 2) << log;
   EXPECT_NE(log.find("split must be validation, test or train"), std::string::npos) << log;
+  EXPECT_EQ(test::run_tool(kTool, "--engine fast report --quick --model " + kSource + "/models/default", log), 2) << log;
+  EXPECT_NE(log.find("--engine must be native or torch, got 'fast'"), std::string::npos) << log;
 }
 
 // A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation
