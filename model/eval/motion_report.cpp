@@ -413,7 +413,25 @@ void add_variety(json& per, const std::string& label, const Real& real, const st
   per["real"]["crowd_m"] = summary(rv.crowd);
   per["real"]["self_repeat_m"] = summary(rv.self_repeat);
   per["real"]["novelty_m"] = summary(rv.novelty);
+  // What crowd.png draws: 4 s of each crowd session's left-foot and pelvis heights, from 60 s on
+  // (or the last 4 s): clones draw one line.
+  const std::vector<BodyTrack>& crowd = crowds.at(c.noise);
+  const int span = static_cast<int>(std::lround(4 * fps));
+  const int from = std::max(0, std::min(static_cast<int>(std::lround(60 * fps)), crowd.front().frames - span));
+  json foot = json::array(), pelvis = json::array();
+  for (const BodyTrack& t : crowd) {
+    json f = json::array(), h = json::array();
+    for (int i = from; i < std::min(t.frames, from + span); ++i) {
+      double low = INFINITY;
+      for (int p : real.points.foot[0]) low = std::min(low, double(t.point(i, p)[real.points.up_axis]) - real.ground.height[p]);
+      f.push_back(num(low));
+      h.push_back(num(t.point(i, real.points.root)[real.points.up_axis] - real.ground.floor));
+    }
+    foot.push_back(f);
+    pelvis.push_back(h);
+  }
   per["variety"] = {{"crowd_by_noise_m", by_noise},
+                    {"crowd_series", {{"from_s", from / fps}, {"fps", fps}, {"left_foot_m", foot}, {"pelvis_m", pelvis}}},
                     {"crowd_size", crowds.at(c.noise).size()},
                     {"real_self_repeat_separation_s", rv.separation_used_s},
                     {"real_same_group_pairs", rv.crowd.size()},

@@ -50,8 +50,9 @@ nlohmann::json build_report(const std::string& model_dir, const std::string& dat
 // windows, distribution and health.
 std::string report_markdown(const nlohmann::json& report);
 
-// metrics.png (each metric, generated against real, per label) and time.png (posture, foot
-// height and heading against rollout time, with the real 5-95% band).
+// metrics.png (each metric, generated against real, per label), time.png (posture, foot
+// height and heading against rollout time, with the real 5-95% band) and, with variety, crowd.png
+// (the crowd's sessions' left-foot and pelvis heights over 4 s).
 void write_report_plots(const nlohmann::json& report, const std::string& dir);
 
 }  // namespace motion::eval

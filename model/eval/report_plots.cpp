@@ -49,6 +49,27 @@ void write_report_plots(const nlohmann::json& report, const std::string& dir) {
       plots.push_back(std::move(p));
     }
   write_line_plots(dir + "/time.png", plots, static_cast<int>(r["labels"].size()));
+
+  // crowd.png: the crowd's sessions (one seed pose, rng seeds 100-107) over 4 s, per label.
+  std::vector<LinePlot> crowd;
+  for (const nlohmann::json& label : r["labels"]) {
+    nlohmann::json& cs = r["per_label"][label.get<std::string>()]["variety"]["crowd_series"];
+    if (!cs.is_object()) continue;
+    for (const auto& [key, title] : {std::pair{"left_foot_m", "left foot above ground (m)"},
+                                     std::pair{"pelvis_m", "pelvis height (m)"}}) {
+      LinePlot p{label.get<std::string>() + ": crowd of 8 from one pose, " + title, "rollout time (s)", "", {}, {}};
+      int n = 0;
+      for (nlohmann::json& session : cs[key]) {
+        PlotSeries s{"rng " + std::to_string(100 + n), {}, {}, palette[n % 8]};
+        ++n;
+        for (size_t i = 0; i < session.size(); ++i)
+          s.x.push_back(number(cs["from_s"]) + i / number(cs["fps"])), s.y.push_back(number(session[i]));
+        p.series.push_back(std::move(s));
+      }
+      crowd.push_back(std::move(p));
+    }
+  }
+  if (!crowd.empty()) write_line_plots(dir + "/crowd.png", crowd, 2);
 }
 
 }  // namespace motion::eval

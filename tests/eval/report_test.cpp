@@ -219,7 +219,7 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   ASSERT_TRUE(r["distribution"].contains("points")) << r["distribution"].dump();
   EXPECT_EQ(r["distribution"]["points"].back()["at_s"].get<double>(), 600 / 30.0 - 1 / 30.0);
   EXPECT_GT(r["distribution"]["floor_fid"].get<double>(), 0);
-  for (const char* f : {"report.md", "metrics.png", "time.png"}) EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  for (const char* f : {"report.md", "metrics.png", "time.png", "crowd.png"}) EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
 
   const std::string loose = dir.file("loose.toml",
       "[[bar]]\nname = \"loose hover\"\nmetric = \"hover_m\"\ntest = \"max_ratio\"\nvalue = 1000\n"
