@@ -139,10 +139,12 @@ void feet_metrics(const Frames& f, int T, const MetricOptions& o, std::map<std::
     for (int side = 0; side < 2; ++side) {
       bool foot_down = false;
       for (int p : f.bp.foot[side]) {
-        if (f.height(t, p) < o.contact_height) low += f.horizontal_speed(t, p), ++low_n;
-        if (f.height(t, p) < o.contact_height && f.speed(t, p) < o.contact_speed) {
+        if (f.height(t, p) >= o.contact_height) continue;
+        const double slide = f.horizontal_speed(t, p);
+        low += slide, ++low_n;
+        if (f.speed(t, p) < o.contact_speed) {
           foot_down = true;
-          skate += f.horizontal_speed(t, p);
+          skate += slide;
           ++skate_n;
         }
       }
@@ -406,11 +408,12 @@ Gait window_gait(const std::vector<double>& left, const std::vector<double>& rig
 
 const std::vector<std::string>& metric_names() {
   static const std::vector<std::string> names = {
-      "hover_m",        "contact_fraction", "skating_mps",       "skating_low_mps",   "airborne_fraction",
-      "acceleration_mps2", "jerk_mps3",      "root_speed_mps",   "straightness",      "abs_turn_dps",      "net_turn_dps",
-      "step_hz",        "phase_deg",        "anti_phase_share",  "hand_shoulder_m",   "lean_deg",
-      "hip_height_m",   "hand_shoulder_m_drift", "lean_deg_drift", "hip_height_m_drift", "frozen_share",
-      "frozen",         "exploded",         "non_finite",        "first_non_finite_s", "max_extent_m"};
+      "hover_m", "contact_fraction", "skating_mps", "skating_low_mps", "airborne_fraction",
+      "acceleration_mps2", "jerk_mps3", "root_speed_mps", "straightness", "abs_turn_dps",
+      "net_turn_dps", "step_hz", "phase_deg", "anti_phase_share", "hand_shoulder_m",
+      "lean_deg", "hip_height_m", "hand_shoulder_m_drift", "lean_deg_drift", "hip_height_m_drift",
+      "frozen_share", "frozen", "exploded", "non_finite", "first_non_finite_s",
+      "max_extent_m"};
   return names;
 }
 

@@ -85,7 +85,6 @@ struct Real {
   std::map<std::string, std::vector<BodyTrack>> train_takes;   // by label, as the files hold them
   std::map<std::string, std::vector<std::string>> floor_trials, train_trials;  // of floor, train_takes
   std::map<std::string, std::string> group;                    // trial -> its subject or style (variety.h)
-  PoseWindows train_windows;                                   // every frame of every train take
   std::map<std::string, std::vector<const FeatureClip*>> seeds;  // by label, the evaluated split
   std::vector<PositionClip> split_clips;                         // every phase, for FID windows
 };
@@ -115,7 +114,7 @@ BodyTrack original_track(const Dataset& ds, const std::string& trial) {
 
 Real load_real(DatasetConfig data, const std::string& split, const std::string& model_dir) {
   data.mirror = false;
-  Real r{Dataset::load(data), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
+  Real r{Dataset::load(data), {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
   const Dataset& ds = r.ds;
   if (split == "validation" && ds.validation.empty())
     throw InvalidArgument("model " + model_dir + " was trained without a validation split (its data has "
@@ -126,14 +125,12 @@ Real load_real(DatasetConfig data, const std::string& split, const std::string& 
   std::vector<BodyTrack> train;
   for (const std::string& trial : ds.train_trials) train.push_back(original_track(ds, trial));
   r.ground = estimate_ground(train, r.points);
-  for (size_t i = 0; i < train.size(); ++i) {
-    r.train_windows.append(pose_windows(train[i], r.points, r.ground, 0, 1));
+  for (size_t i = 0; i < train.size(); ++i)
     for (const IndexRow& row : ds.rows)
       if (row.trial == ds.train_trials[i]) {
-        r.train_takes[row.label].push_back(train[i]);
+        r.train_takes[row.label].push_back(std::move(train[i]));
         r.train_trials[row.label].push_back(row.trial);
       }
-  }
   // Takes of one group are the "two takes of one performer" of the crowd's reference: a CMU
   // subject, a Bandai-Namco style (its takes name no performer).
   for (const IndexRow& row : ds.rows) r.group[row.trial] = row.style.empty() ? subject_of(row.trial) : row.style;
@@ -335,11 +332,18 @@ json distribution(const FeatureNetwork* net, const Real& real, const std::vector
           {"evaluator", net->manifest().value("version", "")}};
 }
 
-// Per-second means of each per-frame series, per rollout.
-// The variety figures of one label (variety.h) beside the metrics of each rollout set.
+// Every frame's window of every train take: the pool novelty searches.
+PoseWindows train_windows(const Real& real) {
+  PoseWindows w;
+  for (const auto& [label, takes] : real.train_takes)
+    for (const BodyTrack& t : takes) w.append(pose_windows(t, real.points, real.ground, 0, 1));
+  return w;
+}
+
 // The real variety reference of one label: every take of it (train and held out) grouped by
 // subject.
-RealVariety label_real_variety(const std::string& label, const Real& real, const VarietyOptions& o) {
+RealVariety label_real_variety(const std::string& label, const Real& real, const PoseWindows& pool,
+                               const VarietyOptions& o) {
   std::vector<std::pair<std::string, const BodyTrack*>> takes;
   std::vector<const BodyTrack*> held_out;
   if (const auto it = real.train_takes.find(label); it != real.train_takes.end())
@@ -350,7 +354,7 @@ RealVariety label_real_variety(const std::string& label, const Real& real, const
     takes.emplace_back(real.group.at(real.floor_trials.at(label)[i]), &floor[i]);
     held_out.push_back(&floor[i]);
   }
-  return real_variety(takes, held_out, real.train_windows, real.points, real.ground, o);
+  return real_variety(takes, held_out, pool, real.points, real.ground, o);
 }
 
 // Where a label's takes are too short for a reference (CMU runs last 1.1-1.5 s: no two windows
@@ -371,9 +375,11 @@ void borrow_short_references(std::map<std::string, RealVariety>& real, std::map<
   }
 }
 
-void add_variety(json& per, const std::string& label, const Real& real, const std::vector<Rollout>& rollouts,
-                 const std::map<float, std::vector<BodyTrack>>& crowds, const std::vector<BodyTrack>& alone_crowd,
-                 const RealVariety& rv, const json& borrowed, const ReportConfig& c) {
+// The variety figures of one label (variety.h) beside the metrics of each rollout set.
+void add_variety(json& per, const std::string& label, const Real& real, const PoseWindows& pool,
+                 const std::vector<Rollout>& rollouts, const std::map<float, std::vector<BodyTrack>>& crowds,
+                 const std::vector<BodyTrack>& alone_crowd, const RealVariety& rv, const json& borrowed,
+                 const ReportConfig& c) {
   const VarietyOptions& o = c.variety_options;
   auto pointers = [](const std::vector<BodyTrack>& v) {
     std::vector<const BodyTrack*> p;
@@ -388,7 +394,7 @@ void add_variety(json& per, const std::string& label, const Real& real, const st
     for (const Rollout& r : rollouts)
       if (r.label == label) {
         repeat.push_back(self_repeat(r.*which, real.points, real.ground, first, stride, separation, o.shape));
-        novel.push_back(novelty(r.*which, real.points, real.ground, first, stride, real.train_windows, o.shape));
+        novel.push_back(novelty(r.*which, real.points, real.ground, first, stride, pool, o.shape));
       }
     into["self_repeat_m"] = summary(repeat);
     into["novelty_m"] = summary(novel);
@@ -403,9 +409,11 @@ void add_variety(json& per, const std::string& label, const Real& real, const st
     if (r.label == label) change.push_back(r.filter_change);
   per["generated"]["filter_change_ratio"] = summary(change);
   json by_noise = json::object();
-  for (const auto& [noise, tracks] : crowds)
-    by_noise[fmt::format("{:g}", noise)] = median_of(crowd_distances(pointers(tracks), real.points, real.ground, o));
-  per["generated"]["crowd_m"] = summary(crowd_distances(pointers(crowds.at(c.noise)), real.points, real.ground, o));
+  for (const auto& [noise, tracks] : crowds) {
+    const std::vector<double> pairs = crowd_distances(pointers(tracks), real.points, real.ground, o);
+    by_noise[fmt::format("{:g}", noise)] = median_of(pairs);
+    if (noise == c.noise) per["generated"]["crowd_m"] = summary(pairs);
+  }
   // Noise 0 and the report's noise from one seed and rng: the crowds' first sessions.
   const PoseWindows a = pose_windows(crowds.at(c.noise).front(), real.points, real.ground, first, stride, o.shape);
   const PoseWindows b = pose_windows(crowds.at(0.0f).front(), real.points, real.ground, first, 1, o.shape);
@@ -439,6 +447,7 @@ void add_variety(json& per, const std::string& label, const Real& real, const st
                     {"from_s", o.from_s}};
 }
 
+// Per-second means of each per-frame series, per rollout.
 json time_series(const std::vector<Rollout>& rollouts, const Real& real) {
   json out = json::object();
   for (const Rollout& r : rollouts) {
@@ -553,10 +562,11 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
   std::vector<uint64_t> rng;
   for (size_t i = 0; i < seeds.size(); ++i) rng.push_back(c.seed * 1000003 + i + 1);
   // The network alone: no filters, the joint clamp on (not `raw`, which is the clamp off).
-  const auto alone = load_engine(c.engine, model_dir, 1, true, false);
+  const bool measure_filters = c.filters && variety;
+  const auto alone = c.network_alone || measure_filters ? load_engine(c.engine, model_dir, 1, true, false) : nullptr;
   std::vector<double> filter_change;
   std::vector<BodyTrack> tracks = roll(*served, seeds, rng, c.noise, frames, tick(),
-                                       c.filters && variety ? alone.get() : nullptr, &filter_change);
+                                       measure_filters ? alone.get() : nullptr, &filter_change);
   for (size_t i = 0; i < seeds.size(); ++i) {
     rollouts[i].served = std::move(tracks[i]);
     if (i < filter_change.size()) rollouts[i].filter_change = filter_change[i];
@@ -586,8 +596,10 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
 
   std::map<std::string, RealVariety> real_variety_of;
   std::map<std::string, json> borrowed;
+  const PoseWindows pool = variety ? train_windows(real) : PoseWindows{};
   if (variety) {
-    for (const std::string& label : labels) real_variety_of[label] = label_real_variety(label, real, c.variety_options);
+    for (const std::string& label : labels)
+      real_variety_of[label] = label_real_variety(label, real, pool, c.variety_options);
     borrow_short_references(real_variety_of, borrowed);
   }
   json per_label = json::object();
@@ -641,8 +653,8 @@ json build_report(const std::string& model_dir, const std::string& data_root, co
       per_label[label]["alone_posture_windows"] = posture_windows(alone);
     }
     if (variety)
-      add_variety(per_label[label], label, real, rollouts, crowds[label], alone_crowds[label], real_variety_of[label],
-                  borrowed[label], c);
+      add_variety(per_label[label], label, real, pool, rollouts, crowds[label], alone_crowds[label],
+                  real_variety_of[label], borrowed[label], c);
   }
   json report = {
       {"model", model_dir},
