@@ -33,6 +33,10 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
            "pose (training draws z from the encoder of the current state) | transition (from a "
            "posterior that also reads x_t+1; the current-state encoder is its learned prior)")
           .run_scope(),
+      knob("decoder_state", &C::decoder_state,
+           "the decoder also reads x_t and x_t - x_t-1 (beside z in its projection, per joint in "
+           "its head) (true/false)")
+          .run_scope(),
   };
   return table;
 }

@@ -66,6 +66,11 @@ struct ModelConfig {
   // the latent) without reading it, so it cannot random-walk away from the legs' reach.
   RootMode root_height = RootMode::kState;
   Posterior posterior = Posterior::kPose;
+  // The decoder also reads the state it steps from (the encoder's input, x_t and x_t - x_t-1):
+  // flattened beside z into its projection, and per joint beside the last block's channels into
+  // its head, as the decoders of Motion VAEs read the pose. Off, the paper's decoder sees the
+  // state only through z and the style's per-joint statistics (docs/MODEL.md "Model v3").
+  bool decoder_state = false;
 
   bool recurrent() const { return variant == Variant::kGru || variant == Variant::kLstm; }
   // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.

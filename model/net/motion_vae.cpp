@@ -33,7 +33,7 @@ std::pair<torch::Tensor, torch::Tensor> EncoderImpl::forward(const torch::Tensor
 }
 
 DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int positions_,
-                         int style_size)
+                         int style_size, int state_channels)
     : positions(positions_) {
   // Stride-2 upsampling where needed to reach P, placed last so the cheap short signals come first.
   int doublings = 0;
@@ -45,7 +45,8 @@ DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int po
   const bool styled = c.variant == Variant::kAdain;
   int length = c.decoder_length;
   project = register_module("project",
-                            nn::Linear(input_size, c.decoder_channels[0] * c.decoder_length));
+                            nn::Linear(input_size + state_channels * positions,
+                                       c.decoder_channels[0] * c.decoder_length));
   for (int i = 0; i < 7; ++i) {
     lengths.push_back(length);
     adaptive.push_back(register_module("adaptive" + std::to_string(i),
@@ -56,20 +57,23 @@ DecoderImpl::DecoderImpl(const ModelConfig& c, int input_size, int width, int po
                                  UpBlock(c.decoder_channels[i], c.decoder_channels[i + 1], stride)));
     if (stride == 2) length = 2 * length - 1;
   }
-  head = register_module("head", nn::Conv1d(nn::Conv1dOptions(c.decoder_channels[6], width, 1)));
+  head = register_module(
+      "head", nn::Conv1d(nn::Conv1dOptions(c.decoder_channels[6] + state_channels, width, 1)));
   torch::NoGradGuard no_grad;
   head->weight.mul_(0.1);  // start near "no change" for the residual output
   head->bias.zero_();
 }
 
 torch::Tensor DecoderImpl::forward(const torch::Tensor& z, const torch::Tensor& style_mu,
-                                   const torch::Tensor& style_sigma) {
-  auto h = project(z).view({z.size(0), -1, lengths[0]});
+                                   const torch::Tensor& style_sigma, const torch::Tensor& state) {
+  const auto input = state.defined() ? torch::cat({z, state.flatten(1)}, 1) : z;
+  auto h = project(input).view({z.size(0), -1, lengths[0]});
   for (size_t i = 0; i < adaptive.size(); ++i) {
     h = adaptive[i](h, style_mu, style_sigma);
     if (i < up.size()) h = up[i](h);
   }
-  return head(h.narrow(2, 0, positions));
+  h = h.narrow(2, 0, positions);
+  return head(state.defined() ? torch::cat({h, state}, 1) : h);
 }
 
 DiscriminatorImpl::DiscriminatorImpl(const ModelConfig& c, int dim) {
@@ -108,7 +112,8 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     decoder_input = c.recurrent_hidden;
   }
   decoder = register_module(
-      "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size));
+      "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size,
+                         c.decoder_state ? in_channels : 0));
 }
 
 int MotionVaeImpl::state_size() const { return config.state_size(); }
@@ -145,7 +150,8 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
                            ? config.style_bound * torch::tanh(seen_style / config.style_bound)
                            : seen_style;
   auto [style_mu, style_sigma] = packer.stats(bounded, config.style_stats == StyleStats::kPose);
-  auto delta = packer.unpack(decoder(z, style_mu, style_sigma));
+  auto delta = packer.unpack(
+      decoder(z, style_mu, style_sigma, config.decoder_state ? input : torch::Tensor()));
   out.next = (config.residual ? seen_cur + delta : delta) * packer.mask();
   return out;
 }

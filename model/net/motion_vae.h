@@ -27,10 +27,12 @@ TORCH_MODULE(Encoder);
 // alternating with upsampling blocks U_0..5 (stride 2 where the length must grow, else 1), crop to
 // P, and a k=1 head to W channels. Output (B, W, P).
 struct DecoderImpl : torch::nn::Module {
+  // state_channels > 0 (decoder_state): forward's `state` (B, state_channels, P) is read beside
+  // z by the projection (flattened) and beside the last block's channels by the head.
   DecoderImpl(const ModelConfig& config, int input_size, int width, int positions,
-              int style_size);
+              int style_size, int state_channels = 0);
   torch::Tensor forward(const torch::Tensor& z, const torch::Tensor& style_mu,
-                        const torch::Tensor& style_sigma);
+                        const torch::Tensor& style_sigma, const torch::Tensor& state = {});
   int positions;
   std::vector<int> lengths;  // signal length at each adaptive block
   torch::nn::Linear project{nullptr};

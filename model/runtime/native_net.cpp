@@ -88,15 +88,17 @@ NativeEncoder make_encoder(TensorSource& src, const ModelConfig& c, int in_chann
 }
 
 NativeDecoder make_decoder(TensorSource& src, const ModelConfig& c, int input_size, int width,
-                           int positions, int style_size) {
+                           int positions, int style_size, int state_channels) {
   NativeDecoder d;
+  d.state_channels = state_channels;
   int doublings = 0;
   for (int length = c.decoder_length; length < positions; length = 2 * length - 1) ++doublings;
   if (doublings > 6)
     throw ParseError("model config: decoder_length " + std::to_string(c.decoder_length) +
                      " cannot reach " + std::to_string(positions) + " positions");
   const auto& ch = c.decoder_channels;
-  d.project = src.dense("decoder.project", ch[0] * c.decoder_length, input_size);
+  d.project = src.dense("decoder.project", ch[0] * c.decoder_length,
+                        input_size + state_channels * positions);
   int length = c.decoder_length;
   for (int i = 0; i < 7; ++i) {
     const std::string block = "decoder.adaptive" + std::to_string(i);
@@ -139,7 +141,7 @@ NativeDecoder make_decoder(TensorSource& src, const ModelConfig& c, int input_si
       length = 2 * length - 1;
     }
   }
-  d.head = src.dense("decoder.head", width, ch[6], 1);
+  d.head = src.dense("decoder.head", width, ch[6] + state_channels, 1);
   prepare_dense(d.to_mu);
   prepare_dense(d.to_sigma);
   return d;
@@ -167,6 +169,7 @@ std::pair<size_t, size_t> buffer_sizes(const NativeNet& net) {
     }
   }
   col = std::max(col, static_cast<size_t>(d.project.out));
+  signal = std::max(signal, static_cast<size_t>(d.channels[6] + d.state_channels) * s.positions);
   return {signal, col};
 }
 
@@ -273,6 +276,9 @@ void decode(const NativeNet& net, NativeWorkspace& ws, int B, float* out) {
     }
     std::swap(x, y);
   }
+  // decoder_state: the packed state (C_in, B*P) read beside the last block's channels.
+  std::copy_n(ws.input.data(), static_cast<size_t>(d.state_channels) * B * P,
+              x + static_cast<size_t>(d.channels[6]) * B * P);
   dense(d.head, x, B * P, out);
 }
 
@@ -313,7 +319,8 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     decoder_input = config.recurrent_hidden;
   }
   net.decoder = make_decoder(src, config, decoder_input, shape.width, shape.positions,
-                             config.style_stats == StyleStats::kPose ? 1 : shape.joints);
+                             config.style_stats == StyleStats::kPose ? 1 : shape.joints,
+                             config.decoder_state ? in_channels : 0);
   src.check_all_used();
   return net;
 }
@@ -334,7 +341,8 @@ NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_)
   const ModelConfig& cfg = net.config;
   const size_t H = cfg.recurrent_hidden, D = net.shape.dim;
   input.assign(static_cast<size_t>(3) * net.shape.width * net.shape.positions * B, 0.0f);
-  z.assign(std::max<size_t>(cfg.latent, H) * B, 0.0f);
+  const size_t state_rows = static_cast<size_t>(net.decoder.state_channels) * net.shape.positions;
+  z.assign((std::max<size_t>(cfg.latent, H) + state_rows) * B, 0.0f);
   eps.assign(cfg.latent * B, 0.0f);
   logvar.assign(cfg.latent * B, 0.0f);
   hidden.assign(H * B, 0.0f);
@@ -399,6 +407,11 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
     rows = H;
   }
   std::copy_n(z, rows * B, ws.z.data());
+  // decoder_state: the packed state flattened after z, (c, p) -> row c * P + p as torch flattens.
+  for (int c = 0; c < net.decoder.state_channels; ++c)
+    for (int b = 0; b < B; ++b)
+      for (int p = 0; p < P; ++p)
+        ws.z[static_cast<size_t>(rows + c * P + p) * B + b] = ws.input[(c * B + b) * P + p];
   style_stats(net, ws, B, style);
   float* delta = ws.c.data();  // decode() uses a, b and col
   decode(net, ws, B, delta);

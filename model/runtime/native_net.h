@@ -34,6 +34,7 @@ struct NativeDecoder {
   std::array<Dense, 6> up;                  // stride 1: k=3 conv; stride 2: taps (3*out, in)
   std::array<std::vector<float>, 6> up_bias;  // stride 2: bias added after the tap gather
   Dense head;
+  int state_channels = 0;  // decoder_state: the packed state's channels read by project and head
 };
 
 struct NativeNet {

@@ -271,6 +271,33 @@ TEST(MotionVae, TransitionPosteriorReadsTheNextPoseOnlyWhenGiven) {
   EXPECT_EQ(transition->macs_per_frame(), pose->macs_per_frame());
 }
 
+// decoder_state: the decoder reads the state beside z. With z and the style held fixed, the
+// paper's decoder ignores a change of x_t - x_t-1 that reaches it only through the encoder;
+// this one does not, and its projection and head grow by the packed state.
+TEST(MotionVae, DecoderStateReadsTheStateBesideZ) {
+  ModelConfig c;
+  c.style_stats = StyleStats::kPose;
+  const PoseShape s = mb_shape();
+  torch::NoGradGuard no_grad;
+  const int in_channels = 2 * s.width;
+  auto z = torch::randn({3, c.latent}), state = torch::randn({3, in_channels, s.positions});
+  auto mu = torch::randn({3, 1}), sigma = torch::rand({3, 1}) + 0.5;
+  Decoder plain(c, c.latent, s.width, s.positions, 1);
+  Decoder reading(c, c.latent, s.width, s.positions, 1, in_channels);
+  EXPECT_EQ(reading->project->weight.size(1), c.latent + in_channels * s.positions);
+  EXPECT_EQ(reading->head->weight.size(1), c.decoder_channels[6] + in_channels);
+  const auto a = reading->forward(z, mu, sigma, state), b = reading->forward(z, mu, sigma, state + 1);
+  EXPECT_EQ(a.sizes(), plain->forward(z, mu, sigma).sizes());
+  EXPECT_FALSE(torch::allclose(a, b));
+  // In the whole network: more multiply-adds, the same output shape.
+  MotionVae paper(c, s);
+  c.decoder_state = true;
+  MotionVae with_state(c, s);
+  auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.latent});
+  EXPECT_EQ(with_state->forward(x, x, x, eps).next.sizes(), paper->forward(x, x, x, eps).next.sizes());
+  EXPECT_GT(with_state->macs_per_frame(), paper->macs_per_frame());
+}
+
 // A span of root features read as "output" (`set` switches it on): not read from x_t, x_t-1 or
 // the style, and predicted absolutely. With the same weights the model equals "state" fed poses
 // whose span is zero; the body is still read.

@@ -89,6 +89,9 @@ TEST(NativeEquality, LstmStepsEqualTorch) { expect_equal_steps(testing::tiny_mod
 // Trained with a posterior that reads x_t+1: its weights stay out of weights.native (the server's
 // engine would refuse a tensor it does not use), and inference is the prior's on both engines.
 TEST(NativeEquality, TransitionPosteriorStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition")); }
+// The decoder reading the state beside z (projection) and beside its last block (head).
+TEST(NativeEquality, DecoderStateStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition", true)); }
+TEST(NativeEquality, DecoderStateGruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru", "pose", true)); }
 TEST(NativeEquality, ShippedModelStepsEqualTorch) { expect_equal_steps(testing::kShippedModel); }
 
 // A batch larger than the native workspace runs in chunks with the same result.
