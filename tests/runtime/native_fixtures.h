@@ -6,19 +6,19 @@
 
 #include "../model/tiny_config.h"
 #include "model/train/trainer.h"
+#include "tests/temp_path.h"
 
 namespace motion::testing {
 
 inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
-// A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this test's temp dir.
+// A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this process's own temp dir.
 // `posterior`: where training draws z from (model_config.h); the inference network is the same.
 // `decoder_state`: the decoder also reads the state (model_config.h).
 inline std::string tiny_model(const std::string& variant, const std::string& posterior = "pose",
                               bool decoder_state = false) {
   const std::filesystem::path dir =
-      std::filesystem::path(::testing::TempDir()) /
-      ("native_" + variant + "_" + posterior + (decoder_state ? "_state" : ""));
+      test::temp_path("native_" + variant + "_" + posterior + (decoder_state ? "_state" : ""));
   TrainConfig c = tiny_config();
   c.model.variant = parse_choice<Variant>(variant, "variant");
   c.model.posterior = parse_choice<Posterior>(posterior, "posterior");

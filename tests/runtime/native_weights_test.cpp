@@ -26,7 +26,7 @@ void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, s
 // A copy of a tiny checkpoint whose native file is replaced by `bytes`, recorded with its CRC
 // (so the error is the one of the content, not of the checksum).
 std::string with_native_bytes(const std::string& model, const std::string& name, const std::string& bytes) {
-  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  const fs::path dir = test::temp_path(name);
   fs::remove_all(dir);
   fs::copy(model, dir);
   write_text(dir / kNativeWeightsFile, bytes);
@@ -77,7 +77,7 @@ TEST(NativeWeights, ShippedModelHasASmallNativeFile) {
 }
 
 TEST(NativeWeights, ExportWritesTheFileForAnOldCheckpoint) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "native_export";
+  const fs::path dir = test::temp_path("native_export");
   fs::remove_all(dir);
   fs::copy(testing::tiny_model("gru"), dir);
   fs::remove(dir / kNativeWeightsFile);
@@ -95,7 +95,7 @@ TEST(NativeWeights, ExportWritesTheFileForAnOldCheckpoint) {
 }
 
 TEST(NativeWeights, MissingFileIsNamed) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "native_missing";
+  const fs::path dir = test::temp_path("native_missing");
   fs::remove_all(dir);
   fs::copy(testing::tiny_model("none"), dir);
   fs::remove(dir / kNativeWeightsFile);
