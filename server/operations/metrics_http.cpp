@@ -78,6 +78,27 @@ MHD_Result answer(void* cls, MHD_Connection* connection, const char* url, const 
                prometheus::TextSerializer().Serialize(families));
 }
 
+// Keeps MetricsEndpoint::Connections; a connection's list entry is its socket context. At the cap
+// the oldest socket is shut down, not closed: MHD sees the end of the stream on it at once and
+// closes and frees the connection itself.
+void track(void* cls, MHD_Connection* connection, void** context, MHD_ConnectionNotificationCode code) {
+  auto& c = *static_cast<MetricsEndpoint::Connections*>(cls);
+  std::lock_guard<std::mutex> lock(c.mu);
+  if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
+    if (*context) c.fds.erase(*static_cast<std::list<int>::iterator*>(*context));
+    delete static_cast<std::list<int>::iterator*>(*context);
+    *context = nullptr;
+    return;
+  }
+  const MHD_ConnectionInfo* info = MHD_get_connection_info(connection, MHD_CONNECTION_INFO_CONNECTION_FD);
+  if (info == nullptr) return;
+  if (c.fds.size() + 1 >= c.cap && !c.fds.empty()) {
+    shutdown(c.fds.front(), SHUT_RDWR);
+    ++c.evicted;
+  }
+  *context = new std::list<int>::iterator(c.fds.insert(c.fds.end(), info->connect_fd));
+}
+
 }  // namespace
 
 MetricsEndpoint::MetricsEndpoint(
@@ -89,10 +110,12 @@ MetricsEndpoint::MetricsEndpoint(
   socklen_t len = sizeof addr;
   getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   port_ = ntohs(addr.sin_port);
+  connections_.cap = limits.max_connections;
   daemon_ = MHD_start_daemon(
       MHD_USE_AUTO_INTERNAL_THREAD, 0, nullptr, nullptr, &answer, &collectables_,
       MHD_OPTION_LISTEN_SOCKET, fd, MHD_OPTION_CONNECTION_LIMIT, limits.max_connections,
-      MHD_OPTION_CONNECTION_TIMEOUT, limits.idle_timeout_seconds, MHD_OPTION_END);
+      MHD_OPTION_CONNECTION_TIMEOUT, limits.idle_timeout_seconds, MHD_OPTION_NOTIFY_CONNECTION,
+      &track, &connections_, MHD_OPTION_END);
   if (daemon_ == nullptr) {
     close(fd);
     throw InvalidArgument("metrics: cannot start the HTTP server on '" + address + "'");
@@ -101,6 +124,11 @@ MetricsEndpoint::MetricsEndpoint(
 
 unsigned MetricsEndpoint::open_connections() const {
   return MHD_get_daemon_info(daemon_, MHD_DAEMON_INFO_CURRENT_CONNECTIONS)->num_connections;
+}
+
+unsigned MetricsEndpoint::evicted_connections() const {
+  std::lock_guard<std::mutex> lock(connections_.mu);
+  return connections_.evicted;
 }
 
 MetricsEndpoint::~MetricsEndpoint() { MHD_stop_daemon(daemon_); }  // also closes the socket

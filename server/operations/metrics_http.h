@@ -4,10 +4,13 @@
 // worker threads until the client closes it, so a few idle connections stop every scrape
 // (measured in docs/OPERATIONS.md). libmicrohttpd waits on every connection in one epoll
 // thread, so idle or slow clients cost a file descriptor each, not the endpoint: each is closed
-// after `idle_timeout_seconds` without traffic. At `max_connections` the endpoint stops
-// accepting; later connections wait in the listen backlog until a slot frees (at the latest
-// when an idle one times out).
+// after `idle_timeout_seconds` without traffic. When a new connection takes the last of
+// `max_connections` slots, the oldest open connection is shut down (a scrape is answered in
+// milliseconds, so the oldest is an idle or stalled client): the endpoint keeps accepting, and a
+// scrape never waits in the listen backlog for an idle timeout (docs/OPERATIONS.md).
+#include <list>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -37,9 +40,19 @@ class MetricsEndpoint {
   MetricsEndpoint& operator=(const MetricsEndpoint&) = delete;
   int port() const { return port_; }
   unsigned open_connections() const;
+  unsigned evicted_connections() const;  // shut down to make room, since the start
+
+  // The open connections' sockets, oldest first (MHD's connection notifications keep it).
+  struct Connections {
+    unsigned cap = 0;
+    mutable std::mutex mu;
+    std::list<int> fds;
+    unsigned evicted = 0;
+  };
 
  private:
   std::vector<std::shared_ptr<const prometheus::Collectable>> collectables_;
+  Connections connections_;
   MHD_Daemon* daemon_ = nullptr;
   int port_ = 0;
 };

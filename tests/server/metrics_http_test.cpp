@@ -123,6 +123,30 @@ TEST(MetricsHttp, TheCapHoldsAndIdleConnectionsMakeWay) {
   for (int fd : idle) close(fd);
 }
 
+// More idle (and stalled) clients than the cap: the oldest makes way for each new connection, so
+// a scrape is answered at once instead of waiting in the listen backlog for an idle timeout
+// (30 s here; the read below gives up at 30 s, so waiting for the timeout fails).
+TEST(MetricsHttp, MoreIdleConnectionsThanTheCapDoNotDelayAScrape) {
+  Fixture f;
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry}, {16, 30});
+  std::vector<int> idle;
+  for (int i = 0; i < 40; ++i) {
+    idle.push_back(connect_to(endpoint.port()));
+    if (i % 2) {
+      ASSERT_EQ(write(idle.back(), "GET /met", 8), 8);
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const std::string ok = get(endpoint.port(), "/metrics");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_NE(ok.find("test_frames_total 3"), std::string::npos) << ok;
+  EXPECT_LT(seconds, 5.0);  // milliseconds when it works; the idle timeout (30 s) when it does not
+  RecordProperty("scrape_seconds_with_40_idle_over_a_cap_of_16", std::to_string(seconds));
+  EXPECT_LE(endpoint.open_connections(), 16u);
+  EXPECT_GE(endpoint.evicted_connections(), 40u + 1 - 16);
+  for (int fd : idle) close(fd);
+}
+
 TEST(MetricsHttp, BadAddressesNameTheProblem) {
   Fixture f;
   try {
