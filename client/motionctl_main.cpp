@@ -15,6 +15,7 @@
 #include "client/connection.h"
 #include "client/jobs_client.h"
 #include "client/licence_text.h"
+#include "client/output_options.h"
 #include "client/seed_spec.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "motion/v1/models.grpc.pb.h"
@@ -38,6 +39,7 @@ struct StreamArgs {
   std::string out;
   int reconnect = 0;
   std::string token;  // the server's stream token, if it has one
+  motion::client::OutputArgs output;
 };
 
 struct GenerateArgs {
@@ -49,6 +51,7 @@ struct GenerateArgs {
   std::string model;
   std::string out_dir = ".";
   std::string token;
+  motion::client::OutputArgs output;
 };
 
 int fail(const std::string& what, const grpc::Status& status) {
@@ -62,6 +65,28 @@ bool write_file(const std::string& path, const std::string& text) {
   out.close();
   if (!out) std::cerr << "motionctl: cannot write " << path << "\n";
   return static_cast<bool>(out);
+}
+
+// An in-place sequence's root motion as CSV beside its file (sequence_000.root_motion.csv).
+bool write_root_motion(const std::string& path, const v1::Sequence& sequence) {
+  std::string csv = motion::client::root_motion_csv_header();
+  for (int i = 0; i < sequence.root_motion_size(); ++i)
+    csv += motion::client::root_motion_csv_line(i, sequence.root_motion(i));
+  const std::string csv_path = std::filesystem::path(path).replace_extension(".root_motion.csv").string();
+  if (!write_file(csv_path, csv)) return false;
+  std::cout << csv_path << '\n';
+  return true;
+}
+
+// The flags of the output space, on stream and generate.
+void add_output_flags(CLI::App* cmd, motion::client::OutputArgs& a) {
+  cmd->add_option("--root-motion", a.root_motion,
+                  "world | in_place (root translation and turning sent as root motion)")
+      ->capture_default_str();
+  cmd->add_option("--up", a.up, "up axis: y | z (default y)");
+  cmd->add_option("--facing", a.facing, "facing axis, perpendicular to up: +x -x +y -y +z -z "
+                                        "(default +z for y up, -y for z up)");
+  cmd->add_option("--unit", a.unit, "cm | m (default: the skeleton's for channels, m for positions)");
 }
 
 // Opens `open` on `channel` and hands every frame to `on_frame`; `skip_seed_frame` drops frame
@@ -112,6 +137,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   o->set_format(motion::client::parse_format(a.format));
   o->set_style(motion::client::parse_style(a.style));
   o->set_max_frames(a.frames);
+  *o->mutable_output() = motion::client::parse_output(a.output);
   const bool channels = o->format() == v1::OUTPUT_FORMAT_CHANNELS;
   if (!a.out.empty() && !channels) {
     std::cerr << "motionctl: --out writes BVH, which needs --format channels\n";
@@ -121,9 +147,9 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     std::cerr << "motionctl: --out needs --frames > 0\n";
     return 2;
   }
-  if (a.reconnect > 0 && !channels) {
+  if (a.reconnect > 0 && (!channels || !motion::client::is_default(o->output()))) {
     std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs "
-                 "--format channels\n";
+                 "--format channels in the model's own space (no --root-motion, --up, --facing, --unit)\n";
     return 2;
   }
 
@@ -131,6 +157,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   bool have_header = false;
   std::vector<float> values;           // --out: every frame received
   std::vector<float> last, previous;   // the last two poses: the seed of a reconnection
+  std::string root_csv = motion::client::root_motion_csv_header();  // --root-motion-out
   int64_t frames = 0, dropped = 0;
   int64_t base = 0, last_index = -1;   // a reconnection's frame i is the motion's frame base + i
   auto on_frame = [&](const v1::Frame& f) {
@@ -146,12 +173,17 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
       }
       std::cout << fmt::format("{} {:.4f}", last_index, last_index / header.model_fps());
       for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
+      if (f.has_root_motion())
+        std::cout << fmt::format(" root_motion {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}", f.root_motion().dt(),
+                                 f.root_motion().velocity_x(), f.root_motion().velocity_y(),
+                                 f.root_motion().velocity_z(), f.root_motion().turn_rate());
       std::cout << '\n';
     } else {
       values.insert(values.end(), f.values().begin(), f.values().end());
     }
     previous.swap(last);
     last.assign(f.values().begin(), f.values().end());
+    if (f.has_root_motion()) root_csv += motion::client::root_motion_csv_line(last_index, f.root_motion());
     ++frames;
   };
   auto write_bvh = [&] {
@@ -180,6 +212,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(std::min(2000, 200 * (attempt + 1))));
   }
+  if (!a.output.root_motion_out.empty() && !write_file(a.output.root_motion_out, root_csv)) return 1;
   if (!status.ok()) {
     // What we received is kept: a valid BVH of the frames so far.
     if (!a.out.empty() && frames > 0 && write_bvh())
@@ -205,6 +238,7 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   req.set_noise_scale(a.noise);
   req.set_format(v1::OUTPUT_FORMAT_CHANNELS);
   req.set_bvh(true);
+  *req.mutable_output() = motion::client::parse_output(a.output);
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) {
@@ -232,6 +266,11 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
       return 1;
     }
     std::cout << path << '\n';
+    if (msg.sequence().root_motion_size() > 0 && !write_root_motion(path, msg.sequence())) {
+      ctx.TryCancel();
+      reader->Finish();
+      return 1;
+    }
     ++written;
   }
   const grpc::Status status = reader->Finish();
@@ -294,6 +333,9 @@ int main(int argc, char** argv) {
   stream->add_option("--format", s.format, "channels | positions | features")->capture_default_str();
   stream->add_option("--style", s.style, "ones | current (default: the model's)");
   stream->add_option("--out", s.out, "write the frames as a BVH file");
+  add_output_flags(stream, s.output);
+  stream->add_option("--root-motion-out", s.output.root_motion_out,
+                     "write the in-place root motion as CSV (index,dt,velocity_x,y,z,turn_rate)");
   stream->add_option("--reconnect", s.reconnect,
                      "on UNAVAILABLE, reopen up to N times seeded with the last pose (channels only)")
       ->check(CLI::NonNegativeNumber);
@@ -307,6 +349,7 @@ int main(int argc, char** argv) {
   generate->add_option("--rng-seed", g.rng_seed, "noise seed of sequence 0 (0: server picks)");
   generate->add_option("--model", g.model, "model version (default: active)");
   generate->add_option("--out-dir", g.out_dir, "output folder")->capture_default_str();
+  add_output_flags(generate, g.output);
 
   auto* models = app.add_subcommand("models", "list, describe or activate model versions");
   models->require_subcommand(1);

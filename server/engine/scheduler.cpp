@@ -36,9 +36,9 @@ Clock::time_point next_on_grid(Clock::time_point now, double fps, int slot) {
 }  // namespace
 
 Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
-                 std::weak_ptr<FrameSink> sink)
+                 std::weak_ptr<FrameSink> sink, std::unique_ptr<OutputTransform> output)
     : model_(std::move(model)), options_(options), sink_(std::move(sink)),
-      state_(std::move(state)) {}
+      state_(std::move(state)), output_(std::move(output)) {}
 
 StepLoop::StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics,
                    std::function<void()> after_frames)
@@ -287,6 +287,7 @@ void StepLoop::execute() {
       metrics_->batch_size.Observe(static_cast<double>(end - begin));
     }
   }
+  transform_outputs();
   // Counted before the frames are handed on: a client that has seen its session end must find
   // every frame of it in /metrics.
   size_t produced = 0;
@@ -304,13 +305,29 @@ void StepLoop::execute() {
       continue;
     }
     if (!sink) continue;
-    sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0});
+    const bool in_place = e.session->output_ && e.session->output_->space().root == RootMode::kInPlace;
+    sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0,
+                                  in_place ? &root_motion_[i] : nullptr});
     if (e.last) sink->on_end(false, "");
   }
   if (after_frames_) after_frames_();
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& e : batch_)
     if (e.session->ended_) sessions_.erase(e.session.get());
+}
+
+void StepLoop::transform_outputs() {
+  const size_t n = batch_.size();
+  if (root_motion_.size() < n) root_motion_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    Session& s = *batch_[i].session;
+    if (!s.output_ || !errors_[i].empty()) continue;
+    try {
+      s.output_->apply(values_[i], batch_[i].show_current, root_motion_[i]);
+    } catch (const std::exception& e) {
+      errors_[i] = e.what();
+    }
+  }
 }
 
 Scheduler::Scheduler(int threads, int max_batch, double max_queue_delay_ms, Metrics* metrics,

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "model/generate/generator.h"
+#include "model/generate/output_space.h"
 #include "server/engine/registry.h"
 
 namespace motion::server {
@@ -29,6 +30,8 @@ struct GeneratedFrame {
   const std::vector<float>& values;
   Clock::time_point due;  // paced: when the frame was due; unpaced: when the session was ready
   bool paced = false;
+  // In-place sessions (OutputSpace): the root's motion since the frame before; else null.
+  const RootMotion* root_motion = nullptr;
 };
 
 // Where a session's frames go (a Stream call, a Generate call). Called on the scheduler thread
@@ -55,10 +58,13 @@ struct SessionOptions {
 // changed only under the loop's lock, and `state` only on its thread.
 class Session {
  public:
+  // `output` (optional) rewrites each frame into the client's output space.
   Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
-          std::weak_ptr<FrameSink> sink);
+          std::weak_ptr<FrameSink> sink, std::unique_ptr<OutputTransform> output = nullptr);
   const std::shared_ptr<LoadedModel>& model() const { return model_; }
   const SessionOptions& options() const { return options_; }
+  // The frame rewriting, if any; its skeleton and space are fixed, so any thread may read them.
+  const OutputTransform* output() const { return output_.get(); }
 
  private:
   friend class StepLoop;
@@ -67,6 +73,7 @@ class Session {
   const SessionOptions options_;
   const std::weak_ptr<FrameSink> sink_;
   SessionState state_;
+  std::unique_ptr<OutputTransform> output_;  // on the step loop's thread, like state_
   // Scheduling, under Scheduler::mu_:
   bool paused_ = false;
   bool ended_ = false;
@@ -117,6 +124,8 @@ class StepLoop {
   // Picks batch_ under the lock; leaves it empty with `wake` set when nothing should run yet.
   void select_locked(Clock::time_point now, Clock::time_point& wake);
   void execute();
+  // Rewrites the batch's frames of sessions with an output space (OutputTransform).
+  void transform_outputs();
 
   const size_t max_batch_;
   const Clock::duration max_delay_;
@@ -136,6 +145,7 @@ class StepLoop {
   std::vector<Entry> batch_;
   std::vector<std::vector<float>> values_;     // by batch position: the frame handed on
   std::vector<std::string> errors_;            // by batch position: empty = no error
+  std::vector<RootMotion> root_motion_;        // by batch position: in-place sessions' motion
   std::vector<size_t> stepping_;               // batch positions that step, grouped by model
   std::vector<SessionState*> states_;          // one model's states in one step
   std::vector<std::vector<float>> step_out_;   // that step's outputs, swapped into values_

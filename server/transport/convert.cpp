@@ -1,5 +1,7 @@
 #include "server/transport/convert.h"
 
+#include "model/data/bvh.h"
+
 namespace motion::server {
 
 v1::StyleMode to_proto(StyleMode style) {
@@ -20,6 +22,62 @@ void fill_skeleton(const ModelInfo& info, v1::Skeleton* out) {
   for (int p : info.joint_parents) out->add_joint_parents(p);
   for (const auto& n : info.channel_names) out->add_channel_names(n);
   out->set_unit_metres(info.unit_metres);
+}
+
+void fill_skeleton(const ModelInfo& info, const OutputTransform* output, v1::Skeleton* out) {
+  fill_skeleton(info, out);
+  if (!output) return;
+  out->set_bvh_hierarchy(bvh_hierarchy(output->skeleton()));
+  out->set_unit_metres(output->unit_metres());
+}
+
+namespace {
+
+v1::Axis to_proto(AxisDir axis) {
+  switch (axis) {
+    case AxisDir::kPosX: return v1::AXIS_POSITIVE_X;
+    case AxisDir::kNegX: return v1::AXIS_NEGATIVE_X;
+    case AxisDir::kPosY: return v1::AXIS_POSITIVE_Y;
+    case AxisDir::kNegY: return v1::AXIS_NEGATIVE_Y;
+    case AxisDir::kPosZ: return v1::AXIS_POSITIVE_Z;
+    default: return v1::AXIS_NEGATIVE_Z;
+  }
+}
+
+}  // namespace
+
+void fill_output_space(const OutputSpace& space, OutputFormat format, double unit_metres,
+                       v1::OutputSpace* out) {
+  out->set_root_motion(space.root == RootMode::kInPlace ? v1::ROOT_MOTION_MODE_IN_PLACE
+                                                        : v1::ROOT_MOTION_MODE_WORLD);
+  out->set_up_axis(to_proto(space.up));
+  out->set_facing_axis(to_proto(space.facing));
+  // Positions are in metres unless asked otherwise, whatever the skeleton's file unit.
+  const double unit = format == OutputFormat::kPositions && space.unit_metres == 0 ? 1 : unit_metres;
+  if (format != OutputFormat::kFeatures && unit == 0.01) out->set_unit(v1::LENGTH_UNIT_CENTIMETRES);
+  if (format != OutputFormat::kFeatures && unit == 1) out->set_unit(v1::LENGTH_UNIT_METRES);
+}
+
+void fill_root_motion(const RootMotion& m, v1::RootMotion* out) {
+  out->set_velocity_x(m.velocity[0]);
+  out->set_velocity_y(m.velocity[1]);
+  out->set_velocity_z(m.velocity[2]);
+  out->set_turn_rate(m.turn_rate);
+  out->set_dt(m.dt);
+}
+
+RootMotion from_proto(const v1::RootMotion& m) {
+  RootMotion out;
+  out.velocity = {m.velocity_x(), m.velocity_y(), m.velocity_z()};
+  out.turn_rate = m.turn_rate();
+  out.dt = m.dt();
+  return out;
+}
+
+std::unique_ptr<OutputTransform> make_output_transform(const LoadedModel& model, OutputFormat format,
+                                                       const OutputSpace& space) {
+  if (space.is_default()) return nullptr;
+  return std::make_unique<OutputTransform>(model.skeleton, format, space, model.info().fps);
 }
 
 std::vector<std::string> value_names(const ModelInfo& info, OutputFormat format) {

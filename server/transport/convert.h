@@ -1,17 +1,32 @@
 #pragma once
 // The generator's types as motion.v1 messages (requests.h goes the other way).
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "model/generate/generator.h"
+#include "model/generate/output_space.h"
 #include "motion/v1/models.pb.h"
 #include "motion/v1/motion.pb.h"
+#include "server/engine/registry.h"
 
 namespace motion::server {
 
 v1::StyleMode to_proto(StyleMode style);
 v1::OutputFormat to_proto(OutputFormat format);
 void fill_skeleton(const ModelInfo& info, v1::Skeleton* out);
+// The skeleton a client's frames refer to: the model's, or `output`'s (other axes or unit).
+void fill_skeleton(const ModelInfo& info, const OutputTransform* output, v1::Skeleton* out);
+// The output space in use, every field resolved; `unit_metres` is the frames' length unit
+// (0 for features).
+void fill_output_space(const OutputSpace& space, OutputFormat format, double unit_metres,
+                       v1::OutputSpace* out);
+void fill_root_motion(const RootMotion& motion, v1::RootMotion* out);
+RootMotion from_proto(const v1::RootMotion& motion);
+// A session's frame rewriting, or null when its frames go out as the generator makes them.
+// Throws InvalidArgument for a skeleton the space cannot be written on.
+std::unique_ptr<OutputTransform> make_output_transform(const LoadedModel& model, OutputFormat format,
+                                                       const OutputSpace& space);
 // Names of a frame's values in `format`.
 std::vector<std::string> value_names(const ModelInfo& info, OutputFormat format);
 void fill_model_detail(const ModelInfo& info, v1::ModelDetail* out);

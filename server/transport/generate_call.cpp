@@ -58,63 +58,63 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   bvh_ = p.bvh;
   remaining_ = p.count;
   buffers_.resize(p.count);
+  root_motion_.resize(p.count);
   SessionOptions options;
   options.max_frames = p.frames;
   options.flow_controlled = false;
   const size_t values_per_frame = value_names(info, p.format).size();
+  const OutputFormat made = generator_format(p.format, p.output);
   for (int i = 0; i < p.count; ++i) {
     // The generator checks the seed and noise scale again; its errors get "seed: ".
     SessionState state = with_field("seed", [&] {
-      return model_->generator->start(seed, rng_seed_ + i, p.noise_scale, style, p.format);
+      return model_->generator->start(seed, rng_seed_ + i, p.noise_scale, style, made);
     });
+    auto output = with_field("output", [&] { return make_output_transform(*model_, p.format, p.output); });
     sinks_.push_back(std::make_shared<SequenceSink>(weak_from_this(), i));
-    sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back()));
+    sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back(),
+                                                  std::move(output)));
     buffers_[i].reserve(static_cast<size_t>(p.frames) * values_per_frame);
   }
-  GenerateItem header;
-  auto* h = header.message.mutable_header();
-  h->set_model_version(model_->version);
-  fill_skeleton(info, h->mutable_skeleton());
-  h->set_format(to_proto(p.format));
-  for (const auto& n : value_names(info, p.format)) h->add_value_names(n);
-  h->set_model_fps(info.fps);
-  h->set_rng_seed(rng_seed_);
-  fill_data_sources(info.data_sources, h);
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    queue_.push_back(std::move(header));
-  }
+  const OutputTransform* output = sessions_[0]->output();
+  skeleton_ = output ? output->skeleton() : model_->skeleton;
+  queue_header(p);
   spdlog::info("generate start peer={} model={} count={} frames={} bvh={}", ctx_->peer(),
                model_->version, p.count, p.frames, p.bvh);
   rt_.scheduler.add(sessions_);
   pump();
 }
 
+void GenerateCall::queue_header(const GenerateParams& p) {
+  const ModelInfo& info = model_->info();
+  GenerateItem header;
+  auto* h = header.message.mutable_header();
+  h->set_model_version(model_->version);
+  fill_skeleton(info, sessions_[0]->output(), h->mutable_skeleton());
+  h->set_format(to_proto(p.format));
+  for (const auto& n : value_names(info, p.format)) h->add_value_names(n);
+  h->set_model_fps(info.fps);
+  h->set_rng_seed(rng_seed_);
+  fill_data_sources(info.data_sources, h);
+  fill_output_space(p.output, p.format, h->skeleton().unit_metres(), h->mutable_output());
+  std::lock_guard<std::mutex> lock(mu_);
+  queue_.push_back(std::move(header));
+}
+
 void GenerateCall::on_frame(int sequence, const GeneratedFrame& frame) {
   std::vector<float> values;
+  std::vector<RootMotion> root_motion;
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (finishing_) return;
     auto& buffer = buffers_[sequence];
     buffer.insert(buffer.end(), frame.values.begin(), frame.values.end());
+    if (frame.root_motion) root_motion_[sequence].push_back(*frame.root_motion);
     if (frame.index + 1 < frames_) return;
     values = std::move(buffer);
     buffer = {};
+    root_motion = std::move(root_motion_[sequence]);
   }
-  GenerateItem out;
-  auto* s = out.message.mutable_sequence();
-  s->set_index(sequence);
-  s->set_rng_seed(rng_seed_ + sequence);
-  s->set_frames(frames_);
-  s->mutable_values()->Assign(values.begin(), values.end());
-  if (bvh_) {
-    Motion motion;
-    motion.skeleton = model_->skeleton;
-    motion.frame_time = 1.0 / model_->info().fps;
-    motion.frames = frames_;
-    motion.values.assign(values.begin(), values.end());
-    s->set_bvh(write_bvh(motion, 6));
-  }
+  GenerateItem out = sequence_item(sequence, std::move(values), std::move(root_motion));
   rt_.metrics.generate_sequences.Increment();
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -123,6 +123,26 @@ void GenerateCall::on_frame(int sequence, const GeneratedFrame& frame) {
     --remaining_;
   }
   pump();
+}
+
+GenerateItem GenerateCall::sequence_item(int sequence, std::vector<float> values,
+                                         std::vector<RootMotion> root_motion) const {
+  GenerateItem out;
+  auto* s = out.message.mutable_sequence();
+  s->set_index(sequence);
+  s->set_rng_seed(rng_seed_ + sequence);
+  s->set_frames(frames_);
+  s->mutable_values()->Assign(values.begin(), values.end());
+  for (const RootMotion& m : root_motion) fill_root_motion(m, s->add_root_motion());
+  if (bvh_) {
+    Motion motion;
+    motion.skeleton = skeleton_;
+    motion.frame_time = 1.0 / model_->info().fps;
+    motion.frames = frames_;
+    motion.values.assign(values.begin(), values.end());
+    s->set_bvh(write_bvh(motion, 6));
+  }
+  return out;
 }
 
 void GenerateCall::on_end(int sequence, bool error, const std::string& message) {

@@ -8,6 +8,7 @@
 
 #include "motion/v1/motion.grpc.pb.h"
 #include "server/engine/scheduler.h"
+#include "server/transport/requests.h"
 #include "server/transport/runtime.h"
 #include "server/transport/write_queue.h"
 
@@ -30,6 +31,10 @@ class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResp
 
  private:
   void start(const v1::GenerateRequest& request);  // throws on a bad request
+  void queue_header(const GenerateParams& p);
+  // A finished sequence's message: its values, root motion and files.
+  GenerateItem sequence_item(int sequence, std::vector<float> values,
+                             std::vector<RootMotion> root_motion) const;
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
   void OnDone() override;
@@ -45,9 +50,11 @@ class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResp
   std::shared_ptr<LoadedModel> model_;
   std::vector<std::shared_ptr<FrameSink>> sinks_;
   std::vector<std::shared_ptr<Session>> sessions_;
+  Skeleton skeleton_;  // the sequences' skeleton: the model's, or in the output space's axes and unit
 
   // Under mu_ (WriteQueue's):
   std::vector<std::vector<float>> buffers_;
+  std::vector<std::vector<RootMotion>> root_motion_;  // in-place sequences: one per frame
   uint64_t rng_seed_ = 0;
   int frames_ = 0;
   bool bvh_ = false;

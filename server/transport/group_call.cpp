@@ -198,7 +198,10 @@ void GroupCall::on_frame(GroupMember& m, const GeneratedFrame& frame) {
       // Its previous frame still waits: the newer one replaces it.
       GroupItem& item = queue_[m.pending_message - first_queued];
       GroupItem::FrameRef& ref = item.frames[m.pending_frame];
-      fill_frame(frame, fps, item.message.mutable_events(ref.event)->mutable_frame());
+      v1::Frame* waiting = item.message.mutable_events(ref.event)->mutable_frame();
+      const v1::RootMotion older = waiting->root_motion();
+      fill_frame(frame, fps, waiting);
+      fold_root_motion(older, m.s, waiting);
       ref.paced = frame.paced;
       ref.due = frame.due;
       ++m.frames_dropped;

@@ -12,7 +12,67 @@ void check_pose(const google::protobuf::RepeatedField<double>& values, const Mod
   check_pose_values(values.data(), static_cast<size_t>(values.size()), info.channel_names, field);
 }
 
+AxisDir to_axis(v1::Axis axis, const std::string& field) {
+  switch (axis) {
+    case v1::AXIS_POSITIVE_X: return AxisDir::kPosX;
+    case v1::AXIS_NEGATIVE_X: return AxisDir::kNegX;
+    case v1::AXIS_POSITIVE_Y: return AxisDir::kPosY;
+    case v1::AXIS_NEGATIVE_Y: return AxisDir::kNegY;
+    case v1::AXIS_POSITIVE_Z: return AxisDir::kPosZ;
+    case v1::AXIS_NEGATIVE_Z: return AxisDir::kNegZ;
+    default: throw InvalidArgument(field + ": unknown axis " + std::to_string(axis));
+  }
+}
+
+RootMode to_root_mode(v1::RootMotionMode mode, const std::string& field) {
+  switch (mode) {
+    case v1::ROOT_MOTION_MODE_UNSPECIFIED:
+    case v1::ROOT_MOTION_MODE_WORLD: return RootMode::kWorld;
+    case v1::ROOT_MOTION_MODE_IN_PLACE: return RootMode::kInPlace;
+    default: throw InvalidArgument(field + ": unknown root motion mode " + std::to_string(mode));
+  }
+}
+
+double to_unit_metres(v1::LengthUnit unit, const std::string& field) {
+  switch (unit) {
+    case v1::LENGTH_UNIT_UNSPECIFIED: return 0;
+    case v1::LENGTH_UNIT_CENTIMETRES: return 0.01;
+    case v1::LENGTH_UNIT_METRES: return 1;
+    default: throw InvalidArgument(field + ": unknown length unit " + std::to_string(unit));
+  }
+}
+
 }  // namespace
+
+OutputSpace to_output_space(const v1::OutputSpace& req, OutputFormat format, const std::string& field) {
+  OutputSpace out;
+  out.root = to_root_mode(req.root_motion(), field + ".root_motion");
+  if (req.up_axis() != v1::AXIS_UNSPECIFIED) {
+    out.up = to_axis(req.up_axis(), field + ".up_axis");
+    if (out.up != AxisDir::kPosY && out.up != AxisDir::kPosZ)
+      throw InvalidArgument(field + ".up_axis: " + v1::Axis_Name(req.up_axis()) +
+                            " is not an up axis (AXIS_POSITIVE_Y or AXIS_POSITIVE_Z)");
+  }
+  // Blender's convention for z up: the character faces -y.
+  out.facing = out.up == AxisDir::kPosZ ? AxisDir::kNegY : AxisDir::kPosZ;
+  if (req.facing_axis() != v1::AXIS_UNSPECIFIED) {
+    out.facing = to_axis(req.facing_axis(), field + ".facing_axis");
+    const Vec3 u = axis_vector(out.up), f = axis_vector(out.facing);
+    if (u[0] * f[0] + u[1] * f[1] + u[2] * f[2] != 0)
+      throw InvalidArgument(field + ".facing_axis: " + v1::Axis_Name(req.facing_axis()) +
+                            " is not perpendicular to the up axis " +
+                            (out.up == AxisDir::kPosZ ? "AXIS_POSITIVE_Z" : "AXIS_POSITIVE_Y"));
+  }
+  out.unit_metres = to_unit_metres(req.unit(), field + ".unit");
+  if (format == OutputFormat::kFeatures && !out.is_default())
+    throw InvalidArgument(field + ": the features format has no axes, unit or root motion; leave " +
+                          field + " unset");
+  return out;
+}
+
+OutputFormat generator_format(OutputFormat format, const OutputSpace& output) {
+  return output.is_default() ? format : OutputFormat::kChannels;
+}
 
 OpenParams check_open(const v1::OpenSession& req, const ServerConfig& cfg) {
   if (!std::isfinite(req.fps()) || req.fps() < 0)
@@ -31,6 +91,7 @@ OpenParams check_open(const v1::OpenSession& req, const ServerConfig& cfg) {
   p.max_frames = req.max_frames() > 0 ? req.max_frames() : cfg.max_frames_per_session;
   p.noise_scale = to_noise_scale(req.has_noise_scale(), req.noise_scale(), "open.noise_scale");
   p.format = to_format(req.format(), "open.format");
+  p.output = to_output_space(req.output(), p.format, "open.output");
   return p;
 }
 
@@ -51,6 +112,12 @@ GenerateParams check_generate(const v1::GenerateRequest& req, const ServerConfig
   p.bvh = req.bvh();
   if (p.bvh && p.format != OutputFormat::kChannels)
     throw InvalidArgument("bvh: BVH text needs format OUTPUT_FORMAT_CHANNELS");
+  p.output = to_output_space(req.output(), p.format, "output");
+  p.glb = req.glb();
+  if (p.glb && p.format != OutputFormat::kChannels)
+    throw InvalidArgument("glb: glTF output needs format OUTPUT_FORMAT_CHANNELS");
+  if (p.glb && p.output.up != AxisDir::kPosY)
+    throw InvalidArgument("glb: glTF is y up; leave output.up_axis unset or AXIS_POSITIVE_Y");
   return p;
 }
 

@@ -14,6 +14,7 @@
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
+#include "model/generate/output_space.h"
 #include "motion/v1/motion.pb.h"
 #include "server/engine/errors.h"
 #include "server/engine/registry.h"
@@ -27,6 +28,7 @@ struct OpenParams {
   int64_t max_frames = 0;  // the request's, else the server's max_frames_per_session (0 = none)
   float noise_scale = 1;
   OutputFormat format = OutputFormat::kChannels;
+  OutputSpace output;
 };
 OpenParams check_open(const v1::OpenSession& open, const ServerConfig& config);
 
@@ -37,6 +39,8 @@ struct GenerateParams {
   float noise_scale = 1;
   OutputFormat format = OutputFormat::kChannels;
   bool bvh = false;
+  bool glb = false;
+  OutputSpace output;
 };
 GenerateParams check_generate(const v1::GenerateRequest& request, const ServerConfig& config);
 
@@ -44,6 +48,11 @@ GenerateParams check_generate(const v1::GenerateRequest& request, const ServerCo
 Seed to_seed(const v1::Seed& seed, const ModelInfo& info, const std::string& field);
 StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string& field);
 OutputFormat to_format(v1::OutputFormat format, const std::string& field);
+// The request's output space for `format`; unset fields take the defaults (OutputSpace).
+OutputSpace to_output_space(const v1::OutputSpace& output, OutputFormat format, const std::string& field);
+// What the generator makes for a client's `format`: channels whenever the output is rewritten
+// (OutputTransform reads the root's rotation, which positions lack).
+OutputFormat generator_format(OutputFormat format, const OutputSpace& output);
 // Unset = 1; finite and in [0, 10].
 float to_noise_scale(bool has_value, float value, const std::string& field);
 

@@ -56,8 +56,13 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   s.style = to_style(req.style(), info, "open.style");
   const Seed seed = to_seed(req.seed(), info, "open.seed");
   s.rng_seed = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
+  s.generator_format = generator_format(s.params.format, s.params.output);
   SessionState state = with_field("open", [&] {
-    return s.model->generator->start(seed, s.rng_seed, s.params.noise_scale, s.style, s.params.format);
+    return s.model->generator->start(seed, s.rng_seed, s.params.noise_scale, s.style,
+                                     s.generator_format);
+  });
+  auto output = with_field("open.output", [&] {
+    return make_output_transform(*s.model, s.params.format, s.params.output);
   });
   s.id = rt.sessions.next_id();
   if (!rt.sessions.add(s.id, std::move(live))) throw session_cap_reached(rt.config.max_sessions);
@@ -65,7 +70,8 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   options.fps = s.params.fps;
   options.max_frames = s.params.max_frames;
   options.group = group;
-  s.session = std::make_shared<Session>(s.model, std::move(state), options, std::move(sink));
+  s.session = std::make_shared<Session>(s.model, std::move(state), options, std::move(sink),
+                                       std::move(output));
   return s;
 }
 
@@ -73,8 +79,9 @@ void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader
   const ModelInfo& info = s.model->info();
   h->set_session_id(s.id);
   h->set_model_version(s.model->version);
-  fill_skeleton(info, h->mutable_skeleton());
+  fill_skeleton(info, s.session->output(), h->mutable_skeleton());
   h->set_format(to_proto(s.params.format));
+  fill_output_space(s.params.output, s.params.format, h->skeleton().unit_metres(), h->mutable_output());
   for (const auto& n : value_names(info, s.params.format)) h->add_value_names(n);
   h->set_fps(requested_fps);
   h->set_model_fps(info.fps);
@@ -110,6 +117,17 @@ void fill_frame(const GeneratedFrame& frame, double fps, v1::Frame* f) {
   else
     f->clear_due_time();
   f->mutable_values()->Assign(frame.values.begin(), frame.values.end());
+  if (frame.root_motion)
+    fill_root_motion(*frame.root_motion, f->mutable_root_motion());
+  else
+    f->clear_root_motion();
+}
+
+void fold_root_motion(const v1::RootMotion& older, const OpenedSession& s, v1::Frame* newer) {
+  if (!newer->has_root_motion()) return;
+  const RootMotion folded = compose(from_proto(older), from_proto(newer->root_motion()),
+                                    axis_vector(s.params.output.up));
+  fill_root_motion(folded, newer->mutable_root_motion());
 }
 
 void observe_lateness(Metrics& metrics, Clock::time_point due) {
@@ -141,7 +159,7 @@ void steer(Runtime& rt, const OpenedSession& s, const v1::StreamRequest& req) {
       // Style, format and the current noise scale carry over; the scheduler keeps the rng
       // stream when rng_seed is 0.
       SessionState state = with_field("reseed", [&] {
-        return s.model->generator->start(seed, rng != 0 ? rng : 1, 1.0f, s.style, s.params.format);
+        return s.model->generator->start(seed, rng != 0 ? rng : 1, 1.0f, s.style, s.generator_format);
       });
       scheduler.reseed(key, std::move(state), rng == 0);
       return;

@@ -20,6 +20,7 @@ struct OpenedSession {
   OpenParams params;
   std::shared_ptr<LoadedModel> model;
   StyleMode style = StyleMode::kCurrent;
+  OutputFormat generator_format = OutputFormat::kChannels;  // generator_format(), requests.h
   uint64_t rng_seed = 0;
   std::string id;
   std::shared_ptr<Session> session;
@@ -37,6 +38,9 @@ void start_frames(Runtime& rt, const OpenedSession& s, const std::string& peer);
 
 // A frame's fields but sent_time and dropped_frames (set when it is written).
 void fill_frame(const GeneratedFrame& frame, double model_fps, v1::Frame* out);
+// `newer` replaces a waiting frame whose root motion was `older`: the dropped frame's motion
+// goes into the newer one's, so an engine integrating the frames it gets loses none of the path.
+void fold_root_motion(const v1::RootMotion& older, const OpenedSession& s, v1::Frame* newer);
 void set_timestamp(google::protobuf::Timestamp* t, std::chrono::system_clock::time_point when);
 // A paced frame's lateness, counted when it is handed to gRPC.
 void observe_lateness(Metrics& metrics, Clock::time_point due);

@@ -121,6 +121,7 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
     // A frame still waiting behind the one in flight is stale now: the newer one replaces it.
     for (auto& queued : queue_) {
       if (!queued.frame) continue;
+      fold_root_motion(queued.message.frame().root_motion(), s_, out.message.mutable_frame());
       std::swap(queued, out);
       spare_ = std::move(out);
       ++frames_dropped_;

@@ -57,9 +57,14 @@ v1::StreamRequest open_request(const v1::OpenSession& open);
 // A live stream whose responses a background thread collects; the test steers it meanwhile.
 class LiveStream {
  public:
-  LiveStream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open)
+  // read = false: nothing is read until start_reading (a reader that falls behind).
+  LiveStream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open,
+             bool read = true)
       : stub_(v1::MotionSynthesis::NewStub(channel)), stream_(stub_->Stream(&ctx_)) {
     stream_->Write(open_request(open));
+    if (read) start_reading();
+  }
+  void start_reading() {
     reader_ = std::thread([this] {
       v1::StreamResponse msg;
       while (stream_->Read(&msg)) {

@@ -1,0 +1,234 @@
+// The output space on every call that makes poses: a StreamGroup's and a Generate's in-place
+// frames equal a Stream's, positions follow it too, bad values get named INVALID_ARGUMENTs, and
+// a dropped frame's root motion is folded into the next one.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "model/generate/output_space.h"
+#include "tests/server/test_server.h"
+
+namespace motion::test {
+namespace {
+
+constexpr int kFrames = 90;
+
+v1::OpenSession in_place_open() {
+  v1::OpenSession open;
+  open.set_rng_seed(11);
+  open.set_max_frames(kFrames);
+  open.mutable_output()->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
+  return open;
+}
+
+// Opens one session on a StreamGroup call and reads its events until its end.
+std::vector<v1::GroupEvent> run_group(const std::shared_ptr<grpc::Channel>& channel,
+                                      const v1::OpenSession& open) {
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto stream = stub->StreamGroup(&ctx);
+  v1::GroupRequest req;
+  auto* c = req.add_commands();
+  c->set_key(3);
+  *c->mutable_command()->mutable_open() = open;
+  stream->Write(req);
+  std::vector<v1::GroupEvent> events;
+  v1::GroupResponse msg;
+  bool ended = false;
+  while (!ended && stream->Read(&msg))
+    for (const auto& e : msg.events()) {
+      events.push_back(e);
+      ended = ended || e.has_end() || e.has_error();
+    }
+  stream->WritesDone();
+  while (stream->Read(&msg)) {
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+  return events;
+}
+
+void expect_same_frame(const v1::Frame& a, const v1::Frame& b, int k) {
+  ASSERT_EQ(a.values_size(), b.values_size());
+  for (int i = 0; i < a.values_size(); ++i)
+    ASSERT_NEAR(a.values(i), b.values(i), kChannelTolerance) << "frame " << k << " value " << i;
+  const auto &ma = a.root_motion(), &mb = b.root_motion();
+  EXPECT_NEAR(ma.velocity_x(), mb.velocity_x(), 1e-3) << "frame " << k;
+  EXPECT_NEAR(ma.velocity_z(), mb.velocity_z(), 1e-3) << "frame " << k;
+  EXPECT_NEAR(ma.turn_rate(), mb.turn_rate(), 1e-4) << "frame " << k;
+  EXPECT_EQ(ma.dt(), mb.dt()) << "frame " << k;
+}
+
+TEST(OutputSpaceCalls, AGroupsAndAGeneratesInPlaceFramesEqualAStreams) {
+  TestServer t;
+  const StreamResult stream = run_stream(t.channel(), in_place_open());
+  ASSERT_TRUE(stream.status.ok()) << stream.status.error_message();
+  ASSERT_EQ(stream.frames.size(), static_cast<size_t>(kFrames));
+  EXPECT_EQ(stream.header.output().root_motion(), v1::ROOT_MOTION_MODE_IN_PLACE);
+  EXPECT_GT(std::abs(stream.frames[10].root_motion().velocity_z()), 10) << "cm/s forward";
+
+  std::vector<v1::Frame> group;
+  for (const auto& e : run_group(t.channel(), in_place_open())) {
+    if (e.has_header()) {
+      EXPECT_EQ(e.header().output().root_motion(), v1::ROOT_MOTION_MODE_IN_PLACE);
+    }
+    if (e.has_frame()) group.push_back(e.frame());
+  }
+  ASSERT_EQ(group.size(), stream.frames.size());
+  for (int k = 0; k < kFrames; ++k) expect_same_frame(group[k], stream.frames[k], k);
+
+  v1::GenerateRequest req;
+  req.set_count(1);
+  req.set_frames(kFrames);
+  req.set_rng_seed(11);
+  *req.mutable_output() = in_place_open().output();
+  auto stub = v1::MotionSynthesis::NewStub(t.channel());
+  grpc::ClientContext ctx;
+  auto reader = stub->Generate(&ctx, req);
+  v1::GenerateResponse msg;
+  v1::Sequence sequence;
+  while (reader->Read(&msg))
+    if (msg.has_sequence()) sequence = msg.sequence();
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_EQ(sequence.root_motion_size(), kFrames);
+  const int width = stream.frames[0].values_size();
+  for (int k = 0; k < kFrames; ++k) {
+    v1::Frame f;
+    f.mutable_values()->Assign(sequence.values().begin() + k * width,
+                               sequence.values().begin() + (k + 1) * width);
+    *f.mutable_root_motion() = sequence.root_motion(k);
+    expect_same_frame(f, stream.frames[k], k);
+  }
+}
+
+TEST(OutputSpaceCalls, InPlacePositionsKeepTheRootAboveTheOriginInTheAskedUnit) {
+  TestServer t;
+  v1::OpenSession open = in_place_open();
+  open.set_format(v1::OUTPUT_FORMAT_POSITIONS);
+  open.mutable_output()->set_unit(v1::LENGTH_UNIT_CENTIMETRES);
+  const StreamResult r = run_stream(t.channel(), open);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  EXPECT_EQ(r.header.output().unit(), v1::LENGTH_UNIT_CENTIMETRES);
+  for (const auto& f : r.frames) {
+    ASSERT_EQ(f.values_size(), 3 * r.header.skeleton().joint_names_size());
+    EXPECT_NEAR(f.values(0), 0, 1e-3);
+    EXPECT_GT(f.values(1), 50) << "the hips' height in centimetres";
+    EXPECT_NEAR(f.values(2), 0, 1e-3);
+  }
+}
+
+// Each bad value is refused by name, on a Stream, a group's open and a Generate.
+TEST(OutputSpaceCalls, BadValuesGetNamedInvalidArguments) {
+  TestServer t;
+  const std::vector<std::pair<std::function<void(v1::OutputSpace*)>, std::string>> cases = {
+      {[](v1::OutputSpace* o) { o->set_up_axis(v1::AXIS_NEGATIVE_Y); },
+       "output.up_axis: AXIS_NEGATIVE_Y is not an up axis (AXIS_POSITIVE_Y or AXIS_POSITIVE_Z)"},
+      {[](v1::OutputSpace* o) { o->set_up_axis(static_cast<v1::Axis>(42)); },
+       "output.up_axis: unknown axis 42"},
+      {[](v1::OutputSpace* o) { o->set_facing_axis(v1::AXIS_POSITIVE_Y); },
+       "output.facing_axis: AXIS_POSITIVE_Y is not perpendicular to the up axis AXIS_POSITIVE_Y"},
+      {[](v1::OutputSpace* o) {
+         o->set_up_axis(v1::AXIS_POSITIVE_Z);
+         o->set_facing_axis(v1::AXIS_NEGATIVE_Z);
+       },
+       "output.facing_axis: AXIS_NEGATIVE_Z is not perpendicular to the up axis AXIS_POSITIVE_Z"},
+      {[](v1::OutputSpace* o) { o->set_unit(static_cast<v1::LengthUnit>(9)); },
+       "output.unit: unknown length unit 9"},
+      {[](v1::OutputSpace* o) { o->set_root_motion(static_cast<v1::RootMotionMode>(7)); },
+       "output.root_motion: unknown root motion mode 7"},
+  };
+  for (const auto& [edit, message] : cases) {
+    v1::OpenSession open = in_place_open();
+    edit(open.mutable_output());
+    const StreamResult r = run_stream(t.channel(), open);
+    EXPECT_EQ(r.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(r.status.error_message(), "open." + message);
+    for (const auto& e : run_group(t.channel(), open)) {
+      if (e.has_error()) {
+        EXPECT_EQ(e.error().message(), "open." + message);
+      }
+    }
+  }
+  v1::OpenSession features = in_place_open();
+  features.set_format(v1::OUTPUT_FORMAT_FEATURES);
+  const StreamResult r = run_stream(t.channel(), features);
+  EXPECT_EQ(r.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(r.status.error_message(),
+            "open.output: the features format has no axes, unit or root motion; leave open.output unset");
+}
+
+// A paced reader that falls behind gets gaps in the indices; the frames it does get still carry
+// the whole path: integrated, they land where the unpaced session's root is at those indices.
+TEST(OutputSpaceCalls, ASlowReaderLosesFramesButNotThePath) {
+  TestServer t;
+  constexpr int kPaced = 600;
+  v1::OpenSession world;
+  world.set_rng_seed(11);
+  world.set_max_frames(kPaced);
+  world.mutable_output()->set_unit(v1::LENGTH_UNIT_METRES);
+  const StreamResult w = run_stream(t.channel(), world);
+  ASSERT_EQ(w.frames.size(), static_cast<size_t>(kPaced));
+  v1::OpenSession open = world;
+  open.set_fps(240);
+  open.mutable_output()->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
+  // A small window that does not grow (no BDP probing): the server's writes stall early.
+  grpc::ChannelArguments args;
+  args.SetInt("grpc.http2.bdp_probe", 0);
+  args.SetInt("grpc.http2.lookahead_bytes", 16384);
+  LiveStream live(grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args),
+                  open, /*read=*/false);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2600));  // 600 frames are due meanwhile
+  live.start_reading();
+  v1::SessionEnd end;
+  ASSERT_TRUE(live.finish(&end).ok());
+  const std::vector<v1::Frame> frames = live.copy();
+  ASSERT_GT(end.dropped_frames(), 0) << "the reader should have fallen behind";
+  // The root channels of the world session (metres): Xposition, Zposition; heading from the
+  // root's rotation is checked by the integration test, the ground path here.
+  double x = w.frames[0].values(0), z = w.frames[0].values(2), heading = 0;
+  {
+    const auto& v = w.frames[0].values();
+    const Mat3 r = euler_to_matrix({2, 1, 0}, {v[3] * kDegToRad, v[4] * kDegToRad, v[5] * kDegToRad});
+    heading = root_heading(r);
+  }
+  double worst = 0;
+  for (const v1::Frame& f : frames) {
+    const auto& m = f.root_motion();
+    // y up: a turn about +y by h takes the local (x, z) to (cos h x + sin h z, -sin h x + cos h z).
+    x += (std::cos(heading) * m.velocity_x() + std::sin(heading) * m.velocity_z()) * m.dt();
+    z += (-std::sin(heading) * m.velocity_x() + std::cos(heading) * m.velocity_z()) * m.dt();
+    heading += m.turn_rate() * m.dt();
+    const auto& v = w.frames[f.index()].values();
+    worst = std::max(worst, std::hypot(x - v[0], z - v[2]));
+  }
+  std::printf("%zu frames received, %lld dropped: path within %.2g m\n", frames.size(),
+              static_cast<long long>(end.dropped_frames()), worst);
+  EXPECT_LT(worst, 0.01) << "metres";
+}
+
+TEST(OutputSpaceCalls, ADroppedFramesRootMotionIsFoldedIntoTheNextOne) {
+  // Two frames of straight walking while turning: folding them equals integrating both.
+  const Vec3 up{0, 0, 1};
+  RootMotion a{{1.0, 0.2, 0}, 0.5, 1.0 / 30}, b{{1.2, -0.1, 0}, -0.3, 1.0 / 30};
+  const RootMotion ab = compose(a, b, up);
+  double h = 0.4, x = 0, y = 0;
+  for (const RootMotion& m : {a, b}) {
+    x += (std::cos(h) * m.velocity[0] - std::sin(h) * m.velocity[1]) * m.dt;
+    y += (std::sin(h) * m.velocity[0] + std::cos(h) * m.velocity[1]) * m.dt;
+    h += m.turn_rate * m.dt;
+  }
+  const double h0 = 0.4;
+  EXPECT_NEAR(ab.dt, 2.0 / 30, 1e-15);
+  EXPECT_NEAR((std::cos(h0) * ab.velocity[0] - std::sin(h0) * ab.velocity[1]) * ab.dt, x, 1e-12);
+  EXPECT_NEAR((std::sin(h0) * ab.velocity[0] + std::cos(h0) * ab.velocity[1]) * ab.dt, y, 1e-12);
+  EXPECT_NEAR(h0 + ab.turn_rate * ab.dt, h, 1e-12);
+  // Frame 0 (dt 0) replaced by frame 1: frame 1's motion.
+  const RootMotion first = compose(RootMotion{}, b, up);
+  EXPECT_EQ(first.velocity, b.velocity);
+  EXPECT_EQ(first.dt, b.dt);
+}
+
+}  // namespace
+}  // namespace motion::test
