@@ -1,11 +1,12 @@
-# Library `client` (uses only the generated proto code) and the motionctl / motion-bench mains.
+# Library `client` (the generated proto code, and model_data's BVH reader and glTF writer for
+# `stream --format glb`) and the motionctl / motion-bench mains.
 find_package(fmt REQUIRED)
 file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER CLIENT_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 add_library(client STATIC ${CLIENT_SOURCES})
 target_include_directories(client PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(client PRIVATE ${MOTION_WARNINGS})
-target_link_libraries(client PUBLIC motion_proto fmt::fmt)
+target_link_libraries(client PUBLIC motion_proto fmt::fmt model_data)
 foreach(tool motionctl motion-bench)
   string(REPLACE "-" "_" src ${tool})
   add_executable(${tool} ${src}_main.cpp)

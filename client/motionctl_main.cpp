@@ -13,6 +13,7 @@
 
 #include "client/bvh_text.h"
 #include "client/connection.h"
+#include "client/glb_file.h"
 #include "client/jobs_client.h"
 #include "client/licence_text.h"
 #include "client/output_options.h"
@@ -50,6 +51,7 @@ struct GenerateArgs {
   uint64_t rng_seed = 0;
   std::string model;
   std::string out_dir = ".";
+  std::string format = "bvh";
   std::string token;
   motion::client::OutputArgs output;
 };
@@ -134,13 +136,19 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   o->set_rng_seed(a.rng_seed);
   o->set_fps(a.fps);
   o->set_noise_scale(a.noise);
-  o->set_format(motion::client::parse_format(a.format));
+  const bool glb = a.format == "glb";  // channels, written as glTF by us
+  o->set_format(glb ? v1::OUTPUT_FORMAT_CHANNELS : motion::client::parse_format(a.format));
   o->set_style(motion::client::parse_style(a.style));
   o->set_max_frames(a.frames);
   *o->mutable_output() = motion::client::parse_output(a.output);
   const bool channels = o->format() == v1::OUTPUT_FORMAT_CHANNELS;
   if (!a.out.empty() && !channels) {
-    std::cerr << "motionctl: --out writes BVH, which needs --format channels\n";
+    std::cerr << "motionctl: --out writes BVH or glTF, which needs --format channels or glb\n";
+    return 2;
+  }
+  if (glb && (a.out.empty() || o->output().up_axis() == v1::AXIS_POSITIVE_Z)) {
+    std::cerr << "motionctl: --format glb writes the --out file in glTF's axes: it needs --out FILE "
+                 "and y up (no --up z)\n";
     return 2;
   }
   if (!a.out.empty() && a.frames <= 0) {
@@ -187,6 +195,9 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     ++frames;
   };
   auto write_bvh = [&] {
+    if (glb)
+      return write_file(a.out, motion::client::glb_file(header.skeleton(), values, header.model_fps(),
+                                                        header.data_sources()));
     return write_file(a.out, motion::client::bvh_text(header.skeleton().bvh_hierarchy(),
                                                       header.skeleton().channel_names_size(), values,
                                                       header.model_fps()));
@@ -237,7 +248,13 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   req.set_frames(a.frames);
   req.set_noise_scale(a.noise);
   req.set_format(v1::OUTPUT_FORMAT_CHANNELS);
-  req.set_bvh(true);
+  const bool glb = a.format == "glb";
+  if (!glb && a.format != "bvh") {
+    std::cerr << "motionctl: --format '" << a.format << "': expected bvh or glb\n";
+    return 2;
+  }
+  req.set_bvh(!glb);
+  req.set_glb(glb);
   *req.mutable_output() = motion::client::parse_output(a.output);
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
@@ -258,9 +275,17 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
     }
     if (!msg.has_sequence()) continue;
     const auto path = (std::filesystem::path(a.out_dir) /
-                       fmt::format("sequence_{:03d}.bvh", msg.sequence().index()))
+                       fmt::format("sequence_{:03d}.{}", msg.sequence().index(), glb ? "glb" : "bvh"))
                           .string();
-    if (!write_file(path, msg.sequence().bvh())) {
+    const std::string& file = glb ? msg.sequence().glb() : msg.sequence().bvh();
+    if (file.empty()) {
+      std::cerr << "motionctl: the server sent no " << (glb ? "glTF" : "BVH")
+                << " file (a server from before glTF output?)\n";
+      ctx.TryCancel();
+      reader->Finish();
+      return 1;
+    }
+    if (!write_file(path, file)) {
       ctx.TryCancel();
       reader->Finish();
       return 1;
@@ -275,7 +300,7 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   }
   const grpc::Status status = reader->Finish();
   if (!status.ok()) return fail("generate", status);
-  std::cerr << fmt::format("wrote {} BVH files to {}\n", written, a.out_dir);
+  std::cerr << fmt::format("wrote {} {} files to {}\n", written, glb ? "glTF" : "BVH", a.out_dir);
   return 0;
 }
 
@@ -330,7 +355,9 @@ int main(int argc, char** argv) {
   stream->add_option("--seed", s.seed, "random | TRIAL | TRIAL:FRAME")->capture_default_str();
   stream->add_option("--rng-seed", s.rng_seed, "noise seed (0: server picks)");
   stream->add_option("--model", s.model, "model version (default: active)");
-  stream->add_option("--format", s.format, "channels | positions | features")->capture_default_str();
+  stream->add_option("--format", s.format,
+                     "channels | positions | features | glb (channels, --out written as glTF 2.0 binary)")
+      ->capture_default_str();
   stream->add_option("--style", s.style, "ones | current (default: the model's)");
   stream->add_option("--out", s.out, "write the frames as a BVH file");
   add_output_flags(stream, s.output);
@@ -341,7 +368,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
 
   GenerateArgs g;
-  auto* generate = app.add_subcommand("generate", "N sequences as BVH files into a folder");
+  auto* generate = app.add_subcommand("generate", "N sequences as BVH or glTF files into a folder");
   generate->add_option("--count", g.count, "sequences")->capture_default_str();
   generate->add_option("--frames", g.frames, "frames per sequence")->capture_default_str();
   generate->add_option("--noise", g.noise, "latent noise scale")->capture_default_str();
@@ -349,6 +376,7 @@ int main(int argc, char** argv) {
   generate->add_option("--rng-seed", g.rng_seed, "noise seed of sequence 0 (0: server picks)");
   generate->add_option("--model", g.model, "model version (default: active)");
   generate->add_option("--out-dir", g.out_dir, "output folder")->capture_default_str();
+  generate->add_option("--format", g.format, "bvh | glb (glTF 2.0 binary)")->capture_default_str();
   add_output_flags(generate, g.output);
 
   auto* models = app.add_subcommand("models", "list, describe or activate model versions");

@@ -40,3 +40,22 @@ case "$blas" in
      update-alternatives --set libblas.so.3-x86_64-linux-gnu "$alt"
      echo "setup: libblas.so.3 -> $(readlink -f "$alt")" ;;
 esac
+
+# The Khronos glTF validator for the glb tests (tests/gltf/validate.js), from npm's registry into
+# tests/gltf/node_modules at the version tests/gltf/package.json pins; skipped once it is there.
+# Debian's npm brings its nodejs; a machine whose node comes from elsewhere (its own npm inside,
+# which Debian's npm conflicts with) keeps it.
+if ! command -v npm >/dev/null; then
+  echo "setup: installing npm"
+  apt-get update -q
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends npm
+fi
+gltf_dir="$(cd "$(dirname "$0")/.." && pwd)/tests/gltf"
+want=$(sed -n 's/.*"gltf-validator": *"\([^"]*\)".*/\1/p' "$gltf_dir/package.json")
+have=$(sed -n 's/^ *"version": *"\([^"]*\)".*/\1/p' "$gltf_dir/node_modules/gltf-validator/package.json" 2>/dev/null || true)
+if [ "$have" = "$want" ]; then
+  echo "setup: gltf-validator $have present"
+else
+  echo "setup: installing gltf-validator $want into $gltf_dir/node_modules"
+  npm install --prefix "$gltf_dir" --no-audit --no-fund --no-save --loglevel=error "gltf-validator@$want"
+fi

@@ -52,4 +52,15 @@ bool commercial_use(const std::vector<DataSource>& sources) {
          std::all_of(sources.begin(), sources.end(), [](const DataSource& s) { return s.commercial_use; });
 }
 
+std::string licence_notice(const std::vector<DataSource>& sources) {
+  if (sources.empty()) return "";
+  std::string text = commercial_use(sources) ? "" : "Non-commercial use only. ";
+  for (const DataSource& s : sources) {
+    text += "Trained on " + s.dataset + " (" + s.release + "), licence " + s.licence + ".";
+    if (!s.attribution.empty()) text += " " + s.attribution;
+    if (&s != &sources.back()) text += " ";
+  }
+  return text;
+}
+
 }  // namespace motion

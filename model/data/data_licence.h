@@ -23,4 +23,9 @@ const DataSource& data_source(const std::string& release);
 // that names no source is not.
 bool commercial_use(const std::vector<DataSource>& sources);
 
+// What a file made by a model says of its terms (a glTF asset.copyright): each source's data
+// set, licence and attribution, "Non-commercial use only." first when a source forbids it;
+// "" without sources.
+std::string licence_notice(const std::vector<DataSource>& sources);
+
 }  // namespace motion

@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 
 #include "model/data/bvh.h"
+#include "model/data/data_licence.h"
+#include "model/data/gltf.h"
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
 #include "server/transport/rpc_metrics.h"
@@ -56,6 +58,8 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   rng_seed_ = req.rng_seed() != 0 ? req.rng_seed() : random_rng_seed();
   frames_ = p.frames;
   bvh_ = p.bvh;
+  glb_ = p.glb;
+  copyright_ = licence_notice(info.data_sources);
   remaining_ = p.count;
   buffers_.resize(p.count);
   root_motion_.resize(p.count);
@@ -78,8 +82,8 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   const OutputTransform* output = sessions_[0]->output();
   skeleton_ = output ? output->skeleton() : model_->skeleton;
   queue_header(p);
-  spdlog::info("generate start peer={} model={} count={} frames={} bvh={}", ctx_->peer(),
-               model_->version, p.count, p.frames, p.bvh);
+  spdlog::info("generate start peer={} model={} count={} frames={} bvh={} glb={}", ctx_->peer(),
+               model_->version, p.count, p.frames, p.bvh, p.glb);
   rt_.scheduler.add(sessions_);
   pump();
 }
@@ -134,13 +138,18 @@ GenerateItem GenerateCall::sequence_item(int sequence, std::vector<float> values
   s->set_frames(frames_);
   s->mutable_values()->Assign(values.begin(), values.end());
   for (const RootMotion& m : root_motion) fill_root_motion(m, s->add_root_motion());
-  if (bvh_) {
-    Motion motion;
-    motion.skeleton = skeleton_;
-    motion.frame_time = 1.0 / model_->info().fps;
-    motion.frames = frames_;
-    motion.values.assign(values.begin(), values.end());
-    s->set_bvh(write_bvh(motion, 6));
+  if (!bvh_ && !glb_) return out;
+  Motion motion;
+  motion.skeleton = skeleton_;
+  motion.frame_time = 1.0 / model_->info().fps;
+  motion.frames = frames_;
+  motion.values.assign(values.begin(), values.end());
+  if (bvh_) s->set_bvh(write_bvh(motion, 6));
+  if (glb_) {
+    GltfOptions options;
+    options.copyright = copyright_;
+    options.animation_name = "sequence_" + std::to_string(sequence);
+    s->set_glb(write_glb(motion, options));
   }
   return out;
 }

@@ -58,6 +58,8 @@ class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResp
   uint64_t rng_seed_ = 0;
   int frames_ = 0;
   bool bvh_ = false;
+  bool glb_ = false;
+  std::string copyright_;  // the glb's asset.copyright: the model's data licences
   int remaining_ = 0;
 };
 
