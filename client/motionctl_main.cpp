@@ -128,7 +128,8 @@ grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1:
   return stream->Finish();
 }
 
-int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+// The open message of `stream`'s flags.
+v1::StreamRequest stream_open(const StreamArgs& a) {
   v1::StreamRequest open;
   auto* o = open.mutable_open();
   o->set_model_version(a.model);
@@ -136,28 +137,44 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   o->set_rng_seed(a.rng_seed);
   o->set_fps(a.fps);
   o->set_noise_scale(a.noise);
-  const bool glb = a.format == "glb";  // channels, written as glTF by us
-  o->set_format(glb ? v1::OUTPUT_FORMAT_CHANNELS : motion::client::parse_format(a.format));
+  // glb: channels, which we write as glTF.
+  o->set_format(a.format == "glb" ? v1::OUTPUT_FORMAT_CHANNELS : motion::client::parse_format(a.format));
   o->set_style(motion::client::parse_style(a.style));
   o->set_max_frames(a.frames);
   *o->mutable_output() = motion::client::parse_output(a.output);
-  const bool channels = o->format() == v1::OUTPUT_FORMAT_CHANNELS;
-  if (!a.out.empty() && !channels) {
-    std::cerr << "motionctl: --out writes BVH or glTF, which needs --format channels or glb\n";
-    return 2;
-  }
-  if (glb && (a.out.empty() || o->output().up_axis() == v1::AXIS_POSITIVE_Z)) {
-    std::cerr << "motionctl: --format glb writes the --out file in glTF's axes: it needs --out FILE "
-                 "and y up (no --up z)\n";
-    return 2;
-  }
-  if (!a.out.empty() && a.frames <= 0) {
-    std::cerr << "motionctl: --out needs --frames > 0\n";
-    return 2;
-  }
-  if (a.reconnect > 0 && (!channels || !motion::client::is_default(o->output()))) {
-    std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs "
-                 "--format channels in the model's own space (no --root-motion, --up, --facing, --unit)\n";
+  return open;
+}
+
+// Why `stream`'s flags do not go together, or "".
+std::string stream_flags_error(const StreamArgs& a, const v1::OpenSession& o) {
+  const bool channels = o.format() == v1::OUTPUT_FORMAT_CHANNELS;
+  if (!a.out.empty() && !channels) return "--out writes BVH or glTF, which needs --format channels or glb";
+  if (a.format == "glb" && (a.out.empty() || o.output().up_axis() == v1::AXIS_POSITIVE_Z))
+    return "--format glb writes the --out file in glTF's axes: it needs --out FILE and y up (no --up z)";
+  if (!a.out.empty() && a.frames <= 0) return "--out needs --frames > 0";
+  if (a.reconnect > 0 && (!channels || !motion::client::is_default(o.output())))
+    return "--reconnect seeds the new session with the last pose, which needs --format channels in "
+           "the model's own space (no --root-motion, --up, --facing, --unit)";
+  return "";
+}
+
+// One frame as a line of text: index, time, values, and an in-place frame's root motion.
+void print_frame(int64_t index, const v1::Frame& f, double model_fps) {
+  std::cout << fmt::format("{} {:.4f}", index, index / model_fps);
+  for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
+  if (f.has_root_motion())
+    std::cout << fmt::format(" root_motion {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}", f.root_motion().dt(),
+                             f.root_motion().velocity_x(), f.root_motion().velocity_y(),
+                             f.root_motion().velocity_z(), f.root_motion().turn_rate());
+  std::cout << '\n';
+}
+
+int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+  v1::StreamRequest open = stream_open(a);
+  auto* o = open.mutable_open();
+  const bool glb = a.format == "glb";
+  if (const std::string error = stream_flags_error(a, *o); !error.empty()) {
+    std::cerr << "motionctl: " << error << "\n";
     return 2;
   }
 
@@ -179,13 +196,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
         for (const auto& n : header.value_names()) std::cout << ' ' << n;
         std::cout << '\n';
       }
-      std::cout << fmt::format("{} {:.4f}", last_index, last_index / header.model_fps());
-      for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
-      if (f.has_root_motion())
-        std::cout << fmt::format(" root_motion {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}", f.root_motion().dt(),
-                                 f.root_motion().velocity_x(), f.root_motion().velocity_y(),
-                                 f.root_motion().velocity_z(), f.root_motion().turn_rate());
-      std::cout << '\n';
+      print_frame(last_index, f, header.model_fps());
     } else {
       values.insert(values.end(), f.values().begin(), f.values().end());
     }
