@@ -2,7 +2,6 @@
 
 #include "client/bvh_text.h"
 #include "model/data/bvh.h"
-#include "model/data/data_licence.h"
 #include "model/data/gltf.h"
 
 namespace motion::client {
@@ -13,12 +12,10 @@ std::string glb_file(const v1::Skeleton& skeleton, const std::vector<float>& val
   const Motion motion = parse_bvh(bvh_text(skeleton.bvh_hierarchy(), skeleton.channel_names_size(),
                                            values, fps),
                                   "stream", skeleton.unit_metres());
-  std::vector<DataSource> terms;
-  for (const auto& s : sources)
-    terms.push_back({s.release(), s.dataset(), s.licence(), s.commercial_use(), s.attribution(),
-                     s.description()});
   GltfOptions options;
-  options.copyright = licence_notice(terms);
+  for (const auto& s : sources)
+    options.data_sources.push_back({s.release(), s.dataset(), s.licence(), s.commercial_use(),
+                                    s.attribution(), s.description()});
   options.animation_name = "stream";
   return write_glb(motion, options);
 }

@@ -6,13 +6,17 @@
 // metres, facing +z: the motion's lengths are scaled by skeleton.unit_metres; its axes are
 // taken as they are (the model's own are glTF's).
 #include <string>
+#include <vector>
 
+#include "model/data/data_licence.h"
 #include "model/data/skeleton.h"
 
 namespace motion {
 
 struct GltfOptions {
-  std::string copyright;      // asset.copyright: the data's licence and attribution
+  // What the motion's model was trained on: asset.copyright says it in words (licence_notice),
+  // asset.extras carries it as data (data_sources, commercial_use); none: neither.
+  std::vector<DataSource> data_sources;
   std::string generator = "motion-synthesis";
   std::string animation_name = "motion";
 };

@@ -252,7 +252,15 @@ std::string write_glb(const Motion& motion, const GltfOptions& options) {
   if (motion.frames < 1) throw InvalidArgument("glTF: the motion has no frames");
   json gltf;
   gltf["asset"] = {{"version", "2.0"}, {"generator", options.generator}};
-  if (!options.copyright.empty()) gltf["asset"]["copyright"] = options.copyright;
+  if (!options.data_sources.empty()) {
+    gltf["asset"]["copyright"] = licence_notice(options.data_sources);
+    json sources = json::array();
+    for (const DataSource& d : options.data_sources)
+      sources.push_back({{"release", d.release}, {"dataset", d.dataset}, {"licence", d.licence},
+                         {"commercial_use", d.commercial_use}, {"attribution", d.attribution}});
+    gltf["asset"]["extras"] = {{"data_sources", sources},
+                               {"commercial_use", commercial_use(options.data_sources)}};
+  }
   gltf["nodes"] = skeleton_nodes(sk);
   GlbBuffer buf;
   add_skin(sk, buf, gltf);

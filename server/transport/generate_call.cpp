@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include "model/data/bvh.h"
-#include "model/data/data_licence.h"
 #include "model/data/gltf.h"
 #include "server/transport/convert.h"
 #include "server/transport/requests.h"
@@ -59,7 +58,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   frames_ = p.frames;
   bvh_ = p.bvh;
   glb_ = p.glb;
-  copyright_ = licence_notice(info.data_sources);
+  data_sources_ = info.data_sources;
   remaining_ = p.count;
   buffers_.resize(p.count);
   root_motion_.resize(p.count);
@@ -147,7 +146,7 @@ GenerateItem GenerateCall::sequence_item(int sequence, std::vector<float> values
   if (bvh_) s->set_bvh(write_bvh(motion, 6));
   if (glb_) {
     GltfOptions options;
-    options.copyright = copyright_;
+    options.data_sources = data_sources_;
     options.animation_name = "sequence_" + std::to_string(sequence);
     s->set_glb(write_glb(motion, options));
   }

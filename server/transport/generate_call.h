@@ -59,7 +59,7 @@ class GenerateCall : public WriteQueue<grpc::ServerWriteReactor<v1::GenerateResp
   int frames_ = 0;
   bool bvh_ = false;
   bool glb_ = false;
-  std::string copyright_;  // the glb's asset.copyright: the model's data licences
+  std::vector<DataSource> data_sources_;  // the glb's licence: the model's data
   int remaining_ = 0;
 };
 

@@ -70,6 +70,8 @@ TEST(Gltf, GeneratesGlbJointsAreTheBvhsJointsWithinAMillimetre) {
     EXPECT_LT(worst_joint_distance(s.glb(), bvh), 1e-3) << "metres";
     const Glb glb = read_glb(s.glb());
     EXPECT_NE(glb.gltf["asset"]["copyright"].get<std::string>().find("CMU"), std::string::npos);
+    EXPECT_EQ(glb.gltf["asset"]["extras"]["data_sources"][0]["release"], "daz");
+    EXPECT_EQ(glb.gltf["asset"]["extras"]["commercial_use"], true);
     EXPECT_EQ(glb.gltf["animations"][0]["name"], "sequence_" + std::to_string(s.index()));
   }
 }

@@ -208,6 +208,34 @@ TEST(OutputSpaceCalls, ASlowReaderLosesFramesButNotThePath) {
   EXPECT_LT(worst, 0.01) << "metres";
 }
 
+// A reseed jumps the world pose to the new seed's place; in place, the character does not
+// move across it: the frame the reseed shows has dt 0, and the root stays at the origin.
+TEST(OutputSpaceCalls, AReseedsFrameCarriesNoRootMotion) {
+  TestServer t;
+  v1::OpenSession open = in_place_open();
+  open.set_max_frames(0);
+  open.set_fps(60);
+  LiveStream live(t.channel(), open);
+  ASSERT_TRUE(live.wait_frames(10));
+  v1::StreamRequest reseed;
+  reseed.mutable_reseed()->mutable_seed()->mutable_random();
+  reseed.mutable_reseed()->set_rng_seed(99);
+  live.send(reseed);
+  const int64_t sent_after = live.last_index();
+  ASSERT_TRUE(live.wait_index(sent_after + 20));
+  v1::StreamRequest stop;
+  stop.mutable_stop();
+  live.send(stop);
+  ASSERT_TRUE(live.finish(nullptr).ok());
+  int restarts = 0;
+  for (const v1::Frame& f : live.copy()) {
+    if (f.index() > 0 && f.root_motion().dt() == 0) ++restarts;
+    EXPECT_NEAR(f.values(0), 0, 1e-4) << "frame " << f.index();
+    EXPECT_NEAR(f.values(2), 0, 1e-4) << "frame " << f.index();
+  }
+  EXPECT_EQ(restarts, 1);
+}
+
 TEST(OutputSpaceCalls, ADroppedFramesRootMotionIsFoldedIntoTheNextOne) {
   // Two frames of straight walking while turning: folding them equals integrating both.
   const Vec3 up{0, 0, 1};
