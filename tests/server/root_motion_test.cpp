@@ -34,89 +34,128 @@ v1::OpenSession world_open(int frames) {
   return open;
 }
 
-// Unreal's axes (z up, facing +x) in metres, so nothing of the model's space carries over.
-v1::OpenSession in_place_open(int frames) {
+// An engine's space: its axes as vectors and unit, and the request that asks for it.
+struct EngineSpace {
+  const char* name;
+  v1::Axis up_axis, facing_axis;
+  v1::LengthUnit unit;
+  Vec3 up, facing;      // in the output's coordinates
+  double unit_metres;
+};
+
+// Unreal's axes (z up, facing +x) in metres, and y up facing -x in centimetres: neither is the
+// model's own space.
+const EngineSpace kSpaces[] = {
+    {"z up, facing +x, m", v1::AXIS_POSITIVE_Z, v1::AXIS_POSITIVE_X, v1::LENGTH_UNIT_METRES,
+     {0, 0, 1}, {1, 0, 0}, 1.0},
+    {"y up, facing -x, cm", v1::AXIS_POSITIVE_Y, v1::AXIS_NEGATIVE_X, v1::LENGTH_UNIT_CENTIMETRES,
+     {0, 1, 0}, {-1, 0, 0}, 0.01},
+};
+
+v1::OpenSession in_place_open(int frames, const EngineSpace& e) {
   v1::OpenSession open = world_open(frames);
   auto* o = open.mutable_output();
   o->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
-  o->set_up_axis(v1::AXIS_POSITIVE_Z);
-  o->set_facing_axis(v1::AXIS_POSITIVE_X);
-  o->set_unit(v1::LENGTH_UNIT_METRES);
+  o->set_up_axis(e.up_axis);
+  o->set_facing_axis(e.facing_axis);
+  o->set_unit(e.unit);
   return open;
 }
 
-// The model's space (y up, facing +z, right-handed) -> z up, facing +x: z -> x, x -> y, y -> z.
-Vec3 to_z_up_x_facing(const Vec3& p) { return {p[2], p[0], p[1]}; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3 times(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+
+// A point of the model's space (y up, facing +z, right-handed; metres) in the engine's
+// coordinates and unit: the model's x, y, z go to up x facing, up and facing.
+Vec3 to_engine(const EngineSpace& e, const Vec3& p) {
+  const Vec3 x = cross(e.up, e.facing);
+  return times(add(add(times(x, p[0]), times(e.up, p[1])), times(e.facing, p[2])), 1 / e.unit_metres);
+}
+// v turned by h about the engine's up axis (right-handed): Rodrigues' formula.
+Vec3 about_up(const EngineSpace& e, double h, const Vec3& v) {
+  return add(add(times(v, std::cos(h)), times(cross(e.up, v), std::sin(h))),
+             times(e.up, dot(e.up, v) * (1 - std::cos(h))));
+}
+Vec3 ground(const EngineSpace& e, const Vec3& v) { return add(v, times(e.up, -dot(e.up, v))); }
 
 double wrapped_degrees(double radians) { return std::remainder(radians, 2 * kPi) * kDeg; }
 
-// A rotation about z by `h`, applied to v.
-Vec3 about_z(double h, const Vec3& v) {
-  return {std::cos(h) * v[0] - std::sin(h) * v[1], std::sin(h) * v[0] + std::cos(h) * v[1], v[2]};
-}
+class RootMotionIn : public ::testing::TestWithParam<EngineSpace> {};
 
-TEST(RootMotion, InPlaceRootMotionIntegratedRetracesTheWorldSessionOverSixtySeconds) {
+TEST_P(RootMotionIn, InPlaceRootMotionIntegratedRetracesTheWorldSessionOverSixtySeconds) {
+  const EngineSpace& e = GetParam();
   TestServer t;
   // One after the other, each alone in its batch: the same arithmetic, the same poses.
   const StreamResult world = run_stream(t.channel(), world_open(kFrames));
-  const StreamResult local = run_stream(t.channel(), in_place_open(kFrames));
+  const StreamResult local = run_stream(t.channel(), in_place_open(kFrames, e));
   ASSERT_TRUE(world.status.ok()) << world.status.error_message();
   ASSERT_TRUE(local.status.ok()) << local.status.error_message();
   ASSERT_EQ(world.frames.size(), static_cast<size_t>(kFrames));
   ASSERT_EQ(local.frames.size(), static_cast<size_t>(kFrames));
-  EXPECT_EQ(local.header.output().up_axis(), v1::AXIS_POSITIVE_Z);
-  EXPECT_EQ(local.header.output().facing_axis(), v1::AXIS_POSITIVE_X);
-  EXPECT_EQ(local.header.output().unit(), v1::LENGTH_UNIT_METRES);
-  EXPECT_EQ(local.header.skeleton().unit_metres(), 1.0);
+  EXPECT_EQ(local.header.output().up_axis(), e.up_axis);
+  EXPECT_EQ(local.header.output().facing_axis(), e.facing_axis);
+  EXPECT_EQ(local.header.output().unit(), e.unit);
+  EXPECT_EQ(local.header.skeleton().unit_metres(), e.unit_metres);
   EXPECT_FALSE(world.frames[5].has_root_motion());
 
   const Motion w = as_motion(world), l = as_motion(local);
-  const double wu = w.skeleton.unit_metres;
+  const double wu = w.skeleton.unit_metres, cm = 0.01 / e.unit_metres;  // 1 cm in engine units
   std::vector<Mat3> wr, lr;
   std::vector<Vec3> wp, lp;
   // The engine's character: placed where the world session starts, then moved by root motion.
   forward_kinematics(w.skeleton, w.frame(0), wr, wp);
-  Vec3 position = to_z_up_x_facing({wp[0][0] * wu, 0, wp[0][2] * wu});
+  Vec3 position = ground(e, to_engine(e, times(wp[0], wu)));
   double heading = root_heading(wr[0]);
   double worst_path = 0, worst_heading = 0, worst_joint = 0, worst_origin = 0, worst_facing = 0;
   double distance = 0;
   for (int k = 0; k < kFrames; ++k) {
     const v1::RootMotion& m = local.frames[k].root_motion();
     ASSERT_EQ(m.dt() == 0, k == 0) << "frame " << k;
-    EXPECT_EQ(m.velocity_z(), 0) << "ground velocity has no up component";
-    const Vec3 step = about_z(heading, {m.velocity_x() * m.dt(), m.velocity_y() * m.dt(), 0});
-    position = {position[0] + step[0], position[1] + step[1], 0};
-    distance += std::hypot(step[0], step[1]);
+    const Vec3 velocity{m.velocity_x(), m.velocity_y(), m.velocity_z()};
+    EXPECT_NEAR(dot(velocity, e.up), 0, 1e-9) << "ground velocity has no up component";
+    const Vec3 step = about_up(e, heading, times(velocity, m.dt()));
+    position = add(position, step);
+    distance += std::sqrt(dot(step, step)) * e.unit_metres;
     heading += m.turn_rate() * m.dt();
 
     forward_kinematics(w.skeleton, w.frame(k), wr, wp);
     forward_kinematics(l.skeleton, l.frame(k), lr, lp);
-    const Vec3 root = to_z_up_x_facing({wp[0][0] * wu, 0, wp[0][2] * wu});
-    worst_path = std::max(worst_path, std::hypot(position[0] - root[0], position[1] - root[1]));
+    const Vec3 root = ground(e, to_engine(e, times(wp[0], wu)));
+    const Vec3 off = add(position, times(root, -1));
+    worst_path = std::max(worst_path, std::sqrt(dot(off, off)) / cm);
     worst_heading = std::max(worst_heading, std::abs(wrapped_degrees(heading - root_heading(wr[0]))));
-    // The in-place root: above the origin, its forward (the model's local z, now +x) along +x.
-    worst_origin = std::max(worst_origin, std::hypot(lp[0][0], lp[0][1]));
-    const Vec3 forward = apply(lr[0], {1, 0, 0});
-    worst_facing = std::max(worst_facing, std::abs(std::atan2(forward[1], forward[0]) * kDeg));
+    // The in-place root: above the origin, its forward (the model's local z) along the facing axis.
+    const Vec3 root_ground = ground(e, lp[0]);
+    worst_origin = std::max(worst_origin, std::sqrt(dot(root_ground, root_ground)) / cm);
+    const Vec3 forward = ground(e, motion::apply(lr[0], e.facing));
+    const double side = dot(cross(e.facing, forward), e.up);
+    worst_facing = std::max(worst_facing, std::abs(std::atan2(side, dot(forward, e.facing)) * kDeg));
     // The whole pose, placed by the integrated root, is the world pose.
     for (size_t j = 0; j < wp.size(); ++j) {
-      const Vec3 placed = about_z(heading, lp[j]);
-      const Vec3 expected = to_z_up_x_facing({wp[j][0] * wu, wp[j][1] * wu, wp[j][2] * wu});
-      worst_joint = std::max(worst_joint, std::hypot(placed[0] + position[0] - expected[0],
-                                                     placed[1] + position[1] - expected[1],
-                                                     placed[2] - expected[2]));
+      const Vec3 d = add(add(about_up(e, heading, lp[j]), position), times(to_engine(e, times(wp[j], wu)), -1));
+      worst_joint = std::max(worst_joint, std::sqrt(dot(d, d)) / cm);
     }
   }
-  std::printf("over %.1f m: path %.2g m, heading %.2g deg, joints %.2g m, root off origin %.2g m, "
-              "off facing %.2g deg\n", distance, worst_path, worst_heading, worst_joint, worst_origin,
-              worst_facing);
+  std::printf("%s, over %.1f m: path %.2g cm, heading %.2g deg, joints %.2g cm, root off origin "
+              "%.2g cm, off facing %.2g deg\n", e.name, distance, worst_path, worst_heading,
+              worst_joint, worst_origin, worst_facing);
   EXPECT_GT(distance, 20.0) << "the character should travel over 60 s";
-  EXPECT_LT(worst_path, 0.01) << "metres";
+  EXPECT_LT(worst_path, 1.0) << "centimetres";
   EXPECT_LT(worst_heading, 1.0) << "degrees";
-  EXPECT_LT(worst_origin, 1e-4) << "metres";
+  EXPECT_LT(worst_origin, 0.01) << "centimetres";
   EXPECT_LT(worst_facing, 0.01) << "degrees";
-  EXPECT_LT(worst_joint, 0.01) << "metres";
+  EXPECT_LT(worst_joint, 1.0) << "centimetres";
 }
+
+INSTANTIATE_TEST_SUITE_P(EngineSpaces, RootMotionIn, ::testing::ValuesIn(kSpaces),
+                         [](const ::testing::TestParamInfo<EngineSpace>& info) {
+                           return info.index == 0 ? std::string("ZUpFacingXMetres")
+                                                  : std::string("YUpFacingMinusXCentimetres");
+                         });
 
 TEST(RootMotion, WorldSessionsInOtherAxesAndUnitsAreTheSamePoses) {
   TestServer t;
