@@ -17,6 +17,7 @@ motion_test(tcp_cork_test SOURCES tcp_cork_test.cpp LIBS server_transport)
 # Root motion and output axes (OutputSpace) against world sessions of the same seed.
 motion_test(root_motion_test SOURCES test_server.cpp root_motion_test.cpp output_space_calls_test.cpp
   LIBS server client)
+add_dependencies(root_motion_test motionctl)  # motionctl's flags are run too
 # glTF 2.0 binary output, loaded back and through the Khronos validator (node tests/gltf/validate.js).
 motion_test(gltf_test SOURCES test_server.cpp gltf_test.cpp ../gltf/glb_reader.cpp LIBS server client)
 add_dependencies(gltf_test motionctl)

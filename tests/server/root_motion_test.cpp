@@ -5,11 +5,16 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "client/bvh_text.h"
 #include "model/data/bvh.h"
 #include "model/data/kinematics.h"
+#include "tests/run_tool.h"
 #include "tests/server/test_server.h"
+#include "tests/temp_path.h"
 
 namespace motion::test {
 namespace {
@@ -188,6 +193,42 @@ TEST(RootMotion, WorldSessionsInOtherAxesAndUnitsAreTheSamePoses) {
   std::vector<double> zero(b.skeleton.channel_count(), 0.0);
   forward_kinematics(b.skeleton, zero.data(), br, bp);
   EXPECT_GT(bp[head][2] - bp[0][2], 40);
+}
+
+// motionctl's flags: an in-place BVH in z up and metres whose root stays at the origin, and the
+// root motion beside it as CSV, one line per frame.
+TEST(RootMotion, MotionctlWritesAnInPlaceBvhAndItsRootMotionCsv) {
+  TestServer t;
+  const auto bvh = temp_path("in-place.bvh"), csv = temp_path("in-place.csv");
+  std::string out;
+  ASSERT_EQ(run_tool(MOTION_BINARY_DIR "/client/motionctl --server " + t.address(),
+                     "stream --frames 40 --rng-seed 4 --root-motion in_place --up z --unit m --out " +
+                         bvh.string() + " --root-motion-out " + csv.string(), out), 0) << out;
+  const Motion m = read_bvh(bvh.string(), 1.0);
+  ASSERT_EQ(m.frames, 40);
+  for (int f = 0; f < m.frames; ++f) {
+    EXPECT_NEAR(m.frame(f)[0], 0, 1e-6) << "x";
+    EXPECT_NEAR(m.frame(f)[1], 0, 1e-6) << "y";
+    EXPECT_GT(m.frame(f)[2], 0.5) << "the hips' height above the ground, z up, metres";
+  }
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "index,dt,velocity_x,velocity_y,velocity_z,turn_rate");
+  int lines = 0;
+  double forward = 0;
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cell[6];
+    for (auto& c : cell) std::getline(row, c, ',');
+    EXPECT_EQ(std::stoi(cell[0]), lines);
+    forward += std::stod(cell[1]) * -std::stod(cell[3]);  // z up: the character faces -y
+    ++lines;
+  }
+  EXPECT_EQ(lines, 40);
+  EXPECT_GT(forward, 0.5) << "metres walked forward in 1.3 s";
+  std::filesystem::remove(bvh);
+  std::filesystem::remove(csv);
 }
 
 }  // namespace
