@@ -23,9 +23,11 @@ v1::OpenSession in_place_open() {
   return open;
 }
 
-// Opens one session on a StreamGroup call and reads its events until its end.
+// Opens one session on a StreamGroup call and reads its events until its end, the first read
+// `wait` after the open (a reader that falls behind).
 std::vector<v1::GroupEvent> run_group(const std::shared_ptr<grpc::Channel>& channel,
-                                      const v1::OpenSession& open) {
+                                      const v1::OpenSession& open,
+                                      std::chrono::milliseconds wait = std::chrono::milliseconds(0)) {
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
@@ -35,6 +37,7 @@ std::vector<v1::GroupEvent> run_group(const std::shared_ptr<grpc::Channel>& chan
   c->set_key(3);
   *c->mutable_command()->mutable_open() = open;
   stream->Write(req);
+  std::this_thread::sleep_for(wait);
   std::vector<v1::GroupEvent> events;
   v1::GroupResponse msg;
   bool ended = false;
@@ -159,40 +162,13 @@ TEST(OutputSpaceCalls, BadValuesGetNamedInvalidArguments) {
             "open.output: the features format has no axes, unit or root motion; leave open.output unset");
 }
 
-// A paced reader that falls behind gets gaps in the indices; the frames it does get still carry
-// the whole path: integrated, they land where the unpaced session's root is at those indices.
-TEST(OutputSpaceCalls, ASlowReaderLosesFramesButNotThePath) {
-  TestServer t;
-  constexpr int kPaced = 600;
-  v1::OpenSession world;
-  world.set_rng_seed(11);
-  world.set_max_frames(kPaced);
-  world.mutable_output()->set_unit(v1::LENGTH_UNIT_METRES);
-  const StreamResult w = run_stream(t.channel(), world);
-  ASSERT_EQ(w.frames.size(), static_cast<size_t>(kPaced));
-  v1::OpenSession open = world;
-  open.set_fps(240);
-  open.mutable_output()->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
-  // A small window that does not grow (no BDP probing): the server's writes stall early.
-  grpc::ChannelArguments args;
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  LiveStream live(grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args),
-                  open, /*read=*/false);
-  std::this_thread::sleep_for(std::chrono::milliseconds(2600));  // 600 frames are due meanwhile
-  live.start_reading();
-  v1::SessionEnd end;
-  ASSERT_TRUE(live.finish(&end).ok());
-  const std::vector<v1::Frame> frames = live.copy();
-  ASSERT_GT(end.dropped_frames(), 0) << "the reader should have fallen behind";
-  // The root channels of the world session (metres): Xposition, Zposition; heading from the
-  // root's rotation is checked by the integration test, the ground path here.
-  double x = w.frames[0].values(0), z = w.frames[0].values(2), heading = 0;
-  {
-    const auto& v = w.frames[0].values();
-    const Mat3 r = euler_to_matrix({2, 1, 0}, {v[3] * kDegToRad, v[4] * kDegToRad, v[5] * kDegToRad});
-    heading = root_heading(r);
-  }
+// The largest distance (file units) between the ground path `frames`' root motion integrates to
+// and the world session's root at the same indices (y up, the model's channels).
+double worst_path_distance(const std::vector<v1::Frame>& world, const std::vector<v1::Frame>& frames) {
+  const auto& v0 = world[0].values();
+  double x = v0[0], z = v0[2];
+  double heading = root_heading(
+      euler_to_matrix({2, 1, 0}, {v0[3] * kDegToRad, v0[4] * kDegToRad, v0[5] * kDegToRad}));
   double worst = 0;
   for (const v1::Frame& f : frames) {
     const auto& m = f.root_motion();
@@ -200,11 +176,72 @@ TEST(OutputSpaceCalls, ASlowReaderLosesFramesButNotThePath) {
     x += (std::cos(heading) * m.velocity_x() + std::sin(heading) * m.velocity_z()) * m.dt();
     z += (-std::sin(heading) * m.velocity_x() + std::cos(heading) * m.velocity_z()) * m.dt();
     heading += m.turn_rate() * m.dt();
-    const auto& v = w.frames[f.index()].values();
+    const auto& v = world[f.index()].values();
     worst = std::max(worst, std::hypot(x - v[0], z - v[2]));
   }
-  std::printf("%zu frames received, %lld dropped: path within %.2g m\n", frames.size(),
+  return worst;
+}
+
+constexpr int kPaced = 600;
+
+v1::OpenSession metres_open() {
+  v1::OpenSession open;
+  open.set_rng_seed(11);
+  open.set_max_frames(kPaced);
+  open.mutable_output()->set_unit(v1::LENGTH_UNIT_METRES);
+  return open;
+}
+
+// 240 fps in place; nothing is read for 2.6 s, while all 600 frames fall due.
+v1::OpenSession paced_in_place_open() {
+  v1::OpenSession open = metres_open();
+  open.set_fps(240);
+  open.mutable_output()->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
+  return open;
+}
+constexpr auto kBehind = std::chrono::milliseconds(2600);
+
+// A small window that does not grow (no BDP probing): the server's writes stall early.
+std::shared_ptr<grpc::Channel> small_window_channel(TestServer& t) {
+  grpc::ChannelArguments args;
+  args.SetInt("grpc.http2.bdp_probe", 0);
+  args.SetInt("grpc.http2.lookahead_bytes", 16384);
+  return grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args);
+}
+
+// A paced reader that falls behind gets gaps in the indices; the frames it does get still carry
+// the whole path: integrated, they land where the unpaced session's root is at those indices.
+TEST(OutputSpaceCalls, ASlowStreamReaderLosesFramesButNotThePath) {
+  TestServer t;
+  const StreamResult w = run_stream(t.channel(), metres_open());
+  ASSERT_EQ(w.frames.size(), static_cast<size_t>(kPaced));
+  LiveStream live(small_window_channel(t), paced_in_place_open(), /*read=*/false);
+  std::this_thread::sleep_for(kBehind);
+  live.start_reading();
+  v1::SessionEnd end;
+  ASSERT_TRUE(live.finish(&end).ok());
+  const std::vector<v1::Frame> frames = live.copy();
+  ASSERT_GT(end.dropped_frames(), 0) << "the reader should have fallen behind";
+  const double worst = worst_path_distance(w.frames, frames);
+  std::printf("stream: %zu frames received, %lld dropped: path within %.2g m\n", frames.size(),
               static_cast<long long>(end.dropped_frames()), worst);
+  EXPECT_LT(worst, 0.01) << "metres";
+}
+
+TEST(OutputSpaceCalls, ASlowGroupReaderLosesFramesButNotThePath) {
+  TestServer t;
+  const StreamResult w = run_stream(t.channel(), metres_open());
+  ASSERT_EQ(w.frames.size(), static_cast<size_t>(kPaced));
+  std::vector<v1::Frame> frames;
+  int64_t dropped = 0;
+  for (const auto& e : run_group(small_window_channel(t), paced_in_place_open(), kBehind)) {
+    if (e.has_frame()) frames.push_back(e.frame());
+    if (e.has_end()) dropped = e.end().dropped_frames();
+  }
+  ASSERT_GT(dropped, 0) << "the reader should have fallen behind";
+  const double worst = worst_path_distance(w.frames, frames);
+  std::printf("group: %zu frames received, %lld dropped: path within %.2g m\n", frames.size(),
+              static_cast<long long>(dropped), worst);
   EXPECT_LT(worst, 0.01) << "metres";
 }
 
