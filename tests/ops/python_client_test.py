@@ -38,6 +38,14 @@ def main():
         for i in range(3):
             assert len(read_bvh(h.path("clips", f"sequence_{i:03d}.bvh"))[2]) == 20
         assert sample(h.metrics(a), "motion_generate_sequences_total") == 3
+        gen = example(h, "generate_example.py", "--server", a.address, "--count", "1",
+                      "--frames", "20", "--glb", "--in-place", "--out-dir", h.path("glb"),
+                      log="generate_glb.log")
+        assert gen.wait(timeout=120) == 0, h.log(gen)
+        with open(h.path("glb", "sequence_000.glb"), "rb") as f:
+            assert f.read(4) == b"glTF"
+        with open(h.path("glb", "sequence_000.root_motion.csv")) as f:
+            assert len(f.read().splitlines()) == 21  # the header and one line per frame
 
         before = frames_of(h, [a, b])
         client = example(h, "stream_example.py", "--server", target, "--lb-policy", "round_robin",
