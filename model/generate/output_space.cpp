@@ -43,9 +43,10 @@ int position_channels(const Joint& joint) {
 }
 
 // Axis changes re-express every joint's rotation in its own channel order, so each joint that
-// rotates needs three rotation channels about distinct axes, and one that translates all three
-// position channels (a partial translation would mix with a rotated offset).
-void check_rewritable(const Skeleton& sk, bool rotates, bool in_place) {
+// rotates needs three rotation channels about distinct axes (the in-place root too), and one
+// that translates, under other axes or units, all three position channels (a partial
+// translation would mix with a rotated or scaled offset).
+void check_rewritable(const Skeleton& sk, bool rotates, bool scales, bool in_place) {
   for (size_t j = 0; j < sk.joints.size(); ++j) {
     const Joint& joint = sk.joints[j];
     std::array<int, 3> axes;
@@ -56,9 +57,9 @@ void check_rewritable(const Skeleton& sk, bool rotates, bool in_place) {
                               " has no three rotation channels about distinct axes, which other "
                               "output axes or in-place root motion need");
     const int p = position_channels(joint);
-    if (p != 0 && p != 3 && (rotates || j == 0))
+    if (p != 0 && p != 3 && (rotates || scales))
       throw InvalidArgument("joint " + joint.name + " has " + std::to_string(p) +
-                            " position channels; other output axes need 0 or 3");
+                            " position channels; other output axes or units need 0 or 3");
   }
 }
 
@@ -104,7 +105,7 @@ OutputTransform::OutputTransform(const Skeleton& skeleton, OutputFormat format,
   const double own_unit = format == OutputFormat::kPositions ? 1.0 : skeleton.unit_metres;
   out_unit_ = space.unit_metres > 0 ? space.unit_metres : own_unit;
   scale_ = skeleton.unit_metres / out_unit_;
-  check_rewritable(skeleton, !is_identity(basis_), space.root == RootMode::kInPlace);
+  check_rewritable(skeleton, !is_identity(basis_), scale_ != 1, space.root == RootMode::kInPlace);
   out_skeleton_ = skeleton;
   out_skeleton_.unit_metres = out_unit_;
   for (Joint& j : out_skeleton_.joints) {
