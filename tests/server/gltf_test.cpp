@@ -3,6 +3,7 @@
 // checked by the Khronos validator (npm gltf-validator, installed by deploy/setup.sh).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -67,7 +68,9 @@ TEST(Gltf, GeneratesGlbJointsAreTheBvhsJointsWithinAMillimetre) {
   for (const auto& s : sequences) {
     const Motion bvh = parse_bvh(s.bvh(), "sequence.bvh");
     ASSERT_EQ(bvh.frames, 45);
-    EXPECT_LT(worst_joint_distance(s.glb(), bvh), 1e-3) << "metres";
+    const double worst = worst_joint_distance(s.glb(), bvh);
+    std::printf("sequence %d: glb joints within %.2g m of the BVH's\n", s.index(), worst);
+    EXPECT_LT(worst, 1e-3) << "metres";
     const Glb glb = read_glb(s.glb());
     EXPECT_NE(glb.gltf["asset"]["copyright"].get<std::string>().find("CMU"), std::string::npos);
     EXPECT_EQ(glb.gltf["asset"]["extras"]["data_sources"][0]["release"], "daz");
