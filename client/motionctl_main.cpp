@@ -13,8 +13,10 @@
 
 #include "client/bvh_text.h"
 #include "client/connection.h"
+#include "client/glb_file.h"
 #include "client/jobs_client.h"
 #include "client/licence_text.h"
+#include "client/output_options.h"
 #include "client/seed_spec.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "motion/v1/models.grpc.pb.h"
@@ -38,6 +40,7 @@ struct StreamArgs {
   std::string out;
   int reconnect = 0;
   std::string token;  // the server's stream token, if it has one
+  motion::client::OutputArgs output;
 };
 
 struct GenerateArgs {
@@ -48,7 +51,9 @@ struct GenerateArgs {
   uint64_t rng_seed = 0;
   std::string model;
   std::string out_dir = ".";
+  std::string format = "bvh";
   std::string token;
+  motion::client::OutputArgs output;
 };
 
 int fail(const std::string& what, const grpc::Status& status) {
@@ -62,6 +67,28 @@ bool write_file(const std::string& path, const std::string& text) {
   out.close();
   if (!out) std::cerr << "motionctl: cannot write " << path << "\n";
   return static_cast<bool>(out);
+}
+
+// An in-place sequence's root motion as CSV beside its file (sequence_000.root_motion.csv).
+bool write_root_motion(const std::string& path, const v1::Sequence& sequence) {
+  std::string csv = motion::client::root_motion_csv_header();
+  for (int i = 0; i < sequence.root_motion_size(); ++i)
+    csv += motion::client::root_motion_csv_line(i, sequence.root_motion(i));
+  const std::string csv_path = std::filesystem::path(path).replace_extension(".root_motion.csv").string();
+  if (!write_file(csv_path, csv)) return false;
+  std::cout << csv_path << '\n';
+  return true;
+}
+
+// The flags of the output space, on stream and generate.
+void add_output_flags(CLI::App* cmd, motion::client::OutputArgs& a) {
+  cmd->add_option("--root-motion", a.root_motion,
+                  "world | in_place (root translation and turning sent as root motion)")
+      ->capture_default_str();
+  cmd->add_option("--up", a.up, "up axis: y | z (default y)");
+  cmd->add_option("--facing", a.facing, "facing axis, perpendicular to up: +x -x +y -y +z -z "
+                                        "(default +z for y up, -y for z up)");
+  cmd->add_option("--unit", a.unit, "cm | m (default: the skeleton's for channels, m for positions)");
 }
 
 // Opens `open` on `channel` and hands every frame to `on_frame`; `skip_seed_frame` drops frame
@@ -101,7 +128,8 @@ grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1:
   return stream->Finish();
 }
 
-int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+// The open message of `stream`'s flags.
+v1::StreamRequest stream_open(const StreamArgs& a) {
   v1::StreamRequest open;
   auto* o = open.mutable_open();
   o->set_model_version(a.model);
@@ -109,21 +137,44 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   o->set_rng_seed(a.rng_seed);
   o->set_fps(a.fps);
   o->set_noise_scale(a.noise);
-  o->set_format(motion::client::parse_format(a.format));
+  // glb: channels, which we write as glTF.
+  o->set_format(a.format == "glb" ? v1::OUTPUT_FORMAT_CHANNELS : motion::client::parse_format(a.format));
   o->set_style(motion::client::parse_style(a.style));
   o->set_max_frames(a.frames);
-  const bool channels = o->format() == v1::OUTPUT_FORMAT_CHANNELS;
-  if (!a.out.empty() && !channels) {
-    std::cerr << "motionctl: --out writes BVH, which needs --format channels\n";
-    return 2;
-  }
-  if (!a.out.empty() && a.frames <= 0) {
-    std::cerr << "motionctl: --out needs --frames > 0\n";
-    return 2;
-  }
-  if (a.reconnect > 0 && !channels) {
-    std::cerr << "motionctl: --reconnect seeds the new session with the last pose, which needs "
-                 "--format channels\n";
+  *o->mutable_output() = motion::client::parse_output(a.output);
+  return open;
+}
+
+// Why `stream`'s flags do not go together, or "".
+std::string stream_flags_error(const StreamArgs& a, const v1::OpenSession& o) {
+  const bool channels = o.format() == v1::OUTPUT_FORMAT_CHANNELS;
+  if (!a.out.empty() && !channels) return "--out writes BVH or glTF, which needs --format channels or glb";
+  if (a.format == "glb" && (a.out.empty() || o.output().up_axis() == v1::AXIS_POSITIVE_Z))
+    return "--format glb writes the --out file in glTF's axes: it needs --out FILE and y up (no --up z)";
+  if (!a.out.empty() && a.frames <= 0) return "--out needs --frames > 0";
+  if (a.reconnect > 0 && (!channels || !motion::client::is_default(o.output())))
+    return "--reconnect seeds the new session with the last pose, which needs --format channels in "
+           "the model's own space (no --root-motion, --up, --facing, --unit)";
+  return "";
+}
+
+// One frame as a line of text: index, time, values, and an in-place frame's root motion.
+void print_frame(int64_t index, const v1::Frame& f, double model_fps) {
+  std::cout << fmt::format("{} {:.4f}", index, index / model_fps);
+  for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
+  if (f.has_root_motion())
+    std::cout << fmt::format(" root_motion {:.6g} {:.6g} {:.6g} {:.6g} {:.6g}", f.root_motion().dt(),
+                             f.root_motion().velocity_x(), f.root_motion().velocity_y(),
+                             f.root_motion().velocity_z(), f.root_motion().turn_rate());
+  std::cout << '\n';
+}
+
+int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+  v1::StreamRequest open = stream_open(a);
+  auto* o = open.mutable_open();
+  const bool glb = a.format == "glb";
+  if (const std::string error = stream_flags_error(a, *o); !error.empty()) {
+    std::cerr << "motionctl: " << error << "\n";
     return 2;
   }
 
@@ -131,6 +182,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   bool have_header = false;
   std::vector<float> values;           // --out: every frame received
   std::vector<float> last, previous;   // the last two poses: the seed of a reconnection
+  std::string root_csv = motion::client::root_motion_csv_header();  // --root-motion-out
   int64_t frames = 0, dropped = 0;
   int64_t base = 0, last_index = -1;   // a reconnection's frame i is the motion's frame base + i
   auto on_frame = [&](const v1::Frame& f) {
@@ -144,17 +196,19 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
         for (const auto& n : header.value_names()) std::cout << ' ' << n;
         std::cout << '\n';
       }
-      std::cout << fmt::format("{} {:.4f}", last_index, last_index / header.model_fps());
-      for (float v : f.values()) std::cout << fmt::format(" {:.6g}", v);
-      std::cout << '\n';
+      print_frame(last_index, f, header.model_fps());
     } else {
       values.insert(values.end(), f.values().begin(), f.values().end());
     }
     previous.swap(last);
     last.assign(f.values().begin(), f.values().end());
+    if (f.has_root_motion()) root_csv += motion::client::root_motion_csv_line(last_index, f.root_motion());
     ++frames;
   };
   auto write_bvh = [&] {
+    if (glb)
+      return write_file(a.out, motion::client::glb_file(header.skeleton(), values, header.model_fps(),
+                                                        header.data_sources()));
     return write_file(a.out, motion::client::bvh_text(header.skeleton().bvh_hierarchy(),
                                                       header.skeleton().channel_names_size(), values,
                                                       header.model_fps()));
@@ -180,6 +234,7 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(std::min(2000, 200 * (attempt + 1))));
   }
+  if (!a.output.root_motion_out.empty() && !write_file(a.output.root_motion_out, root_csv)) return 1;
   if (!status.ok()) {
     // What we received is kept: a valid BVH of the frames so far.
     if (!a.out.empty() && frames > 0 && write_bvh())
@@ -204,7 +259,14 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   req.set_frames(a.frames);
   req.set_noise_scale(a.noise);
   req.set_format(v1::OUTPUT_FORMAT_CHANNELS);
-  req.set_bvh(true);
+  const bool glb = a.format == "glb";
+  if (!glb && a.format != "bvh") {
+    std::cerr << "motionctl: --format '" << a.format << "': expected bvh or glb\n";
+    return 2;
+  }
+  req.set_bvh(!glb);
+  req.set_glb(glb);
+  *req.mutable_output() = motion::client::parse_output(a.output);
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) {
@@ -224,19 +286,32 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
     }
     if (!msg.has_sequence()) continue;
     const auto path = (std::filesystem::path(a.out_dir) /
-                       fmt::format("sequence_{:03d}.bvh", msg.sequence().index()))
+                       fmt::format("sequence_{:03d}.{}", msg.sequence().index(), glb ? "glb" : "bvh"))
                           .string();
-    if (!write_file(path, msg.sequence().bvh())) {
+    const std::string& file = glb ? msg.sequence().glb() : msg.sequence().bvh();
+    if (file.empty()) {
+      std::cerr << "motionctl: the server sent no " << (glb ? "glTF" : "BVH")
+                << " file (a server from before glTF output?)\n";
+      ctx.TryCancel();
+      reader->Finish();
+      return 1;
+    }
+    if (!write_file(path, file)) {
       ctx.TryCancel();
       reader->Finish();
       return 1;
     }
     std::cout << path << '\n';
+    if (msg.sequence().root_motion_size() > 0 && !write_root_motion(path, msg.sequence())) {
+      ctx.TryCancel();
+      reader->Finish();
+      return 1;
+    }
     ++written;
   }
   const grpc::Status status = reader->Finish();
   if (!status.ok()) return fail("generate", status);
-  std::cerr << fmt::format("wrote {} BVH files to {}\n", written, a.out_dir);
+  std::cerr << fmt::format("wrote {} {} files to {}\n", written, glb ? "glTF" : "BVH", a.out_dir);
   return 0;
 }
 
@@ -291,15 +366,20 @@ int main(int argc, char** argv) {
   stream->add_option("--seed", s.seed, "random | TRIAL | TRIAL:FRAME")->capture_default_str();
   stream->add_option("--rng-seed", s.rng_seed, "noise seed (0: server picks)");
   stream->add_option("--model", s.model, "model version (default: active)");
-  stream->add_option("--format", s.format, "channels | positions | features")->capture_default_str();
+  stream->add_option("--format", s.format,
+                     "channels | positions | features | glb (channels, --out written as glTF 2.0 binary)")
+      ->capture_default_str();
   stream->add_option("--style", s.style, "ones | current (default: the model's)");
   stream->add_option("--out", s.out, "write the frames as a BVH file");
+  add_output_flags(stream, s.output);
+  stream->add_option("--root-motion-out", s.output.root_motion_out,
+                     "write the in-place root motion as CSV (index,dt,velocity_x,y,z,turn_rate)");
   stream->add_option("--reconnect", s.reconnect,
                      "on UNAVAILABLE, reopen up to N times seeded with the last pose (channels only)")
       ->check(CLI::NonNegativeNumber);
 
   GenerateArgs g;
-  auto* generate = app.add_subcommand("generate", "N sequences as BVH files into a folder");
+  auto* generate = app.add_subcommand("generate", "N sequences as BVH or glTF files into a folder");
   generate->add_option("--count", g.count, "sequences")->capture_default_str();
   generate->add_option("--frames", g.frames, "frames per sequence")->capture_default_str();
   generate->add_option("--noise", g.noise, "latent noise scale")->capture_default_str();
@@ -307,6 +387,8 @@ int main(int argc, char** argv) {
   generate->add_option("--rng-seed", g.rng_seed, "noise seed of sequence 0 (0: server picks)");
   generate->add_option("--model", g.model, "model version (default: active)");
   generate->add_option("--out-dir", g.out_dir, "output folder")->capture_default_str();
+  generate->add_option("--format", g.format, "bvh | glb (glTF 2.0 binary)")->capture_default_str();
+  add_output_flags(generate, g.output);
 
   auto* models = app.add_subcommand("models", "list, describe or activate model versions");
   models->require_subcommand(1);
