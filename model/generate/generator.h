@@ -86,7 +86,6 @@ struct SessionState {
   double position[2] = {0, 0};   // integrated root planar position, file units
   std::mt19937_64 rng;           // this session's own noise source
   float noise_scale = 1;         // temperature on the latent sample
-  std::vector<float> noise;      // model.noise_halflife > 0: the latent noise's last draw, else empty
   StyleMode style = StyleMode::kCurrent;
   OutputFormat format = OutputFormat::kChannels;
   int64_t frame = 0;             // frames produced so far

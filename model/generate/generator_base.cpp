@@ -110,21 +110,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   std::normal_distribution<float> normal;
-  const double halflife = spec_.train.model.noise_halflife;
-  if (halflife > 0) {
-    // AR(1) of unit variance: a = 0.5^(1 / frames per halflife), new draws weighted sqrt(1 - a^2).
-    const float a = static_cast<float>(std::pow(0.5, 1.0 / (halflife * spec_.train.data.fps)));
-    const float fresh = std::sqrt(1 - a * a);
-    if (s.noise.size() != static_cast<size_t>(L)) {
-      s.noise.resize(L);
-      for (float& n : s.noise) n = normal(s.rng);
-    } else {
-      for (float& n : s.noise) n = a * n + fresh * normal(s.rng);
-    }
-    for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * s.noise[i];
-  } else {
-    for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
-  }
+  for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 

@@ -37,10 +37,6 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
            "the decoder also reads x_t and x_t - x_t-1 (beside z in its projection, per joint in "
            "its head) (true/false)")
           .run_scope(),
-      knob("noise_halflife", &C::noise_halflife,
-           "halflife (s) of the latent noise at inference (0: drawn anew every frame); may change "
-           "on --resume")
-          .range(0, 60),
   };
   return table;
 }

@@ -71,11 +71,6 @@ struct ModelConfig {
   // its head, as the decoders of Motion VAEs read the pose. Off, the paper's decoder sees the
   // state only through z and the style's per-joint statistics (docs/MODEL.md "Model v3").
   bool decoder_state = false;
-  // Halflife (s) of the latent noise at inference: 0 draws each frame's eps anew; > 0 makes it an
-  // AR(1) process of unit variance whose correlation halves in this time, as the codes a
-  // posterior gives consecutive frames of real motion are correlated (docs/MODEL.md "Model v3").
-  // Read by the generator only, so it may change on --resume and in a manifest.
-  double noise_halflife = 0;
 
   bool recurrent() const { return variant == Variant::kGru || variant == Variant::kLstm; }
   // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.
