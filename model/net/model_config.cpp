@@ -44,7 +44,8 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
 // Deleted after they measured worse (docs/MODEL.md, "Removed knobs"); old manifests carry them.
 static const std::vector<RemovedKnob>& removed_model_knobs() {
   static const std::vector<RemovedKnob> removed = {
-      {"conditional", false}, {"condition_size", 64}, {"discriminator_input", "pose"}};
+      {"conditional", false}, {"condition_size", 64}, {"discriminator_input", "pose"},
+      {"noise_halflife", 0.0}};
   return removed;
 }
 
