@@ -391,16 +391,33 @@ TEST_F(TrainedFilters, FootLockNeedsTheManifestsFootGround) {
   EXPECT_EQ(spec.foot_ground->points[1].front(), "rFoot");
   for (int side = 0; side < 2; ++side)
     for (double h : spec.foot_ground->height[side]) EXPECT_TRUE(std::abs(h) < 50) << h;  // cm of a floor near 0
-  // A locked channel output differs from the same model's without the lock, and stays finite.
+  // A locked channel output differs from the same model's with every other filter but without
+  // the lock (frame by frame: the lock changes only the shown pose, so the states stay equal),
+  // and stays finite.
   Seed seed;
   seed.kind = Seed::Kind::kDataset;
   seed.trial = spec.seeds.front().trial;
+  fs::copy(dir, root_ / "unlocked", fs::copy_options::recursive);
+  FilterConfig unlocked = spec.train.filters;
+  unlocked.foot_lock_halflife = 0;
+  export_model((root_ / "unlocked").string(), unlocked);
   const auto g = load_generator(dir, 1, false, true);
+  const auto plain = load_generator((root_ / "unlocked").string(), 1, false, true);
   SessionState s = g->start(seed, 3, 1, StyleMode::kCurrent, OutputFormat::kChannels);
-  std::vector<std::vector<float>> out(1);
-  for (int t = 0; t < 60; ++t) g->step({&s}, out);
+  SessionState p = plain->start(seed, 3, 1, StyleMode::kCurrent, OutputFormat::kChannels);
+  std::vector<std::vector<float>> out(1), plain_out(1);
+  double largest = 0;
+  for (int t = 0; t < 60; ++t) {
+    g->step({&s}, out);
+    plain->step({&p}, plain_out);
+    ASSERT_EQ(s.current, p.current) << t;
+    for (size_t i = 0; i < out[0].size(); ++i)
+      largest = std::max(largest, std::abs(static_cast<double>(out[0][i]) - plain_out[0][i]));
+  }
   for (float v : out[0]) EXPECT_TRUE(std::isfinite(v));
   EXPECT_TRUE(s.feet.started);
+  EXPECT_GT(largest, 0.1);  // BVH degrees or centimetres: the IK bent a leg
+  RecordProperty("largest_channel_change_by_the_lock", std::to_string(largest));
 
   fs::copy(dir, root_ / "no_ground", fs::copy_options::recursive);
   nlohmann::json m = spec.manifest;
