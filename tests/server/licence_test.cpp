@@ -105,23 +105,9 @@ v1::OpenSession two_frames_of(const std::string& version) {
 
 // The header of a one-session StreamGroup call on `version`.
 v1::SessionHeader group_header(TestServer& t, const std::string& version) {
-  auto stub = v1::MotionSynthesis::NewStub(t.channel());
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-  auto stream = stub->StreamGroup(&ctx);
-  v1::GroupRequest req;
-  auto* c = req.add_commands();
-  c->set_key(1);
-  *c->mutable_command() = open_request(two_frames_of(version));
-  stream->Write(req);
-  v1::GroupResponse msg;
   v1::SessionHeader header;
-  while (stream->Read(&msg))
-    for (const auto& e : msg.events()) {
-      if (e.has_header()) header = e.header();
-      if (e.has_end()) stream->WritesDone();
-    }
-  EXPECT_TRUE(stream->Finish().ok());
+  for (const auto& e : run_group(t.channel(), two_frames_of(version)))
+    if (e.has_header()) header = e.header();
   return header;
 }
 

@@ -84,6 +84,34 @@ StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1:
   return result;
 }
 
+std::vector<v1::GroupEvent> run_group(const std::shared_ptr<grpc::Channel>& channel,
+                                      const v1::OpenSession& open,
+                                      std::chrono::milliseconds wait) {
+  auto stub = v1::MotionSynthesis::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto stream = stub->StreamGroup(&ctx);
+  v1::GroupRequest req;
+  auto* c = req.add_commands();
+  c->set_key(3);
+  *c->mutable_command()->mutable_open() = open;
+  stream->Write(req);
+  std::this_thread::sleep_for(wait);
+  std::vector<v1::GroupEvent> events;
+  v1::GroupResponse msg;
+  bool ended = false;
+  while (!ended && stream->Read(&msg))
+    for (const auto& e : msg.events()) {
+      events.push_back(e);
+      ended = ended || e.has_end() || e.has_error();
+    }
+  stream->WritesDone();
+  while (stream->Read(&msg)) {
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+  return events;
+}
+
 grpc::Status stream_status(const std::shared_ptr<grpc::Channel>& channel,
                            const std::vector<v1::StreamRequest>& requests) {
   auto stub = v1::MotionSynthesis::NewStub(channel);

@@ -4,6 +4,7 @@
 // use_tiny_model() makes v2 a different network).
 #include <grpcpp/grpcpp.h>
 
+#include <chrono>
 #include <condition_variable>
 #include <filesystem>
 #include <functional>
@@ -53,6 +54,11 @@ struct StreamResult {
 StreamResult run_stream(const std::shared_ptr<grpc::Channel>& channel, const v1::OpenSession& open,
                         bool wait_for_ready = false);
 v1::StreamRequest open_request(const v1::OpenSession& open);
+// Opens one session on a StreamGroup call and reads its events until its end, the first read
+// `wait` after the open (a reader that falls behind); then half-closes and finishes.
+std::vector<v1::GroupEvent> run_group(const std::shared_ptr<grpc::Channel>& channel,
+                                      const v1::OpenSession& open,
+                                      std::chrono::milliseconds wait = std::chrono::milliseconds(0));
 
 // A live stream whose responses a background thread collects; the test steers it meanwhile.
 class LiveStream {
