@@ -78,25 +78,23 @@ MHD_Result answer(void* cls, MHD_Connection* connection, const char* url, const 
                prometheus::TextSerializer().Serialize(families));
 }
 
-// Keeps MetricsEndpoint::Connections; a connection's list entry is its socket context. At the cap
-// the oldest socket is shut down, not closed: MHD sees the end of the stream on it at once and
-// closes and frees the connection itself.
-void track(void* cls, MHD_Connection* connection, void** context, MHD_ConnectionNotificationCode code) {
+// Keeps MetricsEndpoint::Connections (at most max_connections entries, so a close's search is
+// short). At the cap the oldest socket is shut down, not closed: MHD sees the end of the stream
+// on it at once and closes and frees the connection itself.
+void track(void* cls, MHD_Connection* connection, void** /*context*/, MHD_ConnectionNotificationCode code) {
   auto& c = *static_cast<MetricsEndpoint::Connections*>(cls);
   std::lock_guard<std::mutex> lock(c.mu);
   if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
-    if (*context) c.fds.erase(*static_cast<std::list<int>::iterator*>(*context));
-    delete static_cast<std::list<int>::iterator*>(*context);
-    *context = nullptr;
+    c.open.remove_if([&](const auto& open) { return open.first == connection; });
     return;
   }
   const MHD_ConnectionInfo* info = MHD_get_connection_info(connection, MHD_CONNECTION_INFO_CONNECTION_FD);
   if (info == nullptr) return;
-  if (c.fds.size() + 1 >= c.cap && !c.fds.empty()) {
-    shutdown(c.fds.front(), SHUT_RDWR);
+  if (c.open.size() + 1 >= c.cap && !c.open.empty()) {
+    shutdown(c.open.front().second, SHUT_RDWR);
     ++c.evicted;
   }
-  *context = new std::list<int>::iterator(c.fds.insert(c.fds.end(), info->connect_fd));
+  c.open.emplace_back(connection, info->connect_fd);
 }
 
 }  // namespace

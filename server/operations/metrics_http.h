@@ -12,9 +12,11 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 struct MHD_Daemon;
+struct MHD_Connection;
 
 namespace prometheus {
 class Collectable;
@@ -42,11 +44,11 @@ class MetricsEndpoint {
   unsigned open_connections() const;
   unsigned evicted_connections() const;  // shut down to make room, since the start
 
-  // The open connections' sockets, oldest first (MHD's connection notifications keep it).
+  // The open connections and their sockets, oldest first (MHD's connection notifications keep it).
   struct Connections {
     unsigned cap = 0;
     mutable std::mutex mu;
-    std::list<int> fds;
+    std::list<std::pair<MHD_Connection*, int>> open;
     unsigned evicted = 0;
   };
 
