@@ -370,6 +370,7 @@ void borrow_short_references(std::map<std::string, RealVariety>& real, std::map<
     if (finite(rv.self_repeat) < 3) {
       rv.self_repeat = walk->second.self_repeat;
       rv.separation_used_s = walk->second.separation_used_s;
+      rv.reach_s = walk->second.reach_s;
       borrowed[label]["self_repeat_m"] = "walk";
     }
   }
@@ -388,12 +389,15 @@ void add_variety(json& per, const std::string& label, const Real& real, const Po
   };
   const double fps = real.ds.config.fps;
   const int first = static_cast<int>(std::lround(o.from_s * fps)), stride = static_cast<int>(std::lround(o.query_stride_s * fps));
-  const int separation = static_cast<int>(std::lround(o.separation_s * fps));
+  // As far apart as the real reference's takes reach (variety.h); separated as they were.
+  const int separation =
+      static_cast<int>(std::lround((rv.separation_used_s > 0 ? rv.separation_used_s : o.separation_s) * fps));
+  const int reach = rv.reach_s > 0 ? static_cast<int>(std::lround(rv.reach_s * fps)) : -1;
   auto own = [&](BodyTrack Rollout::*which, json& into) {
     std::vector<double> repeat, novel;
     for (const Rollout& r : rollouts)
       if (r.label == label) {
-        repeat.push_back(self_repeat(r.*which, real.points, real.ground, first, stride, separation, o.shape));
+        repeat.push_back(self_repeat(r.*which, real.points, real.ground, first, stride, separation, o.shape, reach));
         novel.push_back(novelty(r.*which, real.points, real.ground, first, stride, pool, o.shape));
       }
     into["self_repeat_m"] = summary(repeat);
@@ -442,6 +446,7 @@ void add_variety(json& per, const std::string& label, const Real& real, const Po
                     {"crowd_series", {{"from_s", from / fps}, {"fps", fps}, {"left_foot_m", foot}, {"pelvis_m", pelvis}}},
                     {"crowd_size", crowds.at(c.noise).size()},
                     {"real_self_repeat_separation_s", rv.separation_used_s},
+                    {"real_self_repeat_reach_s", rv.reach_s},
                     {"real_same_group_pairs", rv.crowd.size()},
                     {"real_reference_borrowed_from", borrowed.is_null() ? json::object() : borrowed},
                     {"from_s", o.from_s}};

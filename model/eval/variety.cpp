@@ -25,10 +25,10 @@ std::vector<double> crowd_distances(const std::vector<const BodyTrack*>& session
 }
 
 double self_repeat(const BodyTrack& track, const BodyPoints& points, const Ground& ground, int first, int stride,
-                   int separation, const WindowShape& shape) {
+                   int separation, const WindowShape& shape, int reach) {
   const PoseWindows q = pose_windows(track, points, ground, first, stride, shape);
   const PoseWindows pool = pose_windows(track, points, ground, first, 1, shape);
-  return median_of(nearest_window_distances(q, pool, separation));
+  return median_of(nearest_window_distances(q, pool, separation, reach));
 }
 
 double novelty(const BodyTrack& track, const BodyPoints& points, const Ground& ground, int first, int stride,
@@ -57,16 +57,21 @@ RealVariety real_variety(const std::vector<std::pair<std::string, const BodyTrac
     r.crowd.push_back(median_of(nearest_window_distances(pose_windows(a, points, ground, 0, stride(a), o.shape),
                                                          pose_windows(b, points, ground, 0, 1, o.shape))));
   }
+  // A take holds a self-repeat reference when its window starts reach cover_s past the
+  // separation (a whole stride of candidates, as for the crowd; shorter, the nearest is only the
+  // nearest of a few phases).
   for (double separation : {o.separation_s, 1.0}) {
-    std::vector<double> v;
-    int held = 0;
+    std::vector<double> v, reach;
     for (const auto& [group, t] : takes) {
+      const int starts = t->frames - o.shape.span(t->fps);
+      if (starts < frames_of(separation + o.cover_s, t->fps)) continue;
       v.push_back(self_repeat(*t, points, ground, 0, stride(*t), frames_of(separation, t->fps), o.shape));
-      held += std::isfinite(v.back());
+      if (std::isfinite(v.back())) reach.push_back(starts / t->fps);
     }
-    if (held >= 3) {
+    if (reach.size() >= 3) {
       r.self_repeat = v;
       r.separation_used_s = separation;
+      r.reach_s = median_of(reach);
       break;
     }
   }

@@ -50,7 +50,8 @@ PoseWindows pose_windows(const BodyTrack& tr, const BodyPoints& bp, const Ground
   return w;
 }
 
-std::vector<double> nearest_window_distances(const PoseWindows& q, const PoseWindows& pool, int separation) {
+std::vector<double> nearest_window_distances(const PoseWindows& q, const PoseWindows& pool, int separation,
+                                             int reach) {
   std::vector<double> out(q.count(), std::numeric_limits<double>::quiet_NaN());
   if (q.count() == 0 || pool.count() == 0) return out;
   if (q.dim != pool.dim) throw InvalidArgument("pose windows of different sizes cannot be compared");
@@ -76,7 +77,8 @@ std::vector<double> nearest_window_distances(const PoseWindows& q, const PoseWin
     for (int i = 0; i < Q; ++i)
       for (int k = 0; k < n; ++k) {
         const int p = p0 + k;
-        if (separation >= 0 && std::abs(pool.start[p] - q.start[i]) < separation) continue;
+        const int apart = std::abs(pool.start[p] - q.start[i]);
+        if ((separation >= 0 && apart < separation) || (reach >= 0 && apart > reach)) continue;
         const double d = pool_sq[p] - 2.0 * dots[static_cast<size_t>(i) * n + k];
         if (d < best[i]) best[i] = d, best_index[i] = p;
       }

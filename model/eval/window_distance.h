@@ -31,9 +31,10 @@ PoseWindows pose_windows(const BodyTrack& track, const BodyPoints& points, const
 // For each query window, the distance to its nearest window in `pool` (RMS over coordinates, m).
 // With `separation` >= 0 the two are windows of one track and pool windows whose start is less
 // than `separation` frames from the query's are skipped (a window's own repeat, not itself);
-// a query with no pool window left gets NaN.
+// a query with no pool window left gets NaN. With `reach` >= 0, so are those starting more than
+// `reach` frames from the query's (a search as far as a real take reaches: variety.h).
 std::vector<double> nearest_window_distances(const PoseWindows& queries, const PoseWindows& pool,
-                                             int separation = -1);
+                                             int separation = -1, int reach = -1);
 
 double median_of(std::vector<double> values);  // NaNs left out; NaN when none is finite
 

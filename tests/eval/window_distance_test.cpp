@@ -63,6 +63,12 @@ TEST(WindowDistance, AnExactLoopRepeatsItselfAndAVaryingOneDoesNot) {
   EXPECT_GT(self_repeat(varied, points(), kGround, 0, 6, 60, shape), 0.005);
   // Without the separation the window finds itself.
   EXPECT_LT(self_repeat(varied, points(), kGround, 0, 6, 0, shape), 1e-5);
+  // Over 20 s its cycles repeat every 8 s: a search reaching 3 s does not see that repeat, one
+  // reaching 9 s does, and the exact loop repeats within any reach past its period.
+  const BodyTrack longer = walk(600, 0, 0, 0, 30, [](int t) { return 0.03 * ((t / 30) % 8); });
+  EXPECT_GT(self_repeat(longer, points(), kGround, 0, 6, 60, shape, 90), 0.005);
+  EXPECT_LT(self_repeat(longer, points(), kGround, 0, 6, 60, shape, 270), 1e-5);
+  EXPECT_LT(self_repeat(walk(300, 0, 0, 0, 30), points(), kGround, 0, 6, 60, shape, 90), 1e-5);
 }
 
 TEST(WindowDistance, ASeparationLongerThanTheTrackLeavesNothingToCompare) {
@@ -83,16 +89,23 @@ TEST(Variety, ClonesMakeACrowdOfZeroAndDifferentGaitsDoNot) {
 }
 
 TEST(Variety, TheRealReferenceFallsBackToAShorterSeparationForShortTakes) {
-  // Three takes of 2.5 s: windows 2 s apart do not fit, 1 s apart do.
-  const BodyTrack t1 = walk(75, 0, 0, 0, 30), t2 = walk(75, 0, 0, 0, 30, [](int t) { return 0.001 * t; }),
-                  t3 = walk(75, 0, 0, 0, 28);
+  // Three takes of 3.5 s (2.5 s of 1 s window starts): a stride of candidates 2 s away does not
+  // fit, 1 s away does.
+  const BodyTrack t1 = walk(105, 0, 0, 0, 30), t2 = walk(105, 0, 0, 0, 30, [](int t) { return 0.001 * t; }),
+                  t3 = walk(105, 0, 0, 0, 28);
   const PoseWindows pool = pose_windows(t1, points(), kGround, 0, 1);
   const RealVariety r = real_variety({{"s1", &t1}, {"s1", &t2}, {"s2", &t3}}, {&t3}, pool, points(), kGround, VarietyOptions{});
   EXPECT_EQ(r.separation_used_s, 1.0);
+  EXPECT_NEAR(r.reach_s, 2.5, 1e-9);  // a generated track is searched this far (variety.h)
   EXPECT_EQ(r.self_repeat.size(), 3u);
   EXPECT_EQ(r.crowd.size(), 1u);  // only s1 has two takes
   ASSERT_EQ(r.novelty.size(), 1u);
   EXPECT_GT(r.novelty[0], 0.001);  // another gait than the pool's
+  // Takes of 2.5 s hold neither (Bandai-Namco runs: only a few phases 1 s away): no reference.
+  const BodyTrack s1 = walk(75, 0, 0, 0, 30), s2 = walk(75, 0, 0, 0, 28), s3 = walk(75, 0, 0, 0, 26);
+  const RealVariety none = real_variety({{"a", &s1}, {"b", &s2}, {"c", &s3}}, {}, pool, points(), kGround, VarietyOptions{});
+  EXPECT_EQ(none.separation_used_s, 0.0);
+  EXPECT_TRUE(none.self_repeat.empty());
 }
 
 }  // namespace
