@@ -33,7 +33,7 @@ class TorchGenerator : public GeneratorBase {
     out.resize(states.size());
     if (states.empty()) return;
     const int64_t B = static_cast<int64_t>(states.size()), D = spec().layout.dim();
-    const int64_t L = spec().train.model.latent, H = vae_->state_size();
+    const int64_t L = spec().train.model.step_latent(), H = vae_->state_size();
     std::vector<float> cur(B * D), prev(B * D), style(B * D), eps(B * L), hidden(B * std::max<int64_t>(H, 1));
     for (int64_t b = 0; b < B; ++b)
       gather(*states[b], b, cur.data(), prev.data(), style.data(), eps.data(), hidden.data());

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "model/data/control.h"
 #include "model/data/data_licence.h"
 
 namespace motion {
@@ -47,6 +48,7 @@ struct ModelInfo {
   std::vector<int> seed_trial_frames;      // frames of each seed trial at the model's fps
   std::vector<std::string> seed_trial_labels;  // label of each seed trial (walk, run, ...)
   std::vector<DataSource> data_sources;    // what it was trained on, under which licences
+  bool steerable = false;                  // model.control: SessionState::control steers it
 };
 
 // One foot's contact and lock (foot_lock.h), world coordinates in file units.
@@ -78,6 +80,10 @@ struct SessionState {
   std::vector<float> current;    // normalised features of the current pose
   std::vector<float> previous;   // the pose before (models that read two poses)
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
+  std::vector<float> session_code;  // model.session_latent: the code at unit temperature, else empty
+  // model.control: where the session is steered (control.h). Unsteered, a session keeps the
+  // heading it started with at its seed label's median speed.
+  ControlTarget control;
   double heading = 0;            // integrated root heading, radians about the up axis
   double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)
   ProjectorState projector;      // filters.projection_interval

@@ -25,6 +25,9 @@ void check_pose_values(const double* values, size_t count, const std::vector<std
 
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
+  // The code halves its distance to a fresh draw every session_halflife seconds.
+  session_keep_ = static_cast<float>(
+      std::exp2(-1.0 / (spec_.train.model.session_halflife * spec_.train.data.fps)));
   if (filters && spec_.train.filters.enabled())
     filters_ = MotionFilters(spec_.train.filters, std::move(spec_.pose_database), spec_.train.data.fps);
   if (filters && spec_.train.filters.foot_lock_halflife > 0) {
@@ -56,6 +59,7 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     info_.seed_trial_labels.push_back(s.label);
   }
   info_.data_sources = spec_.data_sources;
+  info_.steerable = spec_.control.has_value();
 }
 
 SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noise_scale,
@@ -69,6 +73,7 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
   s.format = format;
   const int D = spec_.layout.dim();
   std::vector<float> cur, prev;
+  std::string label;  // the seed's, for an unsteered session's speed
   if (seed.kind == Seed::Kind::kPose) {
     pose_features(seed, cur, prev, s);
   } else {
@@ -86,6 +91,7 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
       clip = &spec_.seeds[std::uniform_int_distribution<size_t>(0, spec_.seeds.size() - 1)(pick)];
       frame = std::uniform_int_distribution<int>(0, clip->clip.frames - 1)(pick);
     }
+    label = clip->label;
     const float* f = clip->clip.frame(frame);
     cur.assign(f, f + D);
     const float* p = clip->clip.frame(std::max(frame - 1, 0));
@@ -96,13 +102,21 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
   s.current = std::move(cur);
   s.previous = std::move(prev);
   s.recurrent.assign(state_size_, 0.0f);
+  std::normal_distribution<float> normal;
+  s.session_code.resize(spec_.train.model.session_latent);
+  for (float& v : s.session_code) v = normal(s.rng);
+  if (spec_.control) {
+    const auto& speeds = spec_.control->label_speed;
+    const auto it = speeds.find(label);
+    s.control = {s.heading, it != speeds.end() ? it->second : speeds.begin()->second};
+  }
   return s;
 }
 
 void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, float* style,
                            float* eps, float* hidden) const {
   check_state(s);
-  const int64_t D = spec_.layout.dim(), L = spec_.train.model.latent;
+  const int64_t D = spec_.layout.dim(), L = spec_.train.model.latent, S = spec_.train.model.step_latent();
   std::copy(s.current.begin(), s.current.end(), cur + b * D);
   std::copy(s.previous.begin(), s.previous.end(), prev + b * D);
   if (s.style == StyleMode::kOnes)
@@ -110,8 +124,27 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   std::normal_distribution<float> normal;
-  for (int64_t i = 0; i < L; ++i) eps[b * L + i] = s.noise_scale * normal(s.rng);
+  for (int64_t i = 0; i < L; ++i) eps[b * S + i] = s.noise_scale * normal(s.rng);
+  // The code read this step, then its step of the Ornstein-Uhlenbeck process (stationary N(0, 1)).
+  const float fresh = std::sqrt(1 - session_keep_ * session_keep_);
+  for (size_t i = 0; i < s.session_code.size(); ++i) {
+    eps[b * S + L + i] = s.noise_scale * s.session_code[i];
+    s.session_code[i] = session_keep_ * s.session_code[i] + fresh * normal(s.rng);
+  }
+  if (spec_.control) write_control(s, eps + b * S + L + s.session_code.size());
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
+}
+
+// The desired future from where the session faces and how fast its root moves now, normalised
+// as in training.
+void GeneratorBase::write_control(const SessionState& s, float* out) const {
+  const Normalizer& z = spec_.normalizer;
+  const size_t x = FeatureLayout::kDisplacement;
+  const double speed = std::hypot(z.denormalized(x, s.current[x]), z.denormalized(x + 1, s.current[x + 1])) *
+                       spec_.layout.skeleton.unit_metres * spec_.train.data.fps;
+  desired_control(s.heading, speed, s.control, spec_.train.model.control_halflife, out);
+  const Normalizer& c = spec_.control->normalizer;
+  for (int i = 0; i < kControlSize; ++i) out[i] = (out[i] - c.mean[i]) / c.std[i];
 }
 
 void GeneratorBase::finish(SessionState& s, const float* next, const float* hidden,
@@ -200,13 +233,14 @@ std::vector<double>& GeneratorBase::channel_values(const SessionState& s) const 
 
 void GeneratorBase::check_state(const SessionState& s) const {
   const size_t D = spec_.layout.dim();
+  const size_t S = spec_.train.model.session_latent;
   if (s.current.size() != D || s.previous.size() != D || (!s.shown.empty() && s.shown.size() != D) ||
-      s.recurrent.size() != static_cast<size_t>(state_size_))
-    throw InvalidArgument("session state has " + std::to_string(s.current.size()) + "/" +
-                          std::to_string(s.previous.size()) + " pose values and " +
-                          std::to_string(s.recurrent.size()) + " recurrent values; model " +
-                          info_.version + " needs " + std::to_string(D) + " and " +
-                          std::to_string(state_size_));
+      s.recurrent.size() != static_cast<size_t>(state_size_) || s.session_code.size() != S)
+    throw InvalidArgument(fmt::format(
+        "session state has {}/{} pose values, {} recurrent values and a session code of {}; model {} "
+        "needs {}, {} and {}",
+        s.current.size(), s.previous.size(), s.recurrent.size(), s.session_code.size(), info_.version, D,
+        state_size_, S));
 }
 
 // A caller's BVH pose (and optional previous pose) -> raw features; the session continues

@@ -21,7 +21,8 @@ class GeneratorBase : public Generator {
   const ModelSpec& spec() const { return spec_; }
 
  protected:
-  // Writes state b's row of each (B, D) / (B, latent) / (B, state_size) input, drawing its noise.
+  // Writes state b's row of each (B, D) / (B, step_latent) / (B, state_size) input, drawing its
+  // noise and moving its session code.
   void gather(SessionState& s, int64_t b, float* cur, float* prev, float* style, float* eps,
               float* hidden) const;
   // Advances `s` to the network's next pose (and recurrent state) and writes its output to out.
@@ -30,6 +31,7 @@ class GeneratorBase : public Generator {
 
  private:
   void clamp_to_limits(std::vector<float>& features) const;
+  void write_control(const SessionState& s, float* out) const;  // kControlSize values
   // The pose a state's output shows: its current pose, or the smoothed one (motion_filters.h).
   static const std::vector<float>& shown_pose(const SessionState& s) {
     return s.shown.empty() ? s.current : s.shown;
@@ -42,6 +44,7 @@ class GeneratorBase : public Generator {
 
   ModelSpec spec_;
   int state_size_;
+  float session_keep_ = 0;  // the session code's Ornstein-Uhlenbeck factor per frame
   bool joint_limits_;
   MotionFilters filters_;
   FootLock foot_lock_;

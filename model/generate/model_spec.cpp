@@ -218,6 +218,14 @@ ModelSpec read_model_spec(const std::string& dir) {
       throw ParseError(path + ": foot_ground: " + e.what());
     }
   }
+  if (spec.train.model.control) {
+    if (!m.contains("control")) throw ParseError(path + ": model.control is on but the manifest has no control");
+    try {
+      spec.control = m.at("control").get<ControlStats>();
+    } catch (const ParseError& e) {
+      throw ParseError(path + ": " + e.what());
+    }
+  }
   const auto style = field<std::string>(m, "default_style", path);
   if (style != "ones" && style != "current")
     throw ParseError(path + ": default_style '" + style + "' is not ones or current");

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/data/control.h"
 #include "model/data/data_licence.h"
 #include "model/data/dataset.h"
 #include "model/generate/foot_lock.h"
@@ -35,6 +36,7 @@ struct ModelSpec {
   std::vector<float> limit_min, limit_max;
   PoseDatabase pose_database;    // the projector's poses (empty unless train.filters.projection > 0)
   std::optional<FootGround> foot_ground;  // where the toes are planted (manifest "foot_ground")
+  std::optional<ControlStats> control;    // model.control: its training data's (manifest "control")
   std::vector<DataSource> data_sources;   // what it was trained on (manifest_data_sources)
   nlohmann::json manifest;       // the whole file (metrics, split, git commit, ...)
 };

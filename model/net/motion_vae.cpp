@@ -11,7 +11,7 @@ namespace nn = torch::nn;
 
 static int down_length(int length) { return (length - 1) / 2 + 1; }  // k=3 s=2 p=1
 
-EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, int out_size) {
+EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, int out_size, int extra) {
   int channels = in_channels, length = positions;
   for (int i = 0; i < 5; ++i) {
     down.push_back(register_module("down" + std::to_string(i),
@@ -21,14 +21,15 @@ EncoderImpl::EncoderImpl(const ModelConfig& c, int in_channels, int positions, i
     length = down_length(length);
     lengths.push_back(length);
   }
-  mu = register_module("mu", nn::Linear(channels * length, out_size));
-  logvar = register_module("logvar", nn::Linear(channels * length, out_size));
+  mu = register_module("mu", nn::Linear(channels * length + extra, out_size));
+  logvar = register_module("logvar", nn::Linear(channels * length + extra, out_size));
 }
 
-std::pair<torch::Tensor, torch::Tensor> EncoderImpl::forward(const torch::Tensor& x) {
+std::pair<torch::Tensor, torch::Tensor> EncoderImpl::forward(const torch::Tensor& x, const torch::Tensor& extra) {
   auto h = x;
   for (size_t i = 0; i < down.size(); ++i) h = features[i](down[i](h));
   h = h.flatten(1);
+  if (extra.defined()) h = torch::cat({h, extra}, 1);
   return {mu(h), logvar(h)};
 }
 
@@ -92,6 +93,21 @@ torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& next) {
   return torch::sigmoid(mlp->forward(next));
 }
 
+SessionEncoderImpl::SessionEncoderImpl(int dim, int out_size) {
+  const int hidden = 128;
+  frame = register_module("frame", nn::Sequential(nn::Linear(dim, hidden),
+                                                  nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2)),
+                                                  nn::Linear(hidden, hidden),
+                                                  nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2))));
+  mu = register_module("mu", nn::Linear(hidden, out_size));
+  logvar = register_module("logvar", nn::Linear(hidden, out_size));
+}
+
+std::pair<torch::Tensor, torch::Tensor> SessionEncoderImpl::forward(const torch::Tensor& frames) {
+  const auto h = frame->forward(frames).mean(1);
+  return {mu(h), logvar(h)};
+}
+
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     : config(c), packer(shape) {
   c.validate();
@@ -99,9 +115,10 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
   if (c.root_path == RootMode::kOutput) seen.narrow(0, FeatureLayout::kPathBegin, FeatureLayout::kPathSize).zero_();
   if (c.root_height == RootMode::kOutput) seen[FeatureLayout::kHeight] = 0;
   const int in_channels = shape.width * (c.previous_pose ? 2 : 1);
-  encoder = register_module("encoder", Encoder(c, in_channels, shape.positions, c.latent));
+  encoder = register_module("encoder", Encoder(c, in_channels, shape.positions, c.latent, c.control_size()));
   if (c.posterior == Posterior::kTransition)
-    posterior = register_module("posterior", Encoder(c, in_channels + shape.width, shape.positions, c.latent));
+    posterior = register_module(
+        "posterior", Encoder(c, in_channels + shape.width, shape.positions, c.latent, c.control_size()));
   const int style_size = c.style_stats == StyleStats::kPose ? 1 : shape.joints;
   int decoder_input = c.latent;
   if (c.variant == Variant::kGru) {
@@ -111,8 +128,9 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     lstm = register_module("lstm", nn::LSTMCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
   }
+  if (c.session_latent > 0) session = register_module("session", SessionEncoder(shape.dim, c.session_latent));
   decoder = register_module(
-      "decoder", Decoder(c, decoder_input, shape.width, shape.positions, style_size,
+      "decoder", Decoder(c, decoder_input + c.session_latent + c.control_size(), shape.width, shape.positions, style_size,
                          c.decoder_state ? in_channels : 0));
 }
 
@@ -125,13 +143,18 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   const auto seen_cur = cur * seen;
   auto input = packer.pack(seen_cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
-  std::tie(out.mu, out.logvar) = encoder(input);
+  const int conditions = config.session_latent + config.control_size();  // eps's columns after z's noise
+  const auto control = config.control ? eps.narrow(1, config.latent + config.session_latent, kControlSize)
+                                      : torch::Tensor();
+  std::tie(out.mu, out.logvar) = encoder(input, control);
+  const auto noise = eps.narrow(1, 0, config.latent);
   torch::Tensor z;
   if (next.defined() && posterior) {
-    std::tie(out.q_mu, out.q_logvar) = posterior(torch::cat({input, packer.pack(next * seen - seen_cur)}, 1));
-    z = out.q_mu + torch::exp(0.5 * out.q_logvar) * eps;
+    std::tie(out.q_mu, out.q_logvar) =
+        posterior(torch::cat({input, packer.pack(next * seen - seen_cur)}, 1), control);
+    z = out.q_mu + torch::exp(0.5 * out.q_logvar) * noise;
   } else {
-    z = out.mu + torch::exp(0.5 * out.logvar) * eps;
+    z = out.mu + torch::exp(0.5 * out.logvar) * noise;
   }
   const int64_t B = cur.size(0);
   if (config.variant == Variant::kGru) {
@@ -145,6 +168,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
     out.hidden = torch::cat({h, c}, 1);
     z = h;
   }
+  if (conditions > 0) z = torch::cat({z, eps.narrow(1, config.latent, conditions)}, 1);
   const auto seen_style = style * seen;
   const auto bounded = config.style_bound > 0
                            ? config.style_bound * torch::tanh(seen_style / config.style_bound)
@@ -159,7 +183,9 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
 double MotionVaeImpl::macs_per_frame() const {
   double macs = 0;
   for (const auto& p : named_parameters()) {
-    if (p.key().find("weight") == std::string::npos || p.key().rfind("posterior.", 0) == 0) continue;
+    if (p.key().find("weight") == std::string::npos || p.key().rfind("posterior.", 0) == 0 ||
+        p.key().rfind("session.", 0) == 0)
+      continue;
     // Each weight element is used once per output position of its layer.
     const std::string& name = p.key();
     double uses = 1;

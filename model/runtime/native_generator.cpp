@@ -41,7 +41,7 @@ struct StepBuffers {
   StepBuffers(const NativeNet& net, int max_batch) : ws(net, max_batch) {
     const size_t B = max_batch, D = net.shape.dim;
     for (std::vector<float>* v : {&cur, &prev, &style, &next}) v->assign(B * D, 0.0f);
-    eps.assign(B * net.config.latent, 0.0f);
+    eps.assign(B * net.config.step_latent(), 0.0f);
     hidden.assign(B * std::max(net.config.state_size(), 1), 0.0f);
   }
   NativeWorkspace ws;

@@ -82,8 +82,8 @@ NativeEncoder make_encoder(TensorSource& src, const ModelConfig& c, int in_chann
     e.channels[i] = channels;
     e.lengths[i] = length;
   }
-  e.mu = src.dense(prefix + ".mu", c.latent, channels * length);
-  e.logvar = src.dense(prefix + ".logvar", c.latent, channels * length);
+  e.mu = src.dense(prefix + ".mu", c.latent, channels * length + c.control_size());
+  e.logvar = src.dense(prefix + ".logvar", c.latent, channels * length + c.control_size());
   return e;
 }
 
@@ -168,14 +168,15 @@ std::pair<size_t, size_t> buffer_sizes(const NativeNet& net) {
       col = std::max(col, static_cast<size_t>(d.up[i].out) * d.lengths[i]);
     }
   }
-  col = std::max(col, static_cast<size_t>(d.project.out));
+  col = std::max({col, static_cast<size_t>(d.project.out), static_cast<size_t>(e.mu.in)});
   signal = std::max(signal, static_cast<size_t>(d.channels[6] + d.state_channels) * s.positions);
   return {signal, col};
 }
 
-// The encoder on x (C_in, B*P) into mu and logvar (latent, B).
+// The encoder on x (C_in, B*P) into mu and logvar (latent, B); its heads also read `extra_rows`
+// inputs per sample (the control), column `extra` of row b at extra[b * stride].
 void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, int positions,
-            float* mu, float* logvar) {
+            const float* extra, int extra_rows, int stride, float* mu, float* logvar) {
   float *a = ws.a.data(), *t1 = ws.b.data(), *t2 = ws.c.data();
   int length = positions;
   for (int i = 0; i < 5; ++i) {
@@ -195,6 +196,8 @@ void encode(const NativeEncoder& e, NativeWorkspace& ws, int B, const float* x, 
   for (int c = 0; c < C; ++c)
     for (int b = 0; b < B; ++b)
       for (int l = 0; l < length; ++l) flat[(c * length + l) * B + b] = x[(c * B + b) * length + l];
+  for (int i = 0; i < extra_rows; ++i)
+    for (int b = 0; b < B; ++b) flat[static_cast<size_t>(C * length + i) * B + b] = extra[b * stride + i];
   dense(e.mu, flat, B, mu);
   dense(e.logvar, flat, B, logvar);
 }
@@ -318,7 +321,7 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     prepare_dense(net.rnn_hh);
     decoder_input = config.recurrent_hidden;
   }
-  net.decoder = make_decoder(src, config, decoder_input, shape.width, shape.positions,
+  net.decoder = make_decoder(src, config, decoder_input + config.session_latent + config.control_size(), shape.width, shape.positions,
                              config.style_stats == StyleStats::kPose ? 1 : shape.joints,
                              config.decoder_state ? in_channels : 0);
   src.check_all_used();
@@ -342,7 +345,7 @@ NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_)
   const size_t H = cfg.recurrent_hidden, D = net.shape.dim;
   input.assign(static_cast<size_t>(3) * net.shape.width * net.shape.positions * B, 0.0f);
   const size_t state_rows = static_cast<size_t>(net.decoder.state_channels) * net.shape.positions;
-  z.assign((std::max<size_t>(cfg.latent, H) + state_rows) * B, 0.0f);
+  z.assign((std::max<size_t>(cfg.latent, H) + cfg.session_latent + cfg.control_size() + state_rows) * B, 0.0f);
   eps.assign(cfg.latent * B, 0.0f);
   logvar.assign(cfg.latent * B, 0.0f);
   hidden.assign(H * B, 0.0f);
@@ -362,7 +365,8 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
                     const float* prev, const float* style, const float* eps, float* hidden,
                     float* next) {
   const ModelConfig& cfg = net.config;
-  const int D = net.shape.dim, W = net.shape.width, P = net.shape.positions, L = cfg.latent;
+  const int D = net.shape.dim, W = net.shape.width, P = net.shape.positions, L = cfg.latent,
+            E = cfg.step_latent();
   // Pack x_t (and x_t - x_t-1) into (C_in, B*P).
   const int planes = cfg.previous_pose ? 2 : 1;
   for (int plane = 0; plane < planes; ++plane)
@@ -379,10 +383,12 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
         }
   // The latent sample z (L, B): the posterior's mu + sigma * eps.
   float* z = ws.eps.data();
-  encode(net.encoder, ws, B, ws.input.data(), P, z, ws.logvar.data());
+  const int conditions = cfg.session_latent + cfg.control_size();  // eps's columns after z's noise
+  encode(net.encoder, ws, B, ws.input.data(), P, eps + L + cfg.session_latent, cfg.control_size(), E, z,
+         ws.logvar.data());
   for (int i = 0; i < L; ++i)
     for (int b = 0; b < B; ++b)
-      z[i * B + b] += std::exp(0.5f * ws.logvar[i * B + b]) * eps[b * L + i];
+      z[i * B + b] += std::exp(0.5f * ws.logvar[i * B + b]) * eps[b * E + i];
   // The recurrent cell turns z into the decoder input (its hidden state); state (B, S) is [h, c].
   int rows = L;
   if (cfg.recurrent()) {
@@ -407,6 +413,10 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
     rows = H;
   }
   std::copy_n(z, rows * B, ws.z.data());
+  // The session code and the control after z (or the recurrent state), as torch concatenates them.
+  for (int i = 0; i < conditions; ++i)
+    for (int b = 0; b < B; ++b) ws.z[static_cast<size_t>(rows + i) * B + b] = eps[b * E + L + i];
+  rows += conditions;
   // decoder_state: the packed state flattened after z, (c, p) -> row c * P + p as torch flattens.
   for (int c = 0; c < net.decoder.state_channels; ++c)
     for (int b = 0; b < B; ++b)

@@ -69,7 +69,8 @@ struct NativeWorkspace {
   std::vector<float> mu_hat, sigma_hat;    // (sum of the blocks' C, B)
 };
 
-// One generator step for B <= ws.max_batch samples: cur, prev, style (B, D), eps (B, latent),
+// One generator step for B <= ws.max_batch samples: cur, prev, style (B, D), eps (B, step_latent:
+// z's noise then the session code),
 // hidden (B, state_size) in; next (B, D) and hidden (updated in place) out. Same result as
 // MotionVaeImpl::forward at inference.
 void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const float* cur,

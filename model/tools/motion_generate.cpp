@@ -1,5 +1,6 @@
 // motion-generate: N clips of generated motion as BVH files (no server), an optional filmstrip
 // preview, and the long-rollout freeze/explode check of the shipped-model bar.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -49,6 +50,15 @@ int main(int argc, char** argv) {
   bool no_filters = false;
   app.add_flag("--no-filters", no_filters, "without the model's filters: the network alone");
   bool no_joint_limits = false;
+  // Steering a control model (model.control): a turn of the target heading at a time, a speed.
+  std::optional<double> turn_deg, speed;
+  double turn_at = 0;
+  app.add_option("--turn", turn_deg, "control models: turn the target heading by DEG (about the up axis, "
+                                     "as the model's heading) from the start's, at --turn-at")
+      ->check(CLI::Range(-720.0, 720.0));
+  app.add_option("--turn-at", turn_at, "seconds into the sequence of --turn (default 0)")->check(CLI::Range(0.0, 1e6));
+  app.add_option("--speed", speed, "control models: target root speed, m/s (default: the seed label's median)")
+      ->check(CLI::Range(0.0, 20.0));
   app.add_flag("--no-joint-limits", no_joint_limits,
                "do not clamp channels to the training range (to see what the raw model does)");
   CLI11_PARSE(app, argc, argv);
@@ -127,6 +137,15 @@ int main(int argc, char** argv) {
       }
       states.push_back(generator->start(s, seed + i, noise, style, motion::OutputFormat::kChannels));
     }
+    const bool steered = turn_deg || speed;
+    if (steered && !info.steerable)
+      throw motion::InvalidArgument(model_dir + " takes no control (model.control is off): --turn and --speed need one");
+    std::vector<double> start_heading;
+    for (motion::SessionState& s : states) {
+      start_heading.push_back(s.heading);
+      if (speed) s.control.speed = *speed;
+    }
+    const int turn_frame = static_cast<int>(std::lround(turn_at * info.fps));
     const size_t C = info.channel_names.size();
     std::vector<std::vector<float>> clips(count);
     for (int i = 0; i < count; ++i) clips[i] = generator->output(states[i]);
@@ -134,6 +153,8 @@ int main(int argc, char** argv) {
     for (auto& s : states) batch.push_back(&s);
     std::vector<std::vector<float>> out;
     for (int f = 1; f < frames; ++f) {
+      if (turn_deg && f == std::max(1, turn_frame))
+        for (int i = 0; i < count; ++i) states[i].control.heading = start_heading[i] + *turn_deg * M_PI / 180;
       generator->step(batch, out);
       for (int i = 0; i < count; ++i) clips[i].insert(clips[i].end(), out[i].begin(), out[i].end());
     }

@@ -1,5 +1,7 @@
 #include "model/train/checkpoint.h"
 
+#include "model/data/control.h"
+
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "model/data/bvh.h"
+#include "model/data/control.h"
 #include "model/data/data_licence.h"
 #include "model/data/error.h"
 #include "model/generate/foot_lock.h"
@@ -123,6 +126,7 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
       {"chosen_on", dataset.validation.empty() ? "test" : "validation"},
       {"git_commit", git_commit()},
   };
+  if (config.model.control) manifest["control"] = fit_control_stats(dataset);
   // One release today; a model pooling several would list each.
   record_data_sources(manifest, {data_source(config.data.release)});
   return manifest;
@@ -170,7 +174,8 @@ void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,
 std::string native_weights_bytes(const torch::nn::Module& vae) {
   std::vector<NativeTensor> tensors;
   for (const auto& p : vae.named_parameters()) {
-    if (p.key().rfind("posterior.", 0) == 0) continue;  // training only (model_config.h, Posterior)
+    // Training only (model_config.h: Posterior, session_latent).
+    if (p.key().rfind("posterior.", 0) == 0 || p.key().rfind("session.", 0) == 0) continue;
     const torch::Tensor value = p.value().detach().to(torch::kFloat).contiguous();
     NativeTensor t;
     t.name = p.key();

@@ -30,17 +30,19 @@ namespace fs = std::filesystem;
 // Normalised frames of a split in one tensor, with the start frames of every training window.
 struct Frames {
   torch::Tensor x;               // (N, D)
+  torch::Tensor control;         // (N, kControlSize) normalised, model.control only
   std::vector<int64_t> starts;   // frame t of each window: needs t+rollout inside the clip
   std::vector<int64_t> previous; // index of x_t-1 for each start (x_t itself at a clip's start)
+  std::vector<std::pair<int64_t, int64_t>> clip;  // each start's clip, [first, end) frames of x
   std::vector<std::vector<size_t>> by_label;  // indices into starts, one list per label
   // The same per label and source trial (its mirrored copy and resampling phases together).
   std::vector<std::vector<std::vector<size_t>>> by_trial;
 };
 
 static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalizer& normalizer,
-                          int rollout) {
+                          int rollout, const Dataset& dataset, const ControlStats* control) {
   Frames f;
-  std::vector<float> all;
+  std::vector<float> all, controls;
   int64_t offset = 0;
   std::map<std::string, size_t> label_slot;
   std::vector<std::map<std::string, size_t>> trial_slot;
@@ -56,11 +58,16 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
     std::vector<float> v(clip.values);
     normalizer.normalize(v);
     all.insert(all.end(), v.begin(), v.end());
+    if (control) {
+      const std::vector<float> c = normalized_controls(clip, dataset, *control);
+      controls.insert(controls.end(), c.begin(), c.end());
+    }
     for (int t = 0; t + rollout < clip.frames; ++t) {
       f.by_label[slot].push_back(f.starts.size());
       f.by_trial[slot][trial].push_back(f.starts.size());
       f.starts.push_back(offset + t);
       f.previous.push_back(offset + (t > 0 ? t - 1 : 0));
+      f.clip.emplace_back(offset, offset + clip.frames);
     }
     offset += clip.frames;
   }
@@ -74,6 +81,7 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
   drop_empty(f.by_trial);
   const int64_t D = clips.empty() ? 0 : clips.front().dim;
   f.x = torch::from_blob(all.data(), {offset, D}).clone();
+  if (control) f.control = torch::from_blob(controls.data(), {offset, kControlSize}).clone();
   return f;
 }
 
@@ -95,6 +103,7 @@ static double vae_learning_rate(const TrainConfig& c, int step) {
 // and their windows are the real clips nearest to those states.
 struct Batch {
   std::vector<int64_t> start, previous;
+  std::vector<std::pair<int64_t, int64_t>> clip;  // of each row's window (Frames::clip)
   PooledStates pooled;
   int recovery_rows() const { return pooled.cur.defined() ? static_cast<int>(pooled.cur.size(0)) : 0; }
 };
@@ -102,7 +111,7 @@ struct Batch {
 // What a rollout of a batch produced: the VAE's loss terms summed over its steps, each step's
 // generated and real x_t+k+1 for the discriminator, and its end state for the recovery pool.
 struct Rollout {
-  torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
+  torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}), loss_kl_session = torch::zeros({}),
                 loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
   std::vector<torch::Tensor> generated, real;
   torch::Tensor end_cur, end_prev;  // the last prediction and the clean pose it was made from
@@ -117,6 +126,7 @@ struct Trainer::Impl {
   std::unique_ptr<torch::optim::Adam> vae_opt, disc_opt;
   at::Generator gen;             // all of training's torch randomness
   std::mt19937_64 sampler;       // batch sampling
+  std::optional<ControlStats> control;  // model.control: the training data's (control.h)
   Frames train;
   std::optional<RecoveryPool> pool;  // only with train.recovery > 0
   int step = 0;
@@ -144,7 +154,8 @@ struct Trainer::Impl {
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
     disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
                                                     torch::optim::AdamOptions(config.lr_disc));
-    train = make_frames(dataset.train, dataset.normalizer, config.rollout);
+    if (config.model.control) control = fit_control_stats(dataset);
+    train = make_frames(dataset.train, dataset.normalizer, config.rollout, dataset, control ? &*control : nullptr);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
@@ -179,6 +190,7 @@ struct Trainer::Impl {
       const size_t i = pick_start();
       batch.start.push_back(train.starts[i]);
       batch.previous.push_back(train.previous[i]);
+      batch.clip.push_back(train.clip[i]);
     }
     return batch;
   }
@@ -193,6 +205,7 @@ struct Trainer::Impl {
     for (int r = 0; r < rows; ++r) {
       batch.start[r] = train.starts[batch.pooled.nearest[r]];
       batch.previous[r] = train.previous[batch.pooled.nearest[r]];
+      batch.clip[r] = train.clip[batch.pooled.nearest[r]];
     }
   }
 
@@ -225,6 +238,22 @@ struct Trainer::Impl {
     auto [cur, prev] = add_input_noise(clean_cur, clean_prev);
     const auto mask = vae->packer.mask();
     Rollout r;
+    // session_latent: one code per row, drawn from the real clip around the rollout, read at
+    // every step.
+    torch::Tensor session;
+    if (vae->session) {
+      const int window = config.session_window;
+      std::vector<int64_t> frames;
+      for (int b = 0; b < B; ++b)
+        for (int j = 0; j < window; ++j)
+          frames.push_back(std::clamp(batch.start[b] + 1 + K / 2 - window / 2 + j, batch.clip[b].first,
+                                      batch.clip[b].second - 1));
+      const auto x = train.x.index_select(0, torch::tensor(frames, torch::kLong)).view({B, window, -1});
+      auto [s_mu, s_logvar] = vae->session(x * mask);
+      session = s_mu + torch::exp(0.5 * s_logvar) *
+                           torch::randn({B, config.model.session_latent}, gen);
+      r.loss_kl_session = kl_loss(s_mu, s_logvar, config.free_bits);
+    }
     torch::Tensor hidden;
     auto real = clip_cur, from = clean_cur;
     for (int k = 0; k < K; ++k) {
@@ -235,6 +264,9 @@ struct Trainer::Impl {
         style = torch::where(drop, inference_style(cur), target);
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
+      if (session.defined()) eps = torch::cat({eps, session}, 1);
+      // The control at the frame stepped from: the real root's next second from there.
+      if (control) eps = torch::cat({eps, train.control.index_select(0, index + k)}, 1);
       auto out = vae->forward(cur, prev, style, eps, hidden, target);
       r.loss_t = r.loss_t + temporal_loss(out.next, target, mask);
       r.loss_kl = r.loss_kl + (out.q_mu.defined()
@@ -282,8 +314,8 @@ struct Trainer::Impl {
     const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
                loss_speed = r.loss_speed / K;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
-    const auto loss = config.w_t * loss_t + config.w_kl * warm * loss_kl + config.w_d * loss_adv +
-                      config.w_speed * loss_speed;
+    const auto loss = config.w_t * loss_t + warm * (config.w_kl * loss_kl + config.w_kl_session * r.loss_kl_session) +
+                      config.w_d * loss_adv + config.w_speed * loss_speed;
     optimise(*vae_opt, loss, vae->parameters());
     const auto d_loss = discriminator_loss(disc->forward(torch::cat(r.real)),
                                            disc->forward(torch::cat(r.generated).detach()));
@@ -291,6 +323,7 @@ struct Trainer::Impl {
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
                              {"loss_speed", loss_speed.item<double>()}};
+    if (vae->session) losses["loss_kl_session"] = r.loss_kl_session.item<double>();
     return losses;
   }
 
@@ -316,14 +349,25 @@ struct Trainer::Impl {
       throw InvalidArgument("validate: split must be validation, test or train, got '" + split + "'");
     if (split == "validation" && dataset.validation.empty())
       throw InvalidArgument("validate: this run has no validation split");
-    const Dataset::Pairs pairs = dataset.pairs(split == "validation" ? dataset.validation
-                                               : split == "train"    ? dataset.train
-                                                                     : dataset.test);
+    const std::vector<FeatureClip>& clips = split == "validation" ? dataset.validation
+                                            : split == "train"      ? dataset.train
+                                                                    : dataset.test;
+    const Dataset::Pairs pairs = dataset.pairs(clips);
     const int64_t N = static_cast<int64_t>(pairs.count()), D = pairs.dim;
     auto as_tensor = [&](const std::vector<float>& v) {
       return torch::from_blob(const_cast<float*>(v.data()), {N, D}).clone();
     };
     auto prev = as_tensor(pairs.prev), cur = as_tensor(pairs.cur), next = as_tensor(pairs.next);
+    // model.control: each pair's control, the real root's next second from x_t (as in training).
+    torch::Tensor controls;
+    if (control) {
+      std::vector<float> v;
+      for (const FeatureClip& clip : clips) {
+        const std::vector<float> c = normalized_controls(clip, dataset, *control);
+        v.insert(v.end(), c.begin(), c.begin() + std::max(0, clip.frames - 1) * kControlSize);
+      }
+      controls = torch::from_blob(v.data(), {N, kControlSize}).clone();
+    }
     const auto mask = vae->packer.mask();
     at::Generator fixed = at::detail::createCPUGenerator(12345);
     double sampled = 0, mean = 0;
@@ -331,10 +375,11 @@ struct Trainer::Impl {
     for (int64_t i = 0; i < N; i += 2048) {
       const int64_t n = std::min<int64_t>(2048, N - i);
       auto c = cur.narrow(0, i, n), p = prev.narrow(0, i, n), x = next.narrow(0, i, n);
-      auto eps = torch::randn({n, config.model.latent}, fixed);
+      // z's noise and the session code from their priors, then the control.
+      auto eps = torch::randn({n, config.model.latent + config.model.session_latent}, fixed), still = torch::zeros_like(eps);
+      if (control) eps = torch::cat({eps, controls.narrow(0, i, n)}, 1), still = torch::cat({still, controls.narrow(0, i, n)}, 1);
       sampled += temporal_loss(vae->forward(c, p, inference_style(c), eps).next, x, mask).item<double>() * n;
-      mean += temporal_loss(vae->forward(c, p, inference_style(c), torch::zeros_like(eps)).next, x, mask)
-                  .item<double>() * n;
+      mean += temporal_loss(vae->forward(c, p, inference_style(c), still).next, x, mask).item<double>() * n;
     }
     vae->train();
     const double copy = temporal_loss(cur, next, mask).item<double>();

@@ -461,5 +461,24 @@ TEST(Training, SixDRotationFeaturesMatchTheirValidation) {
   expect_generator_matches_validation(c, "generator_step_6d");
 }
 
+// Model v3's options: the transition posterior, the decoder reading the state, and a session
+// code (read as 0 at noise 0, as validation's mean reads it), whose KL training reports.
+TEST(Training, SessionCodeTrainsAndMatchesItsValidation) {
+  TrainConfig c = testing::tiny_config();
+  c.model.posterior = Posterior::kTransition;
+  c.model.decoder_state = true;
+  c.model.session_latent = 4;
+  c.rollout = 4;
+  c.steps = 20;
+  Trainer trainer(c, Dataset::load(c.data));
+  std::vector<double> kl;
+  trainer.run(temp_dir("session_code").string(), [&](const nlohmann::json& e) {
+    if (e.at("event") == "progress") kl.push_back(e.at("loss_kl_session").get<double>());
+  });
+  ASSERT_FALSE(kl.empty());
+  for (double v : kl) EXPECT_TRUE(std::isfinite(v) && v > 0) << v;
+  expect_generator_matches_validation(c, "generator_step_session_code");
+}
+
 }  // namespace
 }  // namespace motion

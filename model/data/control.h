@@ -1,0 +1,58 @@
+#pragma once
+// The control signal a model can be conditioned on (model.control; docs/MODEL.md "Control"): the
+// root's desired future over the next second, as Learned Motion Matching and PFNN query it. At
+// three horizons (1/3, 2/3 and 1 s) the root's planar position in the current facing frame
+// (forward, side; metres) and its facing there relative to now (sin, cos): 12 numbers. Training
+// reads them from the real clip's future; a steered session from a desired heading and speed
+// (desired_control). Torch-free.
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "model/data/features.h"
+
+namespace motion {
+
+inline constexpr int kControlHorizons = 3;
+inline constexpr int kControlSize = 4 * kControlHorizons;
+inline constexpr std::array<double, kControlHorizons> kControlHorizonSeconds = {1.0 / 3, 2.0 / 3, 1.0};
+
+// Per frame of a raw feature clip (FeatureLayout's heading change and displacement, file units),
+// its control: frames x kControlSize, row-major. Past the clip's end the root keeps the mean
+// heading change and displacement of its last `tail` frames (a take ends mid-stride, not at rest).
+std::vector<float> control_features(const FeatureClip& clip, double fps, double unit_metres, int tail = 10);
+
+struct Dataset;
+
+// What a model's manifest records of its training data's control ("control"): the normaliser of
+// the 12 values (sin and cos, within [-1, 1] and nearly constant on straight walks, have their
+// deviation floored at 0.1 so a turn no walk made is not read as hundreds of deviations), and
+// each label's median root speed (m/s), an unsteered session's speed.
+struct ControlStats {
+  Normalizer normalizer;
+  std::map<std::string, double> label_speed;
+};
+inline constexpr float kControlStdFloor = 0.1f;
+ControlStats fit_control_stats(const Dataset& dataset);  // over its train split
+// One clip's controls, normalised by `stats`, frames x kControlSize.
+std::vector<float> normalized_controls(const FeatureClip& clip, const Dataset& dataset, const ControlStats& stats);
+void to_json(nlohmann::json& j, const ControlStats& s);
+void from_json(const nlohmann::json& j, ControlStats& s);  // ParseError naming a bad field
+
+// What a steered session asks for: a facing (world yaw about the up axis, radians, as
+// SessionState::heading) and a speed (m/s).
+struct ControlTarget {
+  double heading = 0;
+  double speed = 0;
+};
+
+// The control of a character at `heading` moving at `speed` (m/s) that turns towards the target's
+// heading and changes to its speed as a critically damped spring of `halflife` seconds
+// (the motion-matching "simulation" of the desired trajectory), walking where it faces: out
+// receives kControlSize values.
+void desired_control(double heading, double speed, const ControlTarget& target, double halflife, float* out);
+
+}  // namespace motion
