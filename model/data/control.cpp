@@ -65,6 +65,14 @@ ControlStats fit_control_stats(const Dataset& dataset) {
                                            c.frame(f)[FeatureLayout::kDisplacement + 1]) * unit * fps);
   }
   ControlStats s;
+  std::vector<double> turns;
+  for (const FeatureClip& k : clips)
+    for (int f = 0; f < k.frames; ++f) {
+      const float* last = k.frame(f) + 4 * (kControlHorizons - 1);
+      turns.push_back(std::abs(std::atan2(last[2], last[3])));
+    }
+  std::nth_element(turns.begin(), turns.begin() + turns.size() * 99 / 100, turns.end());
+  s.max_turn = turns[turns.size() * 99 / 100];
   s.normalizer = Normalizer::fit(clips, kControlStdFloor);
   s.normalizer.constant.assign(kControlSize, false);  // a steered session may ask what no take did
   for (auto& [label, v] : speeds) {
@@ -81,7 +89,8 @@ std::vector<float> normalized_controls(const FeatureClip& clip, const Dataset& d
 }
 
 void to_json(nlohmann::json& j, const ControlStats& s) {
-  j = {{"mean", s.normalizer.mean}, {"std", s.normalizer.std}, {"label_speed_mps", s.label_speed}};
+  j = {{"mean", s.normalizer.mean}, {"std", s.normalizer.std}, {"label_speed_mps", s.label_speed},
+       {"max_turn_rad", s.max_turn}};
 }
 
 void from_json(const nlohmann::json& j, ControlStats& s) {
@@ -89,6 +98,7 @@ void from_json(const nlohmann::json& j, ControlStats& s) {
     s.normalizer.mean = j.at("mean").get<std::vector<float>>();
     s.normalizer.std = j.at("std").get<std::vector<float>>();
     s.label_speed = j.at("label_speed_mps").get<std::map<std::string, double>>();
+    s.max_turn = j.at("max_turn_rad").get<double>();
   } catch (const nlohmann::json::exception& e) {
     throw ParseError(std::string("manifest control: ") + e.what());
   }
@@ -96,18 +106,21 @@ void from_json(const nlohmann::json& j, ControlStats& s) {
     throw ParseError("manifest control: mean and std need " + std::to_string(kControlSize) + " values each");
   for (float v : s.normalizer.std)
     if (!(v > 0) || !std::isfinite(v)) throw ParseError("manifest control: std values must be positive and finite");
+  if (!(s.max_turn > 0 && s.max_turn <= M_PI)) throw ParseError("manifest control: max_turn_rad must be in (0, pi]");
   if (s.label_speed.empty()) throw ParseError("manifest control: label_speed_mps names no label");
   for (const auto& [label, v] : s.label_speed)
     if (!(v >= 0) || !std::isfinite(v)) throw ParseError("manifest control: label_speed_mps of " + label + " is not a speed");
   s.normalizer.constant.assign(kControlSize, false);
 }
 
-void desired_control(double heading, double speed, const ControlTarget& target, double halflife, float* out) {
+void desired_control(double heading, double speed, const ControlTarget& target, double halflife, double max_turn,
+                     float* out) {
   // The turn the shortest way round, then a critically damped approach from rest (x* + (x0 -
   // x*)(1 + w t) e^-wt, w = 2 ln 2 / halflife) of the facing and of the speed.
-  const double turn = std::remainder(target.heading - heading, 2 * M_PI);
   const double w = 2 * std::log(2.0) / halflife;
   auto approach = [w](double t) { return 1 - (1 + w * t) * std::exp(-w * t); };
+  const double limit = max_turn / approach(kControlHorizonSeconds.back());
+  const double turn = std::clamp(std::remainder(target.heading - heading, 2 * M_PI), -limit, limit);
   constexpr int kSubsteps = 60;  // per second: the path's positions to well under a centimetre
   double x = 0, z = 0, t = 0;
   int next = 0;

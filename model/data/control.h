@@ -6,6 +6,7 @@
 // reads them from the real clip's future; a steered session from a desired heading and speed
 // (desired_control). Torch-free.
 #include <array>
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -31,9 +32,12 @@ struct Dataset;
 // the 12 values (sin and cos, within [-1, 1] and nearly constant on straight walks, have their
 // deviation floored at 0.1 so a turn no walk made is not read as hundreds of deviations), and
 // each label's median root speed (m/s), an unsteered session's speed.
+// `max_turn`: the 99th percentile of the facing change over the control's last horizon (rad), the
+// most a session's desired future turns within it.
 struct ControlStats {
   Normalizer normalizer;
   std::map<std::string, double> label_speed;
+  double max_turn = M_PI;
 };
 inline constexpr float kControlStdFloor = 0.1f;
 ControlStats fit_control_stats(const Dataset& dataset);  // over its train split
@@ -50,9 +54,12 @@ struct ControlTarget {
 };
 
 // The control of a character at `heading` moving at `speed` (m/s) that turns towards the target's
-// heading and changes to its speed as a critically damped spring of `halflife` seconds
-// (the motion-matching "simulation" of the desired trajectory), walking where it faces: out
-// receives kControlSize values.
-void desired_control(double heading, double speed, const ControlTarget& target, double halflife, float* out);
+// heading, by at most `max_turn` radians over the last horizon, and changes to its speed, as a
+// critically damped spring of `halflife` seconds (the motion-matching "simulation" of the desired
+// trajectory), walking where it faces: out receives kControlSize values. The cap keeps a U-turn
+// request inside what the data turned within a second (uncapped, 180 degrees at 1 s is 12
+// deviations from any take); the session turns on as its heading comes round.
+void desired_control(double heading, double speed, const ControlTarget& target, double halflife, double max_turn,
+                     float* out);
 
 }  // namespace motion

@@ -142,7 +142,7 @@ void GeneratorBase::write_control(const SessionState& s, float* out) const {
   const size_t x = FeatureLayout::kDisplacement;
   const double speed = std::hypot(z.denormalized(x, s.current[x]), z.denormalized(x + 1, s.current[x + 1])) *
                        spec_.layout.skeleton.unit_metres * spec_.train.data.fps;
-  desired_control(s.heading, speed, s.control, spec_.train.model.control_halflife, out);
+  desired_control(s.heading, speed, s.control, spec_.train.model.control_halflife, spec_.control->max_turn, out);
   const Normalizer& c = spec_.control->normalizer;
   for (int i = 0; i < kControlSize; ++i) out[i] = (out[i] - c.mean[i]) / c.std[i];
 }

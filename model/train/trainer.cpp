@@ -623,6 +623,7 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
     dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
     spec.manifest.erase("foot_ground");
     if (const nlohmann::json ground = foot_ground_entry(dataset); !ground.is_null()) spec.manifest["foot_ground"] = ground;
+    if (spec.train.model.control) spec.manifest["control"] = fit_control_stats(dataset);
     if (filters->projection > 0) {
       const PoseDatabase db = build_pose_database(dataset, *filters);
       const std::string bytes = pose_database_bytes(db);

@@ -61,8 +61,9 @@ class Trainer {
 
 // `motion-train export DIR`: writes the native weights file of an existing checkpoint from its
 // weights.pt and records it in its manifest (each file replaced atomically). With `filters`, the
-// manifest's filters are replaced and the projector's pose database is rebuilt from the model's
-// training split (read from `data_root`, or the manifest's when empty).
+// manifest's filters are replaced and what the manifest derives from the model's training split
+// (read from `data_root`, or the manifest's when empty) is rebuilt: the projector's pose database,
+// the foot ground, the control's statistics.
 void export_model(const std::string& dir, const std::optional<FilterConfig>& filters = std::nullopt,
                   const std::string& data_root = "");
 

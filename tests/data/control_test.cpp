@@ -51,16 +51,17 @@ TEST(Control, ATurnReadsItsFacingAndCurvesTowardsIt) {
 
 TEST(Control, TheDesiredFutureOfAStraightWalkIsTheRealOne) {
   float desired[kControlSize];
-  desired_control(0.3, 1.35, {0.3, 1.35}, 0.5, desired);
+  desired_control(0.3, 1.35, {0.3, 1.35}, 0.5, M_PI, desired);
   const std::vector<float> real = control_features(path_clip(90, 4.5, 0), kFps, kUnit);
   for (int i = 0; i < kControlSize; ++i) EXPECT_NEAR(desired[i], real[i], 1e-4) << i;
 }
 
 TEST(Control, ADesiredTurnTurnsTheShortWayAndASpeedChangeIsFollowed) {
-  float left[kControlSize], right[kControlSize], faster[kControlSize];
-  desired_control(0, 1.3, {M_PI / 2, 1.3}, 0.5, left);
-  desired_control(0, 1.3, {-M_PI / 2 + 4 * M_PI, 1.3}, 0.5, right);  // the same as -90 degrees
-  desired_control(0, 1.3, {0, 3.0}, 0.5, faster);
+  float left[kControlSize], right[kControlSize], faster[kControlSize], back[kControlSize];
+  desired_control(0, 1.3, {M_PI / 2, 1.3}, 0.5, M_PI, left);
+  desired_control(0, 1.3, {-M_PI / 2 + 4 * M_PI, 1.3}, 0.5, M_PI, right);  // the same as -90 degrees
+  desired_control(0, 1.3, {0, 3.0}, 0.5, M_PI, faster);
+  desired_control(0, 1.3, {M_PI * 0.999, 1.3}, 0.5, M_PI / 3, back);
   const float* l = left + 8;
   const float* r = right + 8;
   // After 1 s a half-life-0.5 s approach has covered 76% of the turn.
@@ -70,6 +71,8 @@ TEST(Control, ADesiredTurnTurnsTheShortWayAndASpeedChangeIsFollowed) {
   EXPECT_LT(r[1], -0.1);
   EXPECT_GT(faster[8], 1.3 * 1.5);  // further ahead after 1 s than at the old speed
   EXPECT_LT(faster[8], 3.0);
+  // A U-turn asks for no more than the data's largest turn within the last horizon.
+  EXPECT_NEAR(std::atan2(back[10], back[11]), M_PI / 3, 1e-3);
 }
 
 }  // namespace

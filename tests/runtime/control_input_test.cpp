@@ -68,7 +68,7 @@ TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {
   } catch (const ParseError& e) {
     EXPECT_NE(std::string(e.what()).find("no control"), std::string::npos) << e.what();
   }
-  manifest["control"] = {{"mean", {0.0}}, {"std", {1.0}}, {"label_speed_mps", {{"run", 3.0}}}};
+  manifest["control"] = {{"mean", {0.0}}, {"std", {1.0}}, {"label_speed_mps", {{"run", 3.0}}}, {"max_turn_rad", 1.0}};
   std::ofstream(dir / "manifest.json") << manifest.dump();
   try {
     load_native_generator(dir.string());
