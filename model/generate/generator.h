@@ -82,7 +82,8 @@ struct SessionState {
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
   std::vector<float> session_code;  // model.session_latent: the code at unit temperature, else empty
   // model.control: where the session is steered (control.h). Unsteered, a session keeps the
-  // heading it started with at its seed label's median speed.
+  // heading it started with, at its seed label's median speed (a pose seed with a previous pose:
+  // its own speed; a pose alone: the slowest label's).
   ControlTarget control;
   double heading = 0;            // integrated root heading, radians about the up axis
   double turn_mean = 0;          // running mean of the predicted heading change (motion_filters.h)

@@ -106,9 +106,16 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
   s.session_code.resize(spec_.train.model.session_latent);
   for (float& v : s.session_code) v = normal(s.rng);
   if (spec_.control) {
+    // A dataset seed's label says how fast to go; a pose with a previous pose keeps its own speed;
+    // a pose alone starts at the gentlest label's.
     const auto& speeds = spec_.control->label_speed;
     const auto it = speeds.find(label);
-    s.control = {s.heading, it != speeds.end() ? it->second : speeds.begin()->second};
+    double speed = it != speeds.end() ? it->second : root_speed(s);
+    if (it == speeds.end() && seed.previous_pose.empty()) {
+      speed = speeds.begin()->second;
+      for (const auto& [l, v] : speeds) speed = std::min(speed, v);
+    }
+    s.control = {s.heading, speed};
   }
   return s;
 }
@@ -137,12 +144,15 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
 
 // The desired future from where the session faces and how fast its root moves now, normalised
 // as in training.
-void GeneratorBase::write_control(const SessionState& s, float* out) const {
+double GeneratorBase::root_speed(const SessionState& s) const {
   const Normalizer& z = spec_.normalizer;
   const size_t x = FeatureLayout::kDisplacement;
-  const double speed = std::hypot(z.denormalized(x, s.current[x]), z.denormalized(x + 1, s.current[x + 1])) *
-                       spec_.layout.skeleton.unit_metres * spec_.train.data.fps;
-  desired_control(s.heading, speed, s.control, spec_.train.model.control_halflife, spec_.control->max_turn, out);
+  return std::hypot(z.denormalized(x, s.current[x]), z.denormalized(x + 1, s.current[x + 1])) *
+         spec_.layout.skeleton.unit_metres * spec_.train.data.fps;
+}
+
+void GeneratorBase::write_control(const SessionState& s, float* out) const {
+  desired_control(s.heading, root_speed(s), s.control, spec_.train.model.control_halflife, spec_.control->max_turn, out);
   const Normalizer& c = spec_.control->normalizer;
   for (int i = 0; i < kControlSize; ++i) out[i] = (out[i] - c.mean[i]) / c.std[i];
 }

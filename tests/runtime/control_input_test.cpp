@@ -51,6 +51,42 @@ TEST(ControlInput, ASessionKeepsItsHeadingAtItsLabelsSpeedAndReadsItsTarget) {
   EXPECT_GT(distance(out[0], out[1]), 1e-4);
 }
 
+// A pose seed (as the gate's rollouts start) has no label: with its previous pose it keeps its own
+// speed, without one it starts at the slowest label's.
+TEST(ControlInput, APoseSeedKeepsItsOwnSpeed) {
+  const auto g = load_native_generator(control_model());
+  const ModelInfo& info = g->info();
+  Seed at;
+  at.kind = Seed::Kind::kDataset;
+  at.trial = info.seed_trials.front();
+  Seed pose;
+  pose.kind = Seed::Kind::kPose;
+  at.frame = 20;
+  SessionState from = g->start(at, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kChannels);
+  const std::vector<float> first = g->output(from);
+  pose.previous_pose.assign(first.begin(), first.end());
+  std::vector<SessionState*> one = {&from};
+  std::vector<std::vector<float>> out;
+  g->step(one, out);
+  pose.pose.assign(out[0].begin(), out[0].end());
+  // The root's planar step between the two frames (its x and z position channels).
+  size_t x = 0, z = 0;
+  for (size_t c = 0; c < info.channel_names.size(); ++c) {
+    if (info.channel_names[c].find("Xposition") != std::string::npos && !x) x = c + 1;
+    if (info.channel_names[c].find("Zposition") != std::string::npos && !z) z = c + 1;
+  }
+  ASSERT_TRUE(x && z);
+  const double step = std::hypot(pose.pose[x - 1] - pose.previous_pose[x - 1], pose.pose[z - 1] - pose.previous_pose[z - 1]);
+  const SessionState s = g->start(pose, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  EXPECT_NEAR(s.control.speed, step * info.unit_metres * info.fps, 1e-3 * (1 + s.control.speed));
+  EXPECT_GT(s.control.speed, 0.1);
+  pose.previous_pose.clear();
+  const SessionState still = g->start(pose, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  std::ifstream in(std::filesystem::path(control_model()) / "manifest.json");
+  const nlohmann::json manifest = nlohmann::json::parse(in);
+  EXPECT_DOUBLE_EQ(still.control.speed, manifest.at("control").at("label_speed_mps").at("run").get<double>());
+}
+
 TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {
   const std::filesystem::path dir = test::temp_path("control_input_no_control");
   std::filesystem::remove_all(dir);
