@@ -142,8 +142,6 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 
-// The desired future from where the session faces and how fast its root moves now, normalised
-// as in training.
 double GeneratorBase::root_speed(const SessionState& s) const {
   const Normalizer& z = spec_.normalizer;
   const size_t x = FeatureLayout::kDisplacement;
@@ -151,6 +149,8 @@ double GeneratorBase::root_speed(const SessionState& s) const {
          spec_.layout.skeleton.unit_metres * spec_.train.data.fps;
 }
 
+// The desired future from where the session faces and how fast its root moves now, normalised
+// as in training.
 void GeneratorBase::write_control(const SessionState& s, float* out) const {
   desired_control(s.heading, root_speed(s), s.control, spec_.train.model.control_halflife, spec_.control->max_turn, out);
   const Normalizer& c = spec_.control->normalizer;
