@@ -1,7 +1,5 @@
 #include "model/train/checkpoint.h"
 
-#include "model/data/control.h"
-
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -15,7 +13,6 @@
 #include <fmt/format.h>
 
 #include "model/data/bvh.h"
-#include "model/data/control.h"
 #include "model/data/data_licence.h"
 #include "model/data/error.h"
 #include "model/generate/foot_lock.h"
@@ -126,7 +123,6 @@ nlohmann::json make_manifest(const TrainConfig& config, const Dataset& dataset) 
       {"chosen_on", dataset.validation.empty() ? "test" : "validation"},
       {"git_commit", git_commit()},
   };
-  if (config.model.control) manifest["control"] = fit_control_stats(dataset);
   // One release today; a model pooling several would list each.
   record_data_sources(manifest, {data_source(config.data.release)});
   return manifest;

@@ -15,6 +15,7 @@
 #include <fmt/ranges.h>
 #include <torch/torch.h>
 
+#include "model/data/control.h"
 #include "model/data/error.h"
 #include "model/net/motion_vae.h"
 #include "model/train/checkpoint.h"
@@ -39,8 +40,8 @@ struct Frames {
   std::vector<std::vector<std::vector<size_t>>> by_trial;
 };
 
-static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalizer& normalizer,
-                          int rollout, const Dataset& dataset, const ControlStats* control) {
+static Frames make_frames(const std::vector<FeatureClip>& clips, const Dataset& dataset, int rollout,
+                          const ControlStats* control) {
   Frames f;
   std::vector<float> all, controls;
   int64_t offset = 0;
@@ -56,7 +57,7 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Normalize
     const size_t trial = trial_slot[slot].emplace(clip.trial, trial_slot[slot].size()).first->second;
     if (trial == f.by_trial[slot].size()) f.by_trial[slot].emplace_back();
     std::vector<float> v(clip.values);
-    normalizer.normalize(v);
+    dataset.normalizer.normalize(v);
     all.insert(all.end(), v.begin(), v.end());
     if (control) {
       const std::vector<float> c = normalized_controls(clip, dataset, *control);
@@ -155,7 +156,7 @@ struct Trainer::Impl {
     disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
                                                     torch::optim::AdamOptions(config.lr_disc));
     if (config.model.control) control = fit_control_stats(dataset);
-    train = make_frames(dataset.train, dataset.normalizer, config.rollout, dataset, control ? &*control : nullptr);
+    train = make_frames(dataset.train, dataset, config.rollout, control ? &*control : nullptr);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
                             std::to_string(config.rollout + 1) + " frames");
@@ -375,11 +376,15 @@ struct Trainer::Impl {
     for (int64_t i = 0; i < N; i += 2048) {
       const int64_t n = std::min<int64_t>(2048, N - i);
       auto c = cur.narrow(0, i, n), p = prev.narrow(0, i, n), x = next.narrow(0, i, n);
-      // z's noise and the session code from their priors, then the control.
-      auto eps = torch::randn({n, config.model.latent + config.model.session_latent}, fixed), still = torch::zeros_like(eps);
-      if (control) eps = torch::cat({eps, controls.narrow(0, i, n)}, 1), still = torch::cat({still, controls.narrow(0, i, n)}, 1);
-      sampled += temporal_loss(vae->forward(c, p, inference_style(c), eps).next, x, mask).item<double>() * n;
-      mean += temporal_loss(vae->forward(c, p, inference_style(c), still).next, x, mask).item<double>() * n;
+      // z's noise and the session code drawn from their priors (sampled) or at their means, then
+      // the control.
+      const auto drawn = torch::randn({n, config.model.latent + config.model.session_latent}, fixed);
+      auto inputs = [&](const torch::Tensor& noise) {
+        return control ? torch::cat({noise, controls.narrow(0, i, n)}, 1) : noise;
+      };
+      sampled += temporal_loss(vae->forward(c, p, inference_style(c), inputs(drawn)).next, x, mask).item<double>() * n;
+      mean += temporal_loss(vae->forward(c, p, inference_style(c), inputs(torch::zeros_like(drawn))).next, x, mask)
+                  .item<double>() * n;
     }
     vae->train();
     const double copy = temporal_loss(cur, next, mask).item<double>();
@@ -392,6 +397,7 @@ struct Trainer::Impl {
 
   void save(const std::string& dir) {
     nlohmann::json manifest = make_manifest(config, dataset);
+    if (control) manifest["control"] = *control;  // fitted once, at the start
     manifest["training"] = {{"step", step},           {"seconds", seconds},
                             {"threads", config.threads}, {"losses", last_losses},
                             {"validation", last_validation},
