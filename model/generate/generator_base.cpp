@@ -110,11 +110,12 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
     // a pose alone starts at the gentlest label's.
     const auto& speeds = spec_.control->label_speed;
     const auto it = speeds.find(label);
-    double speed = it != speeds.end() ? it->second : root_speed(s);
-    if (it == speeds.end() && seed.previous_pose.empty()) {
-      speed = speeds.begin()->second;
-      for (const auto& [l, v] : speeds) speed = std::min(speed, v);
-    }
+    const auto slowest = [&] {
+      return std::min_element(speeds.begin(), speeds.end(), [](auto& a, auto& b) { return a.second < b.second; })->second;
+    };
+    const double speed = it != speeds.end()              ? it->second
+                         : !seed.previous_pose.empty() ? root_speed(s)
+                                                       : slowest();
     s.control = {s.heading, speed};
   }
   return s;
