@@ -21,10 +21,16 @@ const std::string& control_model() {
   return dir;
 }
 
-double distance(const std::vector<float>& a, const std::vector<float>& b) {
-  double d = 0;
-  for (size_t i = 0; i < a.size(); ++i) d += (a[i] - b[i]) * (a[i] - b[i]);
-  return std::sqrt(d);
+using testing::distance;
+using testing::step_all;
+
+nlohmann::json read_manifest(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "manifest.json");
+  return nlohmann::json::parse(in);
+}
+
+double label_speed(const std::string& label) {
+  return read_manifest(control_model()).at("control").at("label_speed_mps").at(label).get<double>();
 }
 
 TEST(ControlInput, ASessionKeepsItsHeadingAtItsLabelsSpeedAndReadsItsTarget) {
@@ -38,16 +44,13 @@ TEST(ControlInput, ASessionKeepsItsHeadingAtItsLabelsSpeedAndReadsItsTarget) {
   // CMU "mb" runs (tiny_config): the median root speed of the training runs.
   EXPECT_GT(s.control.speed, 1.5);
   EXPECT_LT(s.control.speed, 6.0);
-  std::ifstream in(std::filesystem::path(control_model()) / "manifest.json");
-  const nlohmann::json manifest = nlohmann::json::parse(in);
-  EXPECT_DOUBLE_EQ(s.control.speed, manifest.at("control").at("label_speed_mps").at("run").get<double>());
+  EXPECT_DOUBLE_EQ(s.control.speed, label_speed("run"));
   // The same state but turned towards its left: another next pose (noise 0: nothing else differs).
   SessionState turned = s;
   turned.control.heading += M_PI / 2;
   std::vector<SessionState> states = {s, turned};
-  std::vector<SessionState*> p = {&states[0], &states[1]};
   std::vector<std::vector<float>> out;
-  g->step(p, out);
+  step_all(*g, states, out);
   EXPECT_GT(distance(out[0], out[1]), 1e-4);
 }
 
@@ -62,12 +65,11 @@ TEST(ControlInput, APoseSeedKeepsItsOwnSpeed) {
   Seed pose;
   pose.kind = Seed::Kind::kPose;
   at.frame = 20;
-  SessionState from = g->start(at, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kChannels);
-  const std::vector<float> first = g->output(from);
+  std::vector<SessionState> from = {g->start(at, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kChannels)};
+  const std::vector<float> first = g->output(from[0]);
   pose.previous_pose.assign(first.begin(), first.end());
-  std::vector<SessionState*> one = {&from};
   std::vector<std::vector<float>> out;
-  g->step(one, out);
+  step_all(*g, from, out);
   pose.pose.assign(out[0].begin(), out[0].end());
   // The root's planar step between the two frames (its x and z position channels).
   size_t x = 0, z = 0;
@@ -82,36 +84,28 @@ TEST(ControlInput, APoseSeedKeepsItsOwnSpeed) {
   EXPECT_GT(s.control.speed, 0.1);
   pose.previous_pose.clear();
   const SessionState still = g->start(pose, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
-  std::ifstream in(std::filesystem::path(control_model()) / "manifest.json");
-  const nlohmann::json manifest = nlohmann::json::parse(in);
-  EXPECT_DOUBLE_EQ(still.control.speed, manifest.at("control").at("label_speed_mps").at("run").get<double>());
+  EXPECT_DOUBLE_EQ(still.control.speed, label_speed("run"));
 }
 
 TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {
   const std::filesystem::path dir = test::temp_path("control_input_no_control");
   std::filesystem::remove_all(dir);
   std::filesystem::copy(control_model(), dir);
-  nlohmann::json manifest;
-  {
-    std::ifstream in(dir / "manifest.json");
-    manifest = nlohmann::json::parse(in);
-  }
+  nlohmann::json manifest = read_manifest(dir);
+  // Writes the manifest and expects loading it to fail with `why` in its message.
+  auto expect_refused = [&](const std::string& why) {
+    std::ofstream(dir / "manifest.json") << manifest.dump();
+    try {
+      load_native_generator(dir.string());
+      FAIL() << "loaded a manifest that should fail with '" << why << "'";
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
   manifest.erase("control");
-  std::ofstream(dir / "manifest.json") << manifest.dump();
-  try {
-    load_native_generator(dir.string());
-    FAIL() << "loaded a control model without its control";
-  } catch (const ParseError& e) {
-    EXPECT_NE(std::string(e.what()).find("no control"), std::string::npos) << e.what();
-  }
+  expect_refused("no control");
   manifest["control"] = {{"mean", {0.0}}, {"std", {1.0}}, {"label_speed_mps", {{"run", 3.0}}}, {"max_turn_rad", 1.0}};
-  std::ofstream(dir / "manifest.json") << manifest.dump();
-  try {
-    load_native_generator(dir.string());
-    FAIL() << "loaded a control of the wrong size";
-  } catch (const ParseError& e) {
-    EXPECT_NE(std::string(e.what()).find("12 values"), std::string::npos) << e.what();
-  }
+  expect_refused("12 values");
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 #pragma once
 // Models for the native engine's tests: tiny checkpoints of each variant trained a few steps on
 // real data, and the shipped model.
+#include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "../model/tiny_config.h"
+#include "model/generate/generator.h"
 #include "model/train/trainer.h"
 #include "tests/temp_path.h"
 
@@ -32,6 +35,20 @@ inline std::string tiny_model(const std::string& variant, const std::string& pos
   c.steps = 3;
   Trainer(c, Dataset::load(c.data)).run(dir.string(), nullptr);
   return dir.string();
+}
+
+// One step of every state in one batch.
+inline void step_all(const Generator& g, std::vector<SessionState>& states, std::vector<std::vector<float>>& out) {
+  std::vector<SessionState*> p;
+  for (SessionState& s : states) p.push_back(&s);
+  g.step(p, out);
+}
+
+// Euclidean distance of two outputs.
+inline double distance(const std::vector<float>& a, const std::vector<float>& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d += (a[i] - b[i]) * (a[i] - b[i]);
+  return std::sqrt(d);
 }
 
 }  // namespace motion::testing

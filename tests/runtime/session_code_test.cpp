@@ -21,17 +21,8 @@ const std::string& session_model() {
   return dir;
 }
 
-void step_all(const Generator& g, std::vector<SessionState>& states, std::vector<std::vector<float>>& out) {
-  std::vector<SessionState*> p;
-  for (SessionState& s : states) p.push_back(&s);
-  g.step(p, out);
-}
-
-double distance(const std::vector<float>& a, const std::vector<float>& b) {
-  double d = 0;
-  for (size_t i = 0; i < a.size(); ++i) d += (a[i] - b[i]) * (a[i] - b[i]);
-  return std::sqrt(d);
-}
+using testing::distance;
+using testing::step_all;
 
 TEST(SessionCode, EachSessionDrawsItsOwnAndTheNetworkReadsIt) {
   const auto g = load_native_generator(session_model());
