@@ -2,6 +2,7 @@
 // evaluate, jobs).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -10,9 +11,11 @@
 #include <iostream>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "client/bvh_text.h"
 #include "client/connection.h"
+#include "client/control_script.h"
 #include "client/glb_file.h"
 #include "client/jobs_client.h"
 #include "client/licence_text.h"
@@ -41,6 +44,7 @@ struct StreamArgs {
   int reconnect = 0;
   std::string token;  // the server's stream token, if it has one
   motion::client::OutputArgs output;
+  motion::client::ControlArgs control;
 };
 
 struct GenerateArgs {
@@ -52,8 +56,10 @@ struct GenerateArgs {
   std::string model;
   std::string out_dir = ".";
   std::string format = "bvh";
+  std::string style;
   std::string token;
   motion::client::OutputArgs output;
+  motion::client::ControlArgs control;
 };
 
 int fail(const std::string& what, const grpc::Status& status) {
@@ -128,6 +134,31 @@ grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1:
   return stream->Finish();
 }
 
+// The model's frame rate (Models.Get), to turn a control script's seconds into frames.
+double model_fps(const std::shared_ptr<grpc::Channel>& channel, const std::string& version) {
+  auto stub = v1::Models::NewStub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  v1::GetModelRequest req;
+  req.set_version(version);
+  v1::ModelDetail detail;
+  const grpc::Status status = stub->Get(&ctx, req, &detail);
+  if (!status.ok()) throw std::runtime_error("--control-script: models get " + version + ": " + describe(status));
+  return detail.summary().fps();
+}
+
+// --heading/--speed/--gait/--style NAME (a session's open.control; a Generate's are the caller's),
+// then the script's controls.
+template <class Request>
+void add_controls(const std::shared_ptr<grpc::Channel>& channel, const std::string& model,
+                  motion::client::ControlArgs control, Request* out) {
+  if constexpr (std::is_same_v<Request, v1::OpenSession>)
+    if (!control.empty()) *out->mutable_control() = motion::client::to_control(control);
+  if (control.script.empty()) return;
+  for (auto& t : motion::client::read_control_script(control.script, model_fps(channel, model)))
+    *out->add_controls() = std::move(t);
+}
+
 // The open message of `stream`'s flags.
 v1::StreamRequest stream_open(const StreamArgs& a) {
   v1::StreamRequest open;
@@ -169,9 +200,11 @@ void print_frame(int64_t index, const v1::Frame& f, double model_fps) {
   std::cout << '\n';
 }
 
-int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& a) {
+int run_stream(const std::shared_ptr<grpc::Channel>& channel, StreamArgs a) {
+  motion::client::take_motion_style(a.style, a.control);
   v1::StreamRequest open = stream_open(a);
   auto* o = open.mutable_open();
+  add_controls(channel, a.model, a.control, o);
   const bool glb = a.format == "glb";
   if (const std::string error = stream_flags_error(a, *o); !error.empty()) {
     std::cerr << "motionctl: " << error << "\n";
@@ -250,8 +283,13 @@ int run_stream(const std::shared_ptr<grpc::Channel>& channel, const StreamArgs& 
   return 0;
 }
 
-int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateArgs& a) {
+int run_generate(const std::shared_ptr<grpc::Channel>& channel, GenerateArgs a) {
+  motion::client::take_motion_style(a.style, a.control);
   v1::GenerateRequest req;
+  req.set_style(motion::client::parse_style(a.style));
+  // A Generate's controls are all timed: the flags' at frame 0, then the script's.
+  if (!a.control.empty()) *req.add_controls()->mutable_control() = motion::client::to_control(a.control);
+  add_controls(channel, a.model, a.control, &req);
   req.set_model_version(a.model);
   *req.mutable_seed() = motion::client::parse_seed(a.seed);
   req.set_rng_seed(a.rng_seed);
@@ -315,6 +353,17 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, const GenerateAr
   return 0;
 }
 
+void add_control_flags(CLI::App* cmd, motion::client::ControlArgs& a) {
+  cmd->add_option("--heading", a.heading, "steerable models: desired heading, degrees about up from the facing axis, "
+                                          "counterclockwise seen from above");
+  cmd->add_option("--speed", a.speed, "steerable models: desired speed, m/s (ModelDetail.control's range)");
+  cmd->add_option("--gait", a.gait, "steerable models: a gait (walk, run, ...): its median speed");
+  cmd->add_option("--control-script", a.script,
+                  "steerable models: lines 'SECONDS field=value ...' (heading, speed, gait, style) applied at "
+                  "their frames, so the same seed and script give the same motion")
+      ->check(CLI::ExistingFile);
+}
+
 void print_summary(const v1::ModelSummary& s) {
   std::cout << fmt::format("{:<20} {:<7} {:<7} {:<8} {:>6} {:>8}  {}\n", s.version(),
                            s.active() ? "active" : "", s.loaded() ? "loaded" : "", s.variant(),
@@ -331,6 +380,13 @@ void print_detail(const v1::ModelDetail& d) {
   std::cout << "seed trials:";
   for (const auto& t : d.seed_trials()) std::cout << fmt::format(" {}({})", t.trial(), t.frames());
   std::cout << '\n' << motion::client::data_source_lines(d.data_sources(), d.commercial_use());
+  if (!d.has_control()) return;
+  const v1::ControlRange& c = d.control();
+  std::cout << fmt::format("steerable: speed {:.2f}-{:.2f} m/s, turns up to {:.0f} deg/s, gaits", c.speed_min_mps(),
+                           c.speed_max_mps(), c.max_turn_rate_deg_s());
+  for (const auto& g : c.gaits()) std::cout << fmt::format(" {}({:.2f} m/s)", g.name(), g.speed_mps());
+  if (c.motion_styles_size() > 0) std::cout << ", styles " << fmt::format("{}", fmt::join(c.motion_styles(), " "));
+  std::cout << '\n';
 }
 
 }  // namespace
@@ -369,7 +425,10 @@ int main(int argc, char** argv) {
   stream->add_option("--format", s.format,
                      "channels | positions | features | glb (channels, --out written as glTF 2.0 binary)")
       ->capture_default_str();
-  stream->add_option("--style", s.style, "ones | current (default: the model's)");
+  stream->add_option("--style", s.style,
+                     "ones | current: the AdaIN style input (default: the model's); any other name: a motion "
+                     "style of a steerable model (ModelDetail.control)");
+  add_control_flags(stream, s.control);
   stream->add_option("--out", s.out, "write the frames as a BVH file");
   add_output_flags(stream, s.output);
   stream->add_option("--root-motion-out", s.output.root_motion_out,
@@ -388,6 +447,8 @@ int main(int argc, char** argv) {
   generate->add_option("--model", g.model, "model version (default: active)");
   generate->add_option("--out-dir", g.out_dir, "output folder")->capture_default_str();
   generate->add_option("--format", g.format, "bvh | glb (glTF 2.0 binary)")->capture_default_str();
+  generate->add_option("--style", g.style, "as stream's --style");
+  add_control_flags(generate, g.control);
   add_output_flags(generate, g.output);
 
   auto* models = app.add_subcommand("models", "list, describe or activate model versions");

@@ -50,7 +50,7 @@ std::vector<float> control_features(const FeatureClip& clip, double fps, double 
   return out;
 }
 
-ControlStats fit_control_stats(const Dataset& dataset) {
+ControlStats fit_control_stats(const Dataset& dataset, const std::vector<std::string>& styles) {
   const double fps = dataset.config.fps, unit = dataset.layout.skeleton.unit_metres;
   std::vector<FeatureClip> clips;
   std::map<std::string, std::vector<double>> speeds;
@@ -65,14 +65,21 @@ ControlStats fit_control_stats(const Dataset& dataset) {
                                            c.frame(f)[FeatureLayout::kDisplacement + 1]) * unit * fps);
   }
   ControlStats s;
-  std::vector<double> turns;
+  s.styles = styles;
+  std::vector<double> turns, ground_speeds;
   for (const FeatureClip& k : clips)
     for (int f = 0; f < k.frames; ++f) {
       const float* last = k.frame(f) + 4 * (kControlHorizons - 1);
       turns.push_back(std::abs(std::atan2(last[2], last[3])));
+      ground_speeds.push_back(std::hypot(last[0], last[1]) / kControlHorizonSeconds.back());
     }
-  std::nth_element(turns.begin(), turns.begin() + turns.size() * 99 / 100, turns.end());
-  s.max_turn = turns[turns.size() * 99 / 100];
+  auto percentile = [](std::vector<double>& v, int p) {
+    std::nth_element(v.begin(), v.begin() + v.size() * p / 100, v.end());
+    return v[v.size() * p / 100];
+  };
+  s.max_turn = percentile(turns, 99);
+  s.speed_min = percentile(ground_speeds, 1);
+  s.speed_max = percentile(ground_speeds, 99);
   s.normalizer = Normalizer::fit(clips, kControlStdFloor);
   s.normalizer.constant.assign(kControlSize, false);  // a steered session may ask what no take did
   for (auto& [label, v] : speeds) {
@@ -85,12 +92,20 @@ ControlStats fit_control_stats(const Dataset& dataset) {
 std::vector<float> normalized_controls(const FeatureClip& clip, const Dataset& dataset, const ControlStats& stats) {
   std::vector<float> v = control_features(clip, dataset.config.fps, dataset.layout.skeleton.unit_metres);
   stats.normalizer.normalize(v);
-  return v;
+  if (stats.styles.empty()) return v;
+  const size_t S = stats.styles.size(), style = std::find(stats.styles.begin(), stats.styles.end(), clip.style) -
+                                                 stats.styles.begin();
+  std::vector<float> out(static_cast<size_t>(clip.frames) * (kControlSize + S), 0.0f);
+  for (int f = 0; f < clip.frames; ++f) {
+    std::copy_n(v.begin() + static_cast<size_t>(f) * kControlSize, kControlSize, out.begin() + f * (kControlSize + S));
+    if (style < S) out[f * (kControlSize + S) + kControlSize + style] = 1;
+  }
+  return out;
 }
 
 void to_json(nlohmann::json& j, const ControlStats& s) {
   j = {{"mean", s.normalizer.mean}, {"std", s.normalizer.std}, {"label_speed_mps", s.label_speed},
-       {"max_turn_rad", s.max_turn}};
+       {"max_turn_rad", s.max_turn}, {"speed_range_mps", {s.speed_min, s.speed_max}}, {"styles", s.styles}};
 }
 
 void from_json(const nlohmann::json& j, ControlStats& s) {
@@ -99,6 +114,10 @@ void from_json(const nlohmann::json& j, ControlStats& s) {
     s.normalizer.std = j.at("std").get<std::vector<float>>();
     s.label_speed = j.at("label_speed_mps").get<std::map<std::string, double>>();
     s.max_turn = j.at("max_turn_rad").get<double>();
+    const auto range = j.at("speed_range_mps").get<std::array<double, 2>>();
+    s.speed_min = range[0];
+    s.speed_max = range[1];
+    s.styles = j.value("styles", std::vector<std::string>{});
   } catch (const nlohmann::json::exception& e) {
     throw ParseError(std::string("manifest control: ") + e.what());
   }
@@ -107,6 +126,8 @@ void from_json(const nlohmann::json& j, ControlStats& s) {
   for (float v : s.normalizer.std)
     if (!(v > 0) || !std::isfinite(v)) throw ParseError("manifest control: std values must be positive and finite");
   if (!(s.max_turn > 0 && s.max_turn <= M_PI)) throw ParseError("manifest control: max_turn_rad must be in (0, pi]");
+  if (!(s.speed_min >= 0 && s.speed_max > s.speed_min && std::isfinite(s.speed_max)))
+    throw ParseError("manifest control: speed_range_mps must be [min, max] with 0 <= min < max");
   if (s.label_speed.empty()) throw ParseError("manifest control: label_speed_mps names no label");
   for (const auto& [label, v] : s.label_speed)
     if (!(v >= 0) || !std::isfinite(v)) throw ParseError("manifest control: label_speed_mps of " + label + " is not a speed");

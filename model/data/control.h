@@ -33,15 +33,22 @@ struct Dataset;
 // deviation floored at 0.1 so a turn no walk made is not read as hundreds of deviations), and
 // each label's median root speed (m/s), an unsteered session's speed.
 // `max_turn`: the 99th percentile of the facing change over the control's last horizon (rad), the
-// most a session's desired future turns within it.
+// most a session's desired future turns within it. `speed_min` and `speed_max`: the 1st and 99th
+// percentile of the ground speed over that horizon (m/s), the speeds a client may ask for.
+// `styles`: model.motion_styles, whose one-hot follows the 12 values (a take's style in training).
 struct ControlStats {
   Normalizer normalizer;
   std::map<std::string, double> label_speed;
   double max_turn = M_PI;
+  double speed_min = 0, speed_max = 0;
+  std::vector<std::string> styles;
+  int size() const { return kControlSize + static_cast<int>(styles.size()); }  // values per frame
 };
 inline constexpr float kControlStdFloor = 0.1f;
-ControlStats fit_control_stats(const Dataset& dataset);  // over its train split
-// One clip's controls, normalised by `stats`, frames x kControlSize.
+// Over its train split; `styles` as ControlStats::styles.
+ControlStats fit_control_stats(const Dataset& dataset, const std::vector<std::string>& styles);
+// One clip's controls, normalised by `stats`, then its style's one-hot: frames x stats.size()
+// (all zero for a take of none of stats.styles: a style not given).
 std::vector<float> normalized_controls(const FeatureClip& clip, const Dataset& dataset, const ControlStats& stats);
 void to_json(nlohmann::json& j, const ControlStats& s);
 void from_json(const nlohmann::json& j, ControlStats& s);  // ParseError naming a bad field
@@ -51,6 +58,7 @@ void from_json(const nlohmann::json& j, ControlStats& s);  // ParseError naming 
 struct ControlTarget {
   double heading = 0;
   double speed = 0;
+  int style = 0;  // index into ControlStats::styles (models with motion styles)
 };
 
 // The control of a character at `heading` moving at `speed` (m/s) that turns towards the target's

@@ -101,6 +101,7 @@ Dataset Dataset::load(const DatasetConfig& config) {
         if (c.frames < 2) continue;
         c.trial = r.trial;
         c.label = r.label;
+        c.style = r.style;
         c.phase = p;
         c.mirrored = mv == 1;
         split.push_back(std::move(c));
@@ -141,7 +142,7 @@ std::vector<FeatureClip> Dataset::windows(const std::vector<FeatureClip>& split,
   for (const FeatureClip& c : split) {
     if (c.frames == 0) continue;
     for (int start = 0; start == 0 || start + w <= c.frames; start += stride) {
-      FeatureClip win{c.trial, c.label, c.dim, w, {}, c.phase, c.mirrored};
+      FeatureClip win{c.trial, c.label, c.dim, w, {}, c.phase, c.mirrored, c.style};
       win.values.reserve(static_cast<size_t>(w) * c.dim);
       for (int t = 0; t < w; ++t) {
         const float* x = c.frame(std::min(start + t, c.frames - 1));

@@ -19,6 +19,7 @@ struct FeatureClip {
   std::vector<float> values;
   int phase = 0;                           // resampling phase the clip starts at
   bool mirrored = false;                   // a left/right mirrored copy
+  std::string style = {};                  // its take's (IndexRow::style), else empty
   const float* frame(int f) const { return values.data() + static_cast<size_t>(f) * dim; }
 };
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "model/data/control.h"
+#include "model/generate/steering.h"
 #include "model/data/data_licence.h"
 
 namespace motion {
@@ -48,7 +49,7 @@ struct ModelInfo {
   std::vector<int> seed_trial_frames;      // frames of each seed trial at the model's fps
   std::vector<std::string> seed_trial_labels;  // label of each seed trial (walk, run, ...)
   std::vector<DataSource> data_sources;    // what it was trained on, under which licences
-  bool steerable = false;                  // model.control: SessionState::control steers it
+  std::optional<ControlRange> control;     // model.control: SessionState::control steers it
 };
 
 // One foot's contact and lock (foot_lock.h), world coordinates in file units.

@@ -59,7 +59,7 @@ GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     info_.seed_trial_labels.push_back(s.label);
   }
   info_.data_sources = spec_.data_sources;
-  info_.steerable = spec_.control.has_value();
+  if (spec_.control) info_.control = control_range(*spec_.control);
 }
 
 SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noise_scale,
@@ -116,7 +116,10 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
     const double speed = it != speeds.end()              ? it->second
                          : !seed.previous_pose.empty() ? root_speed(s)
                                                        : slowest();
-    s.control = {s.heading, speed};
+    // Each character its own motion style unless a client asks for one.
+    const auto& styles = spec_.control->styles;
+    const int style = styles.empty() ? 0 : std::uniform_int_distribution<int>(0, static_cast<int>(styles.size()) - 1)(s.rng);
+    s.control = {s.heading, speed, style};
   }
   return s;
 }
@@ -156,6 +159,8 @@ void GeneratorBase::write_control(const SessionState& s, float* out) const {
   desired_control(s.heading, root_speed(s), s.control, spec_.train.model.control_halflife, spec_.control->max_turn, out);
   const Normalizer& c = spec_.control->normalizer;
   for (int i = 0; i < kControlSize; ++i) out[i] = (out[i] - c.mean[i]) / c.std[i];
+  const int styles = static_cast<int>(spec_.control->styles.size());
+  for (int i = 0; i < styles; ++i) out[kControlSize + i] = i == s.control.style ? 1.0f : 0.0f;
 }
 
 void GeneratorBase::finish(SessionState& s, const float* next, const float* hidden,

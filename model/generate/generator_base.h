@@ -31,7 +31,7 @@ class GeneratorBase : public Generator {
 
  private:
   void clamp_to_limits(std::vector<float>& features) const;
-  void write_control(const SessionState& s, float* out) const;  // kControlSize values
+  void write_control(const SessionState& s, float* out) const;  // ControlStats::size() values
   double root_speed(const SessionState& s) const;                // m/s of its current pose's step
   // The pose a state's output shows: its current pose, or the smoothed one (motion_filters.h).
   static const std::vector<float>& shown_pose(const SessionState& s) {

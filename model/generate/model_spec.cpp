@@ -225,6 +225,8 @@ ModelSpec read_model_spec(const std::string& dir) {
     } catch (const ParseError& e) {
       throw ParseError(path + ": " + e.what());
     }
+    if (spec.control->styles != spec.train.model.motion_styles)
+      throw ParseError(path + ": control.styles differ from config.model.motion_styles (the network's one-hot)");
   }
   const auto style = field<std::string>(m, "default_style", path);
   if (style != "ones" && style != "current")

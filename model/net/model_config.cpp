@@ -46,6 +46,9 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
       knob("control", &C::control,
            "condition prior, posterior and decoder on the root's desired future over 1 s (true/false)")
           .run_scope(),
+      knob("motion_styles", &C::motion_styles,
+           "with control: styles the control also reads, one-hot (other styles' takes read zeros)")
+          .run_scope(),
       knob("control_halflife", &C::control_halflife,
            "inference: half-life in seconds of a session's desired future approaching its target")
           .range(0.01, 100),
@@ -75,6 +78,7 @@ void ModelConfig::validate() const {
   for (int c : decoder_channels)
     if (c < 1 || c > 4096) fail(fmt::format("decoder channel width {} out of range", c));
   if (discriminator_hidden.empty()) fail("discriminator_hidden is empty");
+  if (!motion_styles.empty() && !control) fail("motion_styles needs control = true");
   for (int c : discriminator_hidden)
     if (c < 1 || c > 4096) fail(fmt::format("discriminator width {} out of range", c));
 }

@@ -84,11 +84,14 @@ struct ModelConfig {
   // and the posterior read it beside their flattened features, the decoder beside z and the
   // session code. Training reads the real clip's future, a session its steering.
   bool control = false;
+  // With control: the styles the control also reads, one-hot (a take's IndexRow::style in
+  // training, all zero for a take of another style; a session's Control.motion_style).
+  std::vector<std::string> motion_styles;
   // Inference: how fast a session's desired future turns to its target (0.25 s: a 90-degree
   // command within 10 degrees in 2.5 s, docs/MODEL.md "Control"; 0.5 s took 4-6 s).
   double control_halflife = 0.25;
 
-  int control_size() const { return control ? kControlSize : 0; }
+  int control_size() const { return control ? kControlSize + static_cast<int>(motion_styles.size()) : 0; }
   // Width of a step's latent input: z's noise (latent), the session code (session_latent), then
   // the control (control_size).
   int step_latent() const { return latent + session_latent + control_size(); }

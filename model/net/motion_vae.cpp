@@ -144,7 +144,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   auto input = packer.pack(seen_cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
   const int conditions = config.session_latent + config.control_size();  // eps's columns after z's noise
-  const auto control = config.control ? eps.narrow(1, config.latent + config.session_latent, kControlSize)
+  const auto control = config.control ? eps.narrow(1, config.latent + config.session_latent, config.control_size())
                                       : torch::Tensor();
   std::tie(out.mu, out.logvar) = encoder(input, control);
   const auto noise = eps.narrow(1, 0, config.latent);

@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
       states.push_back(generator->start(s, seed + i, noise, style, motion::OutputFormat::kChannels));
     }
     const bool steered = turn_deg || speed;
-    if (steered && !info.steerable)
+    if (steered && !info.control)
       throw motion::InvalidArgument(model_dir + " takes no control (model.control is off): --turn and --speed need one");
     std::vector<double> start_heading;
     for (motion::SessionState& s : states) {

@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 // Normalised frames of a split in one tensor, with the start frames of every training window.
 struct Frames {
   torch::Tensor x;               // (N, D)
-  torch::Tensor control;         // (N, kControlSize) normalised, model.control only
+  torch::Tensor control;         // (N, ControlStats::size()) normalised, model.control only
   std::vector<int64_t> starts;   // frame t of each window: needs t+rollout inside the clip
   std::vector<int64_t> previous; // index of x_t-1 for each start (x_t itself at a clip's start)
   std::vector<std::pair<int64_t, int64_t>> clip;  // each start's clip, [first, end) frames of x
@@ -82,7 +82,7 @@ static Frames make_frames(const std::vector<FeatureClip>& clips, const Dataset& 
   drop_empty(f.by_trial);
   const int64_t D = clips.empty() ? 0 : clips.front().dim;
   f.x = torch::from_blob(all.data(), {offset, D}).clone();
-  if (control) f.control = torch::from_blob(controls.data(), {offset, kControlSize}).clone();
+  if (control) f.control = torch::from_blob(controls.data(), {offset, control->size()}).clone();
   return f;
 }
 
@@ -155,7 +155,7 @@ struct Trainer::Impl {
         torch::optim::AdamOptions(config.lr_vae).weight_decay(config.weight_decay));
     disc_opt = std::make_unique<torch::optim::Adam>(disc->parameters(),
                                                     torch::optim::AdamOptions(config.lr_disc));
-    if (config.model.control) control = fit_control_stats(dataset);
+    if (config.model.control) control = fit_control_stats(dataset, config.model.motion_styles);
     train = make_frames(dataset.train, dataset, config.rollout, control ? &*control : nullptr);
     if (train.starts.empty())
       throw InvalidArgument("no training clip is longer than rollout + 1 = " +
@@ -365,9 +365,9 @@ struct Trainer::Impl {
       std::vector<float> v;
       for (const FeatureClip& clip : clips) {
         const std::vector<float> c = normalized_controls(clip, dataset, *control);
-        v.insert(v.end(), c.begin(), c.begin() + std::max(0, clip.frames - 1) * kControlSize);
+        v.insert(v.end(), c.begin(), c.begin() + std::max(0, clip.frames - 1) * control->size());
       }
-      controls = torch::from_blob(v.data(), {N, kControlSize}).clone();
+      controls = torch::from_blob(v.data(), {N, control->size()}).clone();
     }
     const auto mask = vae->packer.mask();
     at::Generator fixed = at::detail::createCPUGenerator(12345);
@@ -618,6 +618,8 @@ static void replace_file(const fs::path& path, const std::string& text) {
 void export_model(const std::string& dir, const std::optional<FilterConfig>& filters,
                   const std::string& data_root) {
   ModelSpec spec = read_model_spec(dir);
+  MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
+  load_module((fs::path(dir) / "weights.pt").string(), *vae, "vae");
   if (filters) {
     filters->validate();
     spec.manifest["config"]["filters"] = *filters;
@@ -629,7 +631,7 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
     dataset.normalizer = spec.normalizer;  // the model's, whatever the data hold now
     spec.manifest.erase("foot_ground");
     if (const nlohmann::json ground = foot_ground_entry(dataset); !ground.is_null()) spec.manifest["foot_ground"] = ground;
-    if (spec.train.model.control) spec.manifest["control"] = fit_control_stats(dataset);
+    if (spec.train.model.control) spec.manifest["control"] = fit_control_stats(dataset, spec.train.model.motion_styles);
     if (filters->projection > 0) {
       const PoseDatabase db = build_pose_database(dataset, *filters);
       const std::string bytes = pose_database_bytes(db);
@@ -637,8 +639,6 @@ void export_model(const std::string& dir, const std::optional<FilterConfig>& fil
       replace_file(fs::path(dir) / kPoseDatabaseFile, bytes);
     }
   }
-  MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
-  load_module((fs::path(dir) / "weights.pt").string(), *vae, "vae");
   const std::string bytes = native_weights_bytes(*vae);
   record_native_weights(spec.manifest, bytes);
   replace_file(fs::path(dir) / kNativeWeightsFile, bytes);

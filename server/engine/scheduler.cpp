@@ -38,7 +38,10 @@ Clock::time_point next_on_grid(Clock::time_point now, double fps, int slot) {
 Session::Session(std::shared_ptr<LoadedModel> model, SessionState state, SessionOptions options,
                  std::weak_ptr<FrameSink> sink, std::unique_ptr<OutputTransform> output)
     : model_(std::move(model)), options_(options), sink_(std::move(sink)),
-      state_(std::move(state)), output_(std::move(output)) {}
+      state_(std::move(state)), output_(std::move(output)) {
+  for (const auto& [frame, request] : options_.controls) controls_.push_back({frame, request, {}});
+  std::stable_sort(controls_.begin(), controls_.end(), [](auto& a, auto& b) { return a.frame < b.frame; });
+}
 
 StepLoop::StepLoop(int max_batch, double max_queue_delay_ms, Metrics* metrics,
                    std::function<void()> after_frames)
@@ -148,6 +151,17 @@ void StepLoop::set_noise(const Session* s, float noise_scale) {
   if (it != sessions_.end()) it->second->pending_noise_ = noise_scale;
 }
 
+void StepLoop::set_control(const Session* s, const ControlRequest& request, int64_t at_frame) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = sessions_.find(s);
+  if (it == sessions_.end()) return;
+  auto& controls = it->second->controls_;
+  // After every command due at or before its frame: commands for one frame apply in arrival order.
+  const auto at = std::upper_bound(controls.begin(), controls.end(), at_frame,
+                                   [](int64_t f, const Session::PendingControl& c) { return f < c.frame; });
+  controls.insert(at, {at_frame, request, Clock::now()});
+}
+
 size_t StepLoop::size() const {
   std::lock_guard<std::mutex> lock(mu_);
   return sessions_.size();
@@ -215,6 +229,7 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
         s->pending_state_->rng = s->state_.rng;
         s->pending_state_->session_code = s->state_.session_code;
       }
+      if (s->steered_) s->pending_state_->control = s->state_.control;  // a client's target holds
       s->pending_state_->noise_scale = s->state_.noise_scale;
       s->state_ = std::move(*s->pending_state_);
       s->pending_state_.reset();
@@ -224,7 +239,17 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
       s->state_.noise_scale = *s->pending_noise_;
       s->pending_noise_.reset();
     }
-    Entry e{sessions_.at(s), s->next_index_++, s->due_, s->show_current_, false};
+    // Controls due by this frame steer the step that makes it.
+    Clock::time_point commanded{};
+    auto& controls = s->controls_;
+    size_t applied = 0;
+    for (; applied < controls.size() && controls[applied].frame <= s->next_index_; ++applied) {
+      apply_control(*s->model_->info().control, controls[applied].request, s->state_.control);
+      commanded = std::max(commanded, controls[applied].received);
+      s->steered_ = true;
+    }
+    controls.erase(controls.begin(), controls.begin() + applied);
+    Entry e{sessions_.at(s), s->next_index_++, s->due_, s->show_current_, false, commanded};
     s->show_current_ = false;
     e.last = s->options_.max_frames > 0 && e.index + 1 >= s->options_.max_frames;
     if (e.last) s->ended_ = true;
@@ -310,7 +335,7 @@ void StepLoop::execute() {
     if (!sink) continue;
     const bool in_place = e.session->output_ && e.session->output_->space().root == RootMode::kInPlace;
     sink->on_frame(GeneratedFrame{e.index, values_[i], e.due, e.session->options_.fps > 0,
-                                  in_place ? &root_motion_[i] : nullptr});
+                                  in_place ? &root_motion_[i] : nullptr, e.commanded});
     if (e.last) sink->on_end(false, "");
   }
   if (after_frames_) after_frames_();

@@ -32,6 +32,9 @@ struct GeneratedFrame {
   bool paced = false;
   // In-place sessions (OutputSpace): the root's motion since the frame before; else null.
   const RootMotion* root_motion = nullptr;
+  // The first frame made with a control command: when the command arrived (else the epoch), so
+  // its sink can report the command's latency to the frame the client gets.
+  Clock::time_point commanded{};
 };
 
 // Where a session's frames go (a Stream call, a Generate call). Called on the scheduler thread
@@ -52,6 +55,8 @@ struct SessionOptions {
   // kGroupPlacement at a time on one loop and phase, so a tick's frames of a small group come
   // from one step and a large group still spreads over loops and phases.
   const void* group = nullptr;
+  // Steerable models: controls applied at the frames they name (Generate's joystick script).
+  std::vector<std::pair<int64_t, ControlRequest>> controls;
 };
 
 // The scheduler's record of one session. All mutable fields belong to its step loop: they are
@@ -85,6 +90,14 @@ class Session {
   std::optional<SessionState> pending_state_;  // reseed, applied on the scheduler thread
   bool pending_keep_rng_ = false;
   std::optional<float> pending_noise_;
+  // Control commands not applied yet, in order of the frame they apply at (kNextFrame: the next).
+  struct PendingControl {
+    int64_t frame;
+    ControlRequest request;
+    Clock::time_point received;
+  };
+  std::vector<PendingControl> controls_;
+  bool steered_ = false;  // a control was applied: a reseed keeps the session's target
   size_t loop_ = 0;             // its step loop, set once by Scheduler::add before it is shared
 };
 
@@ -108,6 +121,7 @@ class StepLoop {
   void resume(const Session* session);
   void reseed(const Session* session, SessionState state, bool keep_rng);
   void set_noise(const Session* session, float noise_scale);
+  void set_control(const Session* session, const ControlRequest& request, int64_t at_frame);
   size_t size() const;
   void stop();
 
@@ -118,6 +132,7 @@ class StepLoop {
     Clock::time_point due;
     bool show_current;
     bool last;
+    Clock::time_point commanded;  // GeneratedFrame::commanded
   };
   void run();
   int take_slot_locked();
@@ -178,6 +193,12 @@ class Scheduler {
     loop(session).reseed(session, std::move(state), keep_rng);
   }
   void set_noise(const Session* session, float noise_scale) { loop(session).set_noise(session, noise_scale); }
+  // A checked control (steering.h) from the frame `at_frame` on (kNextFrame: the next frame
+  // made); frames already made are not redone.
+  static constexpr int64_t kNextFrame = -1;
+  void set_control(const Session* session, const ControlRequest& request, int64_t at_frame = kNextFrame) {
+    loop(session).set_control(session, request, at_frame);
+  }
   size_t size() const;
   size_t threads() const { return loops_.size(); }
   void stop();

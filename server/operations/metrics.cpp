@@ -55,6 +55,10 @@ Metrics::Metrics()
       frame_lateness_seconds(histogram(*registry_, "motion_frame_lateness_seconds",
                                        "Paced frames: time from due to handed to the transport",
                                        kSecondsBuckets)),
+      control_latency_seconds(histogram(*registry_, "motion_control_latency_seconds",
+                                        "Control commands: time from received to the first frame made "
+                                        "with it handed to the transport",
+                                        kSecondsBuckets)),
       started_(BuildCounter()
                    .Name("motion_sessions_started_total")
                    .Help("Stream sessions opened")

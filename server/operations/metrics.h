@@ -44,6 +44,7 @@ class Metrics {
   prometheus::Histogram& batch_size;           // sessions per step
   prometheus::Histogram& queue_delay_seconds;  // due (or ready) -> its batch starts
   prometheus::Histogram& frame_lateness_seconds;  // paced frames: due -> handed to transport
+  prometheus::Histogram& control_latency_seconds;  // set_control -> its first frame handed on
 
  private:
   void refresh_model_info_locked();

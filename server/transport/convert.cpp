@@ -1,5 +1,7 @@
 #include "server/transport/convert.h"
 
+#include <cmath>
+
 #include "model/data/bvh.h"
 
 namespace motion::server {
@@ -103,6 +105,26 @@ void fill_model_detail(const ModelInfo& info, v1::ModelDetail* out) {
     t->set_frames(i < info.seed_trial_frames.size() ? info.seed_trial_frames[i] : 0);
   }
   fill_data_sources(info.data_sources, out);
+  if (info.control) fill_control_range(*info.control, out->mutable_control());
+}
+
+void fill_control_range(const ControlRange& range, v1::ControlRange* out) {
+  for (const auto& [name, speed] : range.gait_speed) {
+    auto* g = out->add_gaits();
+    g->set_name(name);
+    g->set_speed_mps(speed);
+  }
+  out->set_speed_min_mps(range.speed_min);
+  out->set_speed_max_mps(range.speed_max);
+  out->set_max_turn_rate_deg_s(range.max_turn_rate * 180 / M_PI);
+  for (const std::string& s : range.motion_styles) out->add_motion_styles(s);
+}
+
+void fill_control(const ControlTarget& target, const ControlRange& range, v1::Control* out) {
+  const double deg = std::fmod(target.heading * 180 / M_PI, 360.0);
+  out->set_heading_deg(deg < 0 ? deg + 360 : deg);
+  out->set_speed_mps(target.speed);
+  if (!range.motion_styles.empty()) out->set_motion_style(range.motion_styles.at(target.style));
 }
 
 void fill_data_source(const DataSource& source, v1::DataSource* out) {

@@ -30,6 +30,9 @@ std::unique_ptr<OutputTransform> make_output_transform(const LoadedModel& model,
 // Names of a frame's values in `format`.
 std::vector<std::string> value_names(const ModelInfo& info, OutputFormat format);
 void fill_model_detail(const ModelInfo& info, v1::ModelDetail* out);
+void fill_control_range(const ControlRange& range, v1::ControlRange* out);
+// A session's target (heading in degrees, within [0, 360); its motion style by name).
+void fill_control(const ControlTarget& target, const ControlRange& range, v1::Control* out);
 void fill_data_source(const DataSource& source, v1::DataSource* out);
 // A model's data sources and whether they all allow commercial use, on each message that
 // carries them (ModelSummary, ModelDetail, SessionHeader, GenerateHeader).

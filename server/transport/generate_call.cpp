@@ -65,6 +65,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   SessionOptions options;
   options.max_frames = p.frames;
   options.flow_controlled = false;
+  options.controls = to_timed_controls(req.controls(), p.frames, info, "controls");
   const size_t values_per_frame = value_names(info, p.format).size();
   const OutputFormat made = generator_format(p.format, p.output);
   for (int i = 0; i < p.count; ++i) {
@@ -99,6 +100,7 @@ void GenerateCall::queue_header(const GenerateParams& p) {
   h->set_rng_seed(rng_seed_);
   fill_data_sources(info.data_sources, h);
   fill_output_space(p.output, p.format, h->skeleton().unit_metres(), h->mutable_output());
+  if (info.control) fill_control_range(*info.control, h->mutable_control_range());
   std::lock_guard<std::mutex> lock(mu_);
   queue_.push_back(std::move(header));
 }

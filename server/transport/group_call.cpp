@@ -204,6 +204,7 @@ void GroupCall::on_frame(GroupMember& m, const GeneratedFrame& frame) {
       fold_root_motion(older, m.s, waiting);
       ref.paced = frame.paced;
       ref.due = frame.due;
+      ref.commanded = std::max(ref.commanded, frame.commanded);
       ++m.frames_dropped;
       rt_.metrics.frames_dropped.Increment();
     } else {
@@ -212,7 +213,8 @@ void GroupCall::on_frame(GroupMember& m, const GeneratedFrame& frame) {
       fill_frame(frame, fps, e->mutable_frame());
       m.pending_message = messages_queued_ - 1;
       m.pending_frame = item.frames.size();
-      item.frames.push_back({m.shared_from_this(), item.message.events_size() - 1, frame.paced, frame.due});
+      item.frames.push_back({m.shared_from_this(), item.message.events_size() - 1, frame.paced, frame.due,
+                             frame.commanded});
       ++m.buffered;
     }
   }
@@ -326,6 +328,7 @@ void GroupCall::before_write_locked(GroupItem& item) {
     *f->mutable_sent_time() = sent;
     f->set_dropped_frames(ref.member->frames_dropped);
     if (ref.paced) observe_lateness(rt_.metrics, ref.due);
+    observe_control_latency(rt_.metrics, ref.commanded);
   }
 }
 

@@ -33,6 +33,7 @@ struct GroupItem {
     int event = 0;  // its index in message.events
     bool paced = false;
     Clock::time_point due;
+    Clock::time_point commanded;  // GeneratedFrame::commanded
   };
   v1::GroupResponse message;
   std::vector<FrameRef> frames;

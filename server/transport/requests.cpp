@@ -170,6 +170,37 @@ StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string
   }
 }
 
+ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const std::string& field) {
+  ControlRequest r;
+  if (c.has_heading_deg()) r.heading = c.heading_deg() * M_PI / 180;
+  if (c.has_speed_mps()) r.speed = c.speed_mps();
+  r.gait = c.gait();
+  r.motion_style = c.motion_style();
+  if (r.empty()) return r;
+  if (!info.control)
+    throw InvalidArgument(field + ": model " + info.version + " takes no control (ModelDetail.control is unset)");
+  check_control(*info.control, r, field);
+  return r;
+}
+
+std::vector<std::pair<int64_t, ControlRequest>> to_timed_controls(
+    const google::protobuf::RepeatedPtrField<v1::TimedControl>& controls, int64_t frames, const ModelInfo& info,
+    const std::string& path) {
+  std::vector<std::pair<int64_t, ControlRequest>> out;
+  for (int i = 0; i < controls.size(); ++i) {
+    const v1::TimedControl& t = controls.Get(i);
+    const std::string field = path + "[" + std::to_string(i) + "]";
+    if (t.frame() < 0 || (frames > 0 && t.frame() >= frames))
+      throw InvalidArgument(field + ".frame: " + std::to_string(t.frame()) + " is outside [0, " +
+                            (frames > 0 ? "frames " + std::to_string(frames) + ")" : "inf)"));
+    if (!out.empty() && t.frame() < out.back().first)
+      throw InvalidArgument(field + ".frame: " + std::to_string(t.frame()) + " comes before the frame before it (" +
+                            std::to_string(out.back().first) + ")");
+    out.emplace_back(t.frame(), to_control(t.control(), info, field + ".control"));
+  }
+  return out;
+}
+
 OutputFormat to_format(v1::OutputFormat format, const std::string& field) {
   switch (format) {
     case v1::OUTPUT_FORMAT_UNSPECIFIED:

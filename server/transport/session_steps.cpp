@@ -37,6 +37,7 @@ const char* command_name(v1::StreamRequest::CommandCase c) {
     case v1::StreamRequest::kReseed: return "reseed";
     case v1::StreamRequest::kSetNoiseScale: return "set_noise_scale";
     case v1::StreamRequest::kStop: return "stop";
+    case v1::StreamRequest::kSetControl: return "set_control";
     default: return "an empty or unknown command";
   }
 }
@@ -64,12 +65,18 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   auto output = with_field("open.output", [&] {
     return make_output_transform(*s.model, s.params.format, s.params.output);
   });
+  const ControlRequest control = to_control(req.control(), info, "open.control");
+  s.start_control = state.control;
+  if (info.control) apply_control(*info.control, control, s.start_control);
+  auto script = to_timed_controls(req.controls(), s.params.max_frames, info, "open.controls");
   s.id = rt.sessions.next_id();
   if (!rt.sessions.add(s.id, std::move(live))) throw session_cap_reached(rt.config.max_sessions);
   SessionOptions options;
   options.fps = s.params.fps;
   options.max_frames = s.params.max_frames;
   options.group = group;
+  if (!control.empty()) options.controls = {{0, control}};
+  for (auto& timed : script) options.controls.push_back(std::move(timed));
   s.session = std::make_shared<Session>(s.model, std::move(state), options, std::move(sink),
                                        std::move(output));
   return s;
@@ -90,6 +97,10 @@ void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader
   h->set_max_frames(s.params.max_frames);
   h->set_noise_scale(s.params.noise_scale);
   fill_data_sources(info.data_sources, h);
+  if (info.control) {
+    fill_control_range(*info.control, h->mutable_control_range());
+    fill_control(s.start_control, *info.control, h->mutable_control());
+  }
 }
 
 void start_frames(Runtime& rt, const OpenedSession& s, const std::string& peer) {
@@ -135,6 +146,11 @@ void observe_lateness(Metrics& metrics, Clock::time_point due) {
       std::max(0.0, std::chrono::duration<double>(Clock::now() - due).count()));
 }
 
+void observe_control_latency(Metrics& metrics, Clock::time_point commanded) {
+  if (commanded == Clock::time_point{}) return;
+  metrics.control_latency_seconds.Observe(std::chrono::duration<double>(Clock::now() - commanded).count());
+}
+
 void check_command(const v1::StreamRequest& req) {
   if (req.command_case() == v1::StreamRequest::COMMAND_NOT_SET)
     throw InvalidArgument("command: the message holds no known command");
@@ -152,6 +168,14 @@ void steer(Runtime& rt, const OpenedSession& s, const v1::StreamRequest& req) {
       scheduler.set_noise(key, to_noise_scale(true, req.set_noise_scale().noise_scale(),
                                               "set_noise_scale.noise_scale"));
       return;
+    case v1::StreamRequest::kSetControl: {
+      const v1::SetControl& c = req.set_control();
+      const ControlRequest control = to_control(c.control(), s.model->info(), "set_control.control");
+      if (c.has_at_frame() && c.at_frame() < 0)
+        throw InvalidArgument("set_control.at_frame: " + std::to_string(c.at_frame()) + " is not a frame index");
+      if (!control.empty()) scheduler.set_control(key, control, c.has_at_frame() ? c.at_frame() : Scheduler::kNextFrame);
+      return;
+    }
     case v1::StreamRequest::kReseed: {
       const ModelInfo& info = s.model->info();
       const Seed seed = to_seed(req.reseed().seed(), info, "reseed.seed");

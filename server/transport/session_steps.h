@@ -22,6 +22,7 @@ struct OpenedSession {
   StyleMode style = StyleMode::kCurrent;
   OutputFormat generator_format = OutputFormat::kChannels;  // generator_format(), requests.h
   uint64_t rng_seed = 0;
+  ControlTarget start_control;  // steerable models: the target after open.control
   std::string id;
   std::shared_ptr<Session> session;
 };
@@ -44,10 +45,13 @@ void fold_root_motion(const v1::RootMotion& older, const OpenedSession& s, v1::F
 void set_timestamp(google::protobuf::Timestamp* t, std::chrono::system_clock::time_point when);
 // A paced frame's lateness, counted when it is handed to gRPC.
 void observe_lateness(Metrics& metrics, Clock::time_point due);
+// The first frame made with a control command (GeneratedFrame::commanded; none: the epoch):
+// the command's latency to the transport, frames waiting before it included.
+void observe_control_latency(Metrics& metrics, Clock::time_point commanded);
 
 // A command after the open: refuses an empty one and open (a session opens once).
 void check_command(const v1::StreamRequest& request);
-// Applies pause, resume, set_noise_scale or reseed (throws on a bad field); stop is the
+// Applies pause, resume, set_noise_scale, set_control or reseed (throws on a bad field); stop is the
 // caller's, it ends the session.
 void steer(Runtime& rt, const OpenedSession& s, const v1::StreamRequest& request);
 const char* command_name(v1::StreamRequest::CommandCase command);

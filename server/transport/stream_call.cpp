@@ -55,6 +55,14 @@ void StreamCall::OnReadDone(bool ok) {
         throw InvalidArgument(std::string("open: the first message must be open, got ") +
                               command_name(request_.command_case()));
       open(request_.open());
+    } else if (request_.has_set_control()) {
+      try {
+        command(request_);
+      } catch (const FailedPrecondition&) {
+        throw;  // the session has ended: nothing runs on
+      } catch (...) {
+        refuse(current_exception_status());
+      }
     } else {
       command(request_);
     }
@@ -79,6 +87,19 @@ void StreamCall::open(const v1::OpenSession& req) {
     phase_ = Phase::kRunning;
     queue_.push_back(std::move(header));
     start_frames(rt_, s_, peer_);  // under the lock: a concurrent end closes a scheduled session
+  }
+  pump();
+}
+
+void StreamCall::refuse(const grpc::Status& status) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finishing_) return;
+    StreamItem out;
+    auto* e = out.message.mutable_error();
+    e->set_code(static_cast<int32_t>(status.error_code()));
+    e->set_message(status.error_message());
+    queue_.push_back(std::move(out));
   }
   pump();
 }
@@ -116,12 +137,14 @@ void StreamCall::on_frame(const GeneratedFrame& frame) {
     out.frame = true;
     out.paced = frame.paced;
     out.due = frame.due;
+    out.commanded = frame.commanded;
     fill_frame(frame, s_.model->info().fps, out.message.mutable_frame());
     // sent_time and dropped_frames: before_write_locked.
     // A frame still waiting behind the one in flight is stale now: the newer one replaces it.
     for (auto& queued : queue_) {
       if (!queued.frame) continue;
       fold_root_motion(queued.message.frame().root_motion(), s_, out.message.mutable_frame());
+      out.commanded = std::max(out.commanded, queued.commanded);  // the command's first frame sent
       std::swap(queued, out);
       spare_ = std::move(out);
       ++frames_dropped_;
@@ -218,6 +241,7 @@ void StreamCall::before_write_locked(StreamItem& item) {
   set_timestamp(f->mutable_sent_time(), std::chrono::system_clock::now());
   f->set_dropped_frames(frames_dropped_);
   if (item.paced) observe_lateness(rt_.metrics, item.due);
+  observe_control_latency(rt_.metrics, item.commanded);
 }
 
 void StreamCall::on_finish(const grpc::Status& status) { count_rpc(rt_.metrics, kStreamMethod, status); }

@@ -24,6 +24,7 @@ struct StreamItem {
   bool frame = false;
   bool paced = false;
   Clock::time_point due;
+  Clock::time_point commanded;  // GeneratedFrame::commanded
 };
 
 class StreamCall
@@ -58,6 +59,7 @@ class StreamCall
 
   void open(const v1::OpenSession& open);           // throws on a bad request
   void command(const v1::StreamRequest& request);  // throws on a bad request
+  void refuse(const grpc::Status& status);          // a refused set_control: an error event
   // Ends the session (idempotent): frees it in the scheduler and the manager, logs, counts.
   void close_session(const std::string& reason);
   // Queues a SessionEnd and moves to kEnded.

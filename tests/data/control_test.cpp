@@ -75,5 +75,32 @@ TEST(Control, ADesiredTurnTurnsTheShortWayAndASpeedChangeIsFollowed) {
   EXPECT_NEAR(std::atan2(back[10], back[11]), M_PI / 3, 1e-3);
 }
 
+// model.motion_styles: a take's style as a one-hot after the 12 values; a take of another style
+// reads zeros (a style not given).
+TEST(Control, ATakesStyleFollowsItsControlAsAOneHot) {
+  Dataset ds;
+  ds.config.fps = kFps;
+  ds.layout.skeleton.unit_metres = kUnit;
+  ControlStats stats;
+  stats.normalizer.mean.assign(kControlSize, 0.0f);
+  stats.normalizer.std.assign(kControlSize, 1.0f);
+  stats.normalizer.constant.assign(kControlSize, false);
+  stats.styles = {"elderly", "youthful"};
+  FeatureClip clip = path_clip(20, 4.5, 0);
+  clip.style = "youthful";
+  const std::vector<float> c = normalized_controls(clip, ds, stats);
+  ASSERT_EQ(c.size(), 20u * (kControlSize + 2));
+  const std::vector<float> plain = control_features(clip, kFps, kUnit);
+  for (int f = 0; f < 20; ++f) {
+    for (int i = 0; i < kControlSize; ++i) EXPECT_FLOAT_EQ(c[f * 14 + i], plain[f * kControlSize + i]);
+    EXPECT_EQ(c[f * 14 + kControlSize], 0.0f);
+    EXPECT_EQ(c[f * 14 + kControlSize + 1], 1.0f);
+  }
+  clip.style = "proud";
+  const std::vector<float> other = normalized_controls(clip, ds, stats);
+  EXPECT_EQ(other[kControlSize], 0.0f);
+  EXPECT_EQ(other[kControlSize + 1], 0.0f);
+}
+
 }  // namespace
 }  // namespace motion

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
@@ -87,6 +88,63 @@ TEST(ControlInput, APoseSeedKeepsItsOwnSpeed) {
   EXPECT_DOUBLE_EQ(still.control.speed, label_speed("run"));
 }
 
+// A control model with two motion styles (model.motion_styles). CMU takes have no style, so every
+// training frame reads zeros; the network still reads a session's one-hot.
+const std::string& styled_model() {
+  static const std::string dir = [] {
+    const std::filesystem::path d = test::temp_path("control_input_styles");
+    TrainConfig c = testing::tiny_config();
+    c.model.posterior = Posterior::kTransition;
+    c.model.decoder_state = true;
+    c.model.control = true;
+    c.model.motion_styles = {"brisk", "weary"};
+    c.steps = 3;
+    Trainer(c, Dataset::load(c.data)).run(d.string(), nullptr);
+    return d.string();
+  }();
+  return dir;
+}
+
+TEST(ControlInput, EachCharacterDrawsAMotionStyleTheNetworkReadsAndAClientCanSet) {
+  const auto g = load_native_generator(styled_model());
+  ASSERT_TRUE(g->info().control);
+  const ControlRange& range = *g->info().control;
+  EXPECT_EQ(range.motion_styles, (std::vector<std::string>{"brisk", "weary"}));
+  EXPECT_EQ(read_manifest(styled_model()).at("control").at("styles"), nlohmann::json({"brisk", "weary"}));
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = g->info().seed_trials.front();
+  seed.frame = 4;
+  std::set<int> drawn;
+  for (uint64_t rng = 1; rng <= 16; ++rng)
+    drawn.insert(g->start(seed, rng, 1.0f, StyleMode::kCurrent, OutputFormat::kFeatures).control.style);
+  EXPECT_EQ(drawn, (std::set<int>{0, 1})) << "sixteen characters should not all draw one of two styles";
+
+  SessionState brisk = g->start(seed, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  ControlRequest ask;
+  ask.motion_style = "weary";
+  check_control(range, ask, "control");
+  SessionState weary = brisk;
+  apply_control(range, ask, weary.control);
+  EXPECT_EQ(weary.control.style, 1);
+  brisk.control.style = 0;
+  std::vector<SessionState> states = {brisk, weary};
+  std::vector<std::vector<float>> out;
+  step_all(*g, states, out);
+  EXPECT_GT(distance(out[0], out[1]), 1e-5) << "the network does not read the motion style";
+
+  ask.motion_style = "jaunty";
+  try {
+    check_control(range, ask, "set_control.control");
+    FAIL() << "an unknown motion style was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("set_control.control.motion_style: 'jaunty' is not a motion style of the "
+                                         "model (brisk, weary)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {
   const std::filesystem::path dir = test::temp_path("control_input_no_control");
   std::filesystem::remove_all(dir);
@@ -104,8 +162,14 @@ TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {
   };
   manifest.erase("control");
   expect_refused("no control");
-  manifest["control"] = {{"mean", {0.0}}, {"std", {1.0}}, {"label_speed_mps", {{"run", 3.0}}}, {"max_turn_rad", 1.0}};
+  manifest["control"] = {{"mean", {0.0}}, {"std", {1.0}}, {"label_speed_mps", {{"run", 3.0}}}, {"max_turn_rad", 1.0}, {"speed_range_mps", {0.5, 3.0}}};
   expect_refused("12 values");
+  manifest["control"] = read_manifest(control_model()).at("control");
+  manifest["control"]["speed_range_mps"] = {2.0, 1.0};
+  expect_refused("speed_range_mps must be [min, max]");
+  manifest["control"] = read_manifest(control_model()).at("control");
+  manifest["control"]["styles"] = {"brisk"};
+  expect_refused("control.styles differ from config.model.motion_styles");
 }
 
 }  // namespace

@@ -161,12 +161,12 @@ bool eventually(const std::function<bool()>& condition, double seconds) {
   return condition();
 }
 
-void use_tiny_model(const fs::path& dir) {
+void use_tiny_model(const fs::path& dir, const std::string& extra) {
   fs::remove(dir);
   std::string out;
   const std::string args = "--out " + dir.string() + " --data " MOTION_DATA_DIR "/cmu" +
                            " --latent 8 --steps 2 --batch 4 --threads 1 --val-every 0" +
-                           " --checkpoint-every 0 --progress json";
+                           " --checkpoint-every 0 --progress json " + extra;
   ASSERT_EQ(run_tool(MOTION_BINARY_DIR "/model/tools/motion-train", args, out), 0) << out;
 }
 

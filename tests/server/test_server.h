@@ -78,6 +78,7 @@ class LiveStream {
         if (msg.has_header()) header_ = msg.header();
         if (msg.has_frame()) frames_.push_back(msg.frame());
         if (msg.has_end()) end_ = msg.end();
+        if (msg.has_error()) errors_.push_back(msg.error());
         cv_.notify_all();
       }
     });
@@ -112,6 +113,10 @@ class LiveStream {
     std::lock_guard<std::mutex> lock(mu_);
     return frames_;
   }
+  std::vector<v1::CommandError> errors() {  // refused set_control commands
+    std::lock_guard<std::mutex> lock(mu_);
+    return errors_;
+  }
   v1::SessionHeader header() {
     std::lock_guard<std::mutex> lock(mu_);
     return header_;
@@ -133,6 +138,7 @@ class LiveStream {
   v1::SessionHeader header_;
   std::vector<v1::Frame> frames_;
   v1::SessionEnd end_;
+  std::vector<v1::CommandError> errors_;
 };
 
 // Sends `requests`, reads everything, returns the final status.
@@ -163,8 +169,9 @@ double max_abs_diff(const v1::Frame& frame, const std::vector<float>& expected);
 bool eventually(const std::function<bool()>& condition, double seconds = 60);
 
 // Replaces version `dir` (a symlink to the shipped model) with a tiny model motion-train
-// trains from scratch in a few seconds: same skeleton, different weights.
-void use_tiny_model(const std::filesystem::path& dir);
+// trains from scratch in a few seconds: same skeleton, different weights. `extra`: more
+// motion-train flags ("--control true": a steerable model).
+void use_tiny_model(const std::filesystem::path& dir, const std::string& extra = "");
 
 // GET `path` from 127.0.0.1:`port` over HTTP/1.0; the whole response, "" if nothing listens.
 std::string http_get(int port, const std::string& path);

@@ -1,0 +1,41 @@
+#pragma once
+// Steering a session of a control model (model.control; docs/API.md "Steering"): what a client
+// asks for (a heading, a speed, a gait, a motion style; unset keeps the last), checked against the
+// real ranges of the model's training data, and applied to the session's ControlTarget.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/data/control.h"
+
+namespace motion {
+
+// What a steerable model can be asked for (ModelInfo::control), from its manifest's "control".
+struct ControlRange {
+  std::map<std::string, double> gait_speed;  // each training label's median speed, m/s
+  double speed_min = 0, speed_max = 0;       // m/s
+  double max_turn_rate = 0;                  // rad/s
+  std::vector<std::string> motion_styles;    // ControlStats::styles; ControlTarget::style indexes it
+};
+ControlRange control_range(const ControlStats& stats);
+
+// One command; heading in radians about the up axis, as SessionState::heading.
+struct ControlRequest {
+  std::optional<double> heading;
+  std::optional<double> speed;
+  std::string gait, motion_style;
+  bool empty() const { return !heading && !speed && gait.empty() && motion_style.empty(); }
+};
+
+// Throws InvalidArgument naming `field` (e.g. "set_control.control.speed_mps") when a value is not
+// finite, out of the model's range, or an unknown gait or motion style.
+void check_control(const ControlRange& range, const ControlRequest& request, const std::string& field);
+// `later` on top of `earlier`: each field later sets replaces earlier's (commands queued between
+// two frames).
+ControlRequest merge(ControlRequest earlier, const ControlRequest& later);
+// A checked request applied to a session's target: a gait sets its median speed unless the
+// request gives a speed too.
+void apply_control(const ControlRange& range, const ControlRequest& request, ControlTarget& target);
+
+}  // namespace motion
