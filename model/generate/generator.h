@@ -81,7 +81,6 @@ struct SessionState {
   std::vector<float> current;    // normalised features of the current pose
   std::vector<float> previous;   // the pose before (models that read two poses)
   std::vector<float> recurrent;  // gru/lstm hidden state, empty for adain/none
-  std::vector<float> session_code;  // model.session_latent: the code at unit temperature, else empty
   // model.control: where the session is steered (control.h). Unsteered, a session keeps the
   // heading it started with, at its seed label's median speed (a pose seed with a previous pose:
   // its own speed; a pose alone: the slowest label's).

@@ -25,9 +25,6 @@ void check_pose_values(const double* values, size_t count, const std::vector<std
 
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
     : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
-  // The code halves its distance to a fresh draw every session_halflife seconds.
-  session_keep_ = static_cast<float>(
-      std::exp2(-1.0 / (spec_.train.model.session_halflife * spec_.train.data.fps)));
   if (filters && spec_.train.filters.enabled())
     filters_ = MotionFilters(spec_.train.filters, std::move(spec_.pose_database), spec_.train.data.fps);
   if (filters && spec_.train.filters.foot_lock_halflife > 0) {
@@ -102,9 +99,6 @@ SessionState GeneratorBase::start(const Seed& seed, uint64_t rng_seed, float noi
   s.current = std::move(cur);
   s.previous = std::move(prev);
   s.recurrent.assign(state_size_, 0.0f);
-  std::normal_distribution<float> normal;
-  s.session_code.resize(spec_.train.model.session_latent);
-  for (float& v : s.session_code) v = normal(s.rng);
   if (spec_.control) {
     // A dataset seed's label says how fast to go; a pose with a previous pose keeps its own speed;
     // a pose alone starts at the gentlest label's.
@@ -136,13 +130,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   std::normal_distribution<float> normal;
   for (int64_t i = 0; i < L; ++i) eps[b * S + i] = s.noise_scale * normal(s.rng);
-  // The code read this step, then its step of the Ornstein-Uhlenbeck process (stationary N(0, 1)).
-  const float fresh = std::sqrt(1 - session_keep_ * session_keep_);
-  for (size_t i = 0; i < s.session_code.size(); ++i) {
-    eps[b * S + L + i] = s.noise_scale * s.session_code[i];
-    s.session_code[i] = session_keep_ * s.session_code[i] + fresh * normal(s.rng);
-  }
-  if (spec_.control) write_control(s, eps + b * S + L + s.session_code.size());
+  if (spec_.control) write_control(s, eps + b * S + L);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 
@@ -249,14 +237,11 @@ std::vector<double>& GeneratorBase::channel_values(const SessionState& s) const 
 
 void GeneratorBase::check_state(const SessionState& s) const {
   const size_t D = spec_.layout.dim();
-  const size_t S = spec_.train.model.session_latent;
   if (s.current.size() != D || s.previous.size() != D || (!s.shown.empty() && s.shown.size() != D) ||
-      s.recurrent.size() != static_cast<size_t>(state_size_) || s.session_code.size() != S)
-    throw InvalidArgument(fmt::format(
-        "session state has {}/{} pose values, {} recurrent values and a session code of {}; model {} "
-        "needs {}, {} and {}",
-        s.current.size(), s.previous.size(), s.recurrent.size(), s.session_code.size(), info_.version, D,
-        state_size_, S));
+      s.recurrent.size() != static_cast<size_t>(state_size_))
+    throw InvalidArgument(fmt::format("session state has {}/{} pose values and {} recurrent values; model {} needs {} and {}",
+                                      s.current.size(), s.previous.size(), s.recurrent.size(), info_.version, D,
+                                      state_size_));
 }
 
 // A caller's BVH pose (and optional previous pose) -> raw features; the session continues

@@ -45,7 +45,6 @@ class GeneratorBase : public Generator {
 
   ModelSpec spec_;
   int state_size_;
-  float session_keep_ = 0;  // the session code's Ornstein-Uhlenbeck factor per frame
   bool joint_limits_;
   MotionFilters filters_;
   FootLock foot_lock_;

@@ -37,12 +37,6 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
            "the decoder also reads x_t and x_t - x_t-1 (beside z in its projection, per joint in "
            "its head) (true/false)")
           .run_scope(),
-      knob("session_latent", &C::session_latent,
-           "size of the per-session code beside z in the decoder (0: none)")
-          .run_scope().range(0, 256),
-      knob("session_halflife", &C::session_halflife,
-           "inference: half-life in seconds of the session code's Ornstein-Uhlenbeck drift")
-          .range(0.01, 1e6),
       knob("control", &C::control,
            "condition prior, posterior and decoder on the root's desired future over 1 s (true/false)")
           .run_scope(),
@@ -60,7 +54,7 @@ const std::vector<Knob<ModelConfig>>& model_knobs() {
 static const std::vector<RemovedKnob>& removed_model_knobs() {
   static const std::vector<RemovedKnob> removed = {
       {"conditional", false}, {"condition_size", 64}, {"discriminator_input", "pose"},
-      {"noise_halflife", 0.0}};
+      {"noise_halflife", 0.0}, {"session_latent", 0}, {"session_halflife", 4.0}};
   return removed;
 }
 

@@ -72,17 +72,9 @@ struct ModelConfig {
   // its head, as the decoders of Motion VAEs read the pose. Off, the paper's decoder sees the
   // state only through z and the style's per-joint statistics (docs/MODEL.md "Model v3").
   bool decoder_state = false;
-  // A code s of this many dimensions per session beside z in the decoder's input (0: none). In
-  // training a session encoder draws it from the rollout's real frames (KL to N(0, 1)); at
-  // inference each session draws s ~ N(0, 1) at its start and moves it as an Ornstein-Uhlenbeck
-  // process with `session_halflife` seconds, so every s it reads is one N(0, 1) would draw: the
-  // variety between characters and over time that per-frame noise averages away (docs/MODEL.md
-  // "Lever 8").
-  int session_latent = 0;
-  double session_halflife = 4;
   // Conditioned on the root's desired future (control.h): the prior (the current-state encoder)
-  // and the posterior read it beside their flattened features, the decoder beside z and the
-  // session code. Training reads the real clip's future, a session its steering.
+  // and the posterior read it beside their flattened features, the decoder beside z. Training
+  // reads the real clip's future, a session its steering.
   bool control = false;
   // With control: the styles the control also reads, one-hot (a take's IndexRow::style in
   // training, all zero for a take of another style; a session's Control.motion_style).
@@ -92,9 +84,8 @@ struct ModelConfig {
   double control_halflife = 0.25;
 
   int control_size() const { return control ? kControlSize + static_cast<int>(motion_styles.size()) : 0; }
-  // Width of a step's latent input: z's noise (latent), the session code (session_latent), then
-  // the control (control_size).
-  int step_latent() const { return latent + session_latent + control_size(); }
+  // Width of a step's latent input: z's noise (latent), then the control (control_size).
+  int step_latent() const { return latent + control_size(); }
 
   bool recurrent() const { return variant == Variant::kGru || variant == Variant::kLstm; }
   // Floats of recurrent state per session: gru h, lstm h and c; 0 for adain/none.

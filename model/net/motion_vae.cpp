@@ -93,21 +93,6 @@ torch::Tensor DiscriminatorImpl::forward(const torch::Tensor& next) {
   return torch::sigmoid(mlp->forward(next));
 }
 
-SessionEncoderImpl::SessionEncoderImpl(int dim, int out_size) {
-  const int hidden = 128;
-  frame = register_module("frame", nn::Sequential(nn::Linear(dim, hidden),
-                                                  nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2)),
-                                                  nn::Linear(hidden, hidden),
-                                                  nn::LeakyReLU(nn::LeakyReLUOptions().negative_slope(0.2))));
-  mu = register_module("mu", nn::Linear(hidden, out_size));
-  logvar = register_module("logvar", nn::Linear(hidden, out_size));
-}
-
-std::pair<torch::Tensor, torch::Tensor> SessionEncoderImpl::forward(const torch::Tensor& frames) {
-  const auto h = frame->forward(frames).mean(1);
-  return {mu(h), logvar(h)};
-}
-
 MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     : config(c), packer(shape) {
   c.validate();
@@ -128,9 +113,8 @@ MotionVaeImpl::MotionVaeImpl(const ModelConfig& c, const PoseShape& shape)
     lstm = register_module("lstm", nn::LSTMCell(c.latent, c.recurrent_hidden));
     decoder_input = c.recurrent_hidden;
   }
-  if (c.session_latent > 0) session = register_module("session", SessionEncoder(shape.dim, c.session_latent));
   decoder = register_module(
-      "decoder", Decoder(c, decoder_input + c.session_latent + c.control_size(), shape.width, shape.positions, style_size,
+      "decoder", Decoder(c, decoder_input + c.control_size(), shape.width, shape.positions, style_size,
                          c.decoder_state ? in_channels : 0));
 }
 
@@ -143,9 +127,8 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
   const auto seen_cur = cur * seen;
   auto input = packer.pack(seen_cur);
   if (config.previous_pose) input = torch::cat({input, packer.pack(seen_cur - prev * seen)}, 1);
-  const int conditions = config.session_latent + config.control_size();  // eps's columns after z's noise
-  const auto control = config.control ? eps.narrow(1, config.latent + config.session_latent, config.control_size())
-                                      : torch::Tensor();
+  const int conditions = config.control_size();  // eps's columns after z's noise
+  const auto control = conditions > 0 ? eps.narrow(1, config.latent, conditions) : torch::Tensor();
   std::tie(out.mu, out.logvar) = encoder(input, control);
   const auto noise = eps.narrow(1, 0, config.latent);
   torch::Tensor z;
@@ -183,9 +166,7 @@ VaeOutput MotionVaeImpl::forward(const torch::Tensor& cur, const torch::Tensor& 
 double MotionVaeImpl::macs_per_frame() const {
   double macs = 0;
   for (const auto& p : named_parameters()) {
-    if (p.key().find("weight") == std::string::npos || p.key().rfind("posterior.", 0) == 0 ||
-        p.key().rfind("session.", 0) == 0)
-      continue;
+    if (p.key().find("weight") == std::string::npos || p.key().rfind("posterior.", 0) == 0) continue;
     // Each weight element is used once per output position of its layer.
     const std::string& name = p.key();
     double uses = 1;

@@ -59,22 +59,11 @@ struct VaeOutput {
   torch::Tensor hidden;  // (B, state_size) recurrent state after the step; undefined if none
 };
 
-// session_latent > 0, training only: a per-frame MLP on a rollout's real frames, averaged over
-// them (their order is the decoder's business, not the code's), into mu and log-variance of the
-// session code s. Input (B, K, D), outputs (B, session_latent) each.
-struct SessionEncoderImpl : torch::nn::Module {
-  SessionEncoderImpl(int dim, int out_size);
-  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& frames);
-  torch::nn::Sequential frame{nullptr};
-  torch::nn::Linear mu{nullptr}, logvar{nullptr};
-};
-TORCH_MODULE(SessionEncoder);
-
 struct MotionVaeImpl : torch::nn::Module {
   MotionVaeImpl(const ModelConfig& config, const PoseShape& shape);
   // cur, prev, style: (B, D) normalised poses (style: x_t+1 in training, ones or x_t at
   // inference); eps: (B, step_latent) standard normal noise already scaled by the temperature,
-  // then the session code s and the control (model_config.h);
+  // then the control (model_config.h);
   // hidden: (B, state_size) or undefined (zeros) for gru/lstm, ignored otherwise. `next`: the
   // real x_t+1 (training) from which a posterior = transition model draws z; undefined: z from
   // the current-state encoder, as at inference.
@@ -90,7 +79,6 @@ struct MotionVaeImpl : torch::nn::Module {
   Encoder encoder{nullptr};
   Encoder posterior{nullptr};  // reads x_t, x_t - x_t-1 and x_t+1 - x_t; training only, not exported
   Decoder decoder{nullptr};
-  SessionEncoder session{nullptr};  // session_latent > 0; training only, not exported
   torch::nn::GRUCell gru{nullptr};
   torch::nn::LSTMCell lstm{nullptr};
 };

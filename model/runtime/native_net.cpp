@@ -321,7 +321,7 @@ NativeNet make_native_net(const ModelConfig& config, const PoseShape& shape,
     prepare_dense(net.rnn_hh);
     decoder_input = config.recurrent_hidden;
   }
-  net.decoder = make_decoder(src, config, decoder_input + config.session_latent + config.control_size(), shape.width, shape.positions,
+  net.decoder = make_decoder(src, config, decoder_input + config.control_size(), shape.width, shape.positions,
                              config.style_stats == StyleStats::kPose ? 1 : shape.joints,
                              config.decoder_state ? in_channels : 0);
   src.check_all_used();
@@ -345,7 +345,7 @@ NativeWorkspace::NativeWorkspace(const NativeNet& net, int max_batch_)
   const size_t H = cfg.recurrent_hidden, D = net.shape.dim;
   input.assign(static_cast<size_t>(3) * net.shape.width * net.shape.positions * B, 0.0f);
   const size_t state_rows = static_cast<size_t>(net.decoder.state_channels) * net.shape.positions;
-  z.assign((std::max<size_t>(cfg.latent, H) + cfg.session_latent + cfg.control_size() + state_rows) * B, 0.0f);
+  z.assign((std::max<size_t>(cfg.latent, H) + cfg.control_size() + state_rows) * B, 0.0f);
   eps.assign(cfg.latent * B, 0.0f);
   logvar.assign(cfg.latent * B, 0.0f);
   hidden.assign(H * B, 0.0f);
@@ -383,8 +383,8 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
         }
   // The latent sample z (L, B): the posterior's mu + sigma * eps.
   float* z = ws.eps.data();
-  const int conditions = cfg.session_latent + cfg.control_size();  // eps's columns after z's noise
-  encode(net.encoder, ws, B, ws.input.data(), P, eps + L + cfg.session_latent, cfg.control_size(), E, z,
+  const int conditions = cfg.control_size();  // eps's columns after z's noise
+  encode(net.encoder, ws, B, ws.input.data(), P, eps + L, conditions, E, z,
          ws.logvar.data());
   for (int i = 0; i < L; ++i)
     for (int b = 0; b < B; ++b)
@@ -413,7 +413,7 @@ void native_forward(const NativeNet& net, NativeWorkspace& ws, int B, const floa
     rows = H;
   }
   std::copy_n(z, rows * B, ws.z.data());
-  // The session code and the control after z (or the recurrent state), as torch concatenates them.
+  // The control after z (or the recurrent state), as torch concatenates them.
   for (int i = 0; i < conditions; ++i)
     for (int b = 0; b < B; ++b) ws.z[static_cast<size_t>(rows + i) * B + b] = eps[b * E + L + i];
   rows += conditions;

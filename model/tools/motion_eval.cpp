@@ -13,6 +13,7 @@
 #include "model/data/error.h"
 #include "model/data/toml_file.h"
 #include "model/eval/bars.h"
+#include "model/eval/control_report.h"
 #include "model/eval/evaluation.h"
 #include "model/eval/evaluator_builder.h"
 #include "model/eval/motion_report.h"
@@ -181,6 +182,20 @@ int main(int argc, char** argv) {
   gate_cmd->add_option("--bars", v2.bars, "bars TOML (models/bars.toml)")->required();
   gate_cmd->add_option("--report", v2.report_json, "check this report.json instead of rolling out");
 
+  ControlReportConfig control_config;
+  std::string control_model, control_out;
+  auto* control_cmd = app.add_subcommand("control", "how a steerable model follows turn and speed commands");
+  control_cmd->add_option("--model", control_model, "model directory")->required();
+  control_cmd->add_option("--label", control_config.label, "seed trials of this label")->capture_default_str();
+  control_cmd->add_option("--sessions", control_config.sessions, "sessions per command")->capture_default_str();
+  control_cmd->add_option("--settle", control_config.settle_s, "seconds unsteered before the command")->capture_default_str();
+  control_cmd->add_option("--hold", control_config.hold_s, "seconds after the command")->capture_default_str();
+  control_cmd->add_option("--turns", control_config.turns_deg, "heading changes, degrees")->delimiter(',');
+  control_cmd->add_option("--speeds", control_config.speed_fractions, "speeds as fractions of the model's range")
+      ->delimiter(',');
+  control_cmd->add_option("--seed", control_config.seed, "rng seed of session 0")->capture_default_str();
+  control_cmd->add_option("--out", control_out, "directory for control.json and control.md");
+
   CLI11_PARSE(app, argc, argv);
   // The evaluator of a release (models/evaluator is mb's, models/evaluator-daz daz's) unless one was named.
   const auto use_release_evaluator = [&](const CLI::App* cmd, const std::string& release) {
@@ -208,6 +223,18 @@ int main(int argc, char** argv) {
       ProgressReporter reporter(mode, "train-evaluator");
       const nlohmann::json manifest = build_evaluator(build, std::ref(reporter));
       reporter({{"event", "done"}, {"out", build.out_dir}, {"test", manifest["test"]}});
+    }
+    if (*control_cmd) {
+      const auto g = load_engine(engine, control_model, threads);
+      const nlohmann::json r = control_report(*g, control_config);
+      const std::string md = control_report_markdown(r);
+      if (!control_out.empty()) {
+        std::filesystem::create_directories(control_out);
+        write_text(control_out + "/control.json", r.dump(1) + "\n");
+        write_text(control_out + "/control.md", md);
+      }
+      std::printf("%s", md.c_str());
+      return 0;
     }
     if (*report_cmd || *gate_cmd) {
       ProgressReporter reporter(mode, "report");

@@ -170,8 +170,8 @@ void write_checkpoint(const std::string& dir, const nlohmann::json& manifest,
 std::string native_weights_bytes(const torch::nn::Module& vae) {
   std::vector<NativeTensor> tensors;
   for (const auto& p : vae.named_parameters()) {
-    // Training only (model_config.h: Posterior, session_latent).
-    if (p.key().rfind("posterior.", 0) == 0 || p.key().rfind("session.", 0) == 0) continue;
+    // Training only (model_config.h: Posterior).
+    if (p.key().rfind("posterior.", 0) == 0) continue;
     const torch::Tensor value = p.value().detach().to(torch::kFloat).contiguous();
     NativeTensor t;
     t.name = p.key();

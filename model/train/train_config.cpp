@@ -21,7 +21,6 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
         knob("weight_decay", &C::weight_decay, "VAE weight decay").at_least(0),
         knob("w_t", &C::w_t, "temporal loss weight").at_least(0),
         knob("w_kl", &C::w_kl, "KL weight").at_least(0),
-        knob("w_kl_session", &C::w_kl_session, "KL weight of the session code, once per rollout").at_least(0),
         knob("w_d", &C::w_d, "adversarial weight").at_least(0),
         knob("w_speed", &C::w_speed, "joint-speed matching weight (not in the paper)").at_least(0),
         knob("kl_warmup", &C::kl_warmup, "steps of linear KL warm-up").at_least(0),
@@ -32,8 +31,6 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
             .range(0, 1),
         knob("style_mode", &C::style_mode, "inference style input: ones | current"),
         knob("rollout", &C::rollout, "steps per sample fed back (1 = the paper's pairs)").range(1, 64),
-        knob("session_window", &C::session_window,
-             "frames of the real clip the session encoder reads, centred on the rollout").range(1, 1024),
         knob("sampling", &C::sampling,
              "frames (training windows uniformly) | labels (each label equally often) | trials "
              "(each label, then each of its trials, equally often)"),
@@ -79,7 +76,8 @@ const std::vector<Knob<TrainConfig>>& all_train_config_knobs() {
 // Deleted after they measured worse (docs/MODEL.md, "Removed knobs"); old manifests carry them.
 static const std::vector<RemovedKnob>& removed_train_knobs() {
   static const std::vector<RemovedKnob> removed = {
-      {"w_accel", 0.0}, {"gan", "probability"}, {"recovery_ignore", nlohmann::json::array()}, {"w_window", 0.0}};
+      {"w_accel", 0.0}, {"gan", "probability"}, {"recovery_ignore", nlohmann::json::array()}, {"w_window", 0.0},
+      {"w_kl_session", 2e-4}, {"session_window", 48}};
   return removed;
 }
 

@@ -58,10 +58,6 @@ struct TrainConfig {
   double lr_disc = 1e-4;
   double weight_decay = 0;        // Adam L2 on the VAE
   double w_t = 1, w_kl = 1e-3, w_d = 0.01;  // eq. 8 weights
-  // The session code's KL (model.session_latent), once per rollout; w_kl / rollout is its share
-  // of the rollout's ELBO (1.9e-4 for the lever-6 recipe), larger keeps the codes nearer the
-  // N(0, 1) a session draws from.
-  double w_kl_session = 2e-4;
   // Joint-speed matching (not in the paper): per joint, the squared difference between the speed
   // of a rollout step and of the real step (normalised units); counters the damping an MSE
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
@@ -72,10 +68,6 @@ struct TrainConfig {
   double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
   InferenceStyle style_mode = InferenceStyle::kCurrent;
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
-  // model.session_latent: frames of the real clip the session encoder reads, centred on the
-  // rollout (at a clip's ends its first or last frame repeats), so a walk's code sees a whole
-  // gait cycle rather than the phase the rollout happens to cover.
-  int session_window = 48;
   Sampling sampling = Sampling::kFrames;  // docs/MODEL.md, sessions 5 and 6
   // Recovery training (not in the paper): this fraction of each batch starts from states the
   // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is

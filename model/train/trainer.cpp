@@ -112,7 +112,7 @@ struct Batch {
 // What a rollout of a batch produced: the VAE's loss terms summed over its steps, each step's
 // generated and real x_t+k+1 for the discriminator, and its end state for the recovery pool.
 struct Rollout {
-  torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}), loss_kl_session = torch::zeros({}),
+  torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
                 loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
   std::vector<torch::Tensor> generated, real;
   torch::Tensor end_cur, end_prev;  // the last prediction and the clean pose it was made from
@@ -239,22 +239,6 @@ struct Trainer::Impl {
     auto [cur, prev] = add_input_noise(clean_cur, clean_prev);
     const auto mask = vae->packer.mask();
     Rollout r;
-    // session_latent: one code per row, drawn from the real clip around the rollout, read at
-    // every step.
-    torch::Tensor session;
-    if (vae->session) {
-      const int window = config.session_window;
-      std::vector<int64_t> frames;
-      for (int b = 0; b < B; ++b)
-        for (int j = 0; j < window; ++j)
-          frames.push_back(std::clamp(batch.start[b] + 1 + K / 2 - window / 2 + j, batch.clip[b].first,
-                                      batch.clip[b].second - 1));
-      const auto x = train.x.index_select(0, torch::tensor(frames, torch::kLong)).view({B, window, -1});
-      auto [s_mu, s_logvar] = vae->session(x * mask);
-      session = s_mu + torch::exp(0.5 * s_logvar) *
-                           torch::randn({B, config.model.session_latent}, gen);
-      r.loss_kl_session = kl_loss(s_mu, s_logvar, config.free_bits);
-    }
     torch::Tensor hidden;
     auto real = clip_cur, from = clean_cur;
     for (int k = 0; k < K; ++k) {
@@ -265,7 +249,6 @@ struct Trainer::Impl {
         style = torch::where(drop, inference_style(cur), target);
       }
       auto eps = torch::randn({B, config.model.latent}, gen);
-      if (session.defined()) eps = torch::cat({eps, session}, 1);
       // The control at the frame stepped from: the real root's next second from there.
       if (control) eps = torch::cat({eps, train.control.index_select(0, index + k)}, 1);
       auto out = vae->forward(cur, prev, style, eps, hidden, target);
@@ -315,7 +298,7 @@ struct Trainer::Impl {
     const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
                loss_speed = r.loss_speed / K;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
-    const auto loss = config.w_t * loss_t + warm * (config.w_kl * loss_kl + config.w_kl_session * r.loss_kl_session) +
+    const auto loss = config.w_t * loss_t + warm * config.w_kl * loss_kl +
                       config.w_d * loss_adv + config.w_speed * loss_speed;
     optimise(*vae_opt, loss, vae->parameters());
     const auto d_loss = discriminator_loss(disc->forward(torch::cat(r.real)),
@@ -324,7 +307,6 @@ struct Trainer::Impl {
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
                              {"loss_speed", loss_speed.item<double>()}};
-    if (vae->session) losses["loss_kl_session"] = r.loss_kl_session.item<double>();
     return losses;
   }
 
@@ -376,9 +358,8 @@ struct Trainer::Impl {
     for (int64_t i = 0; i < N; i += 2048) {
       const int64_t n = std::min<int64_t>(2048, N - i);
       auto c = cur.narrow(0, i, n), p = prev.narrow(0, i, n), x = next.narrow(0, i, n);
-      // z's noise and the session code drawn from their priors (sampled) or at their means, then
-      // the control.
-      const auto drawn = torch::randn({n, config.model.latent + config.model.session_latent}, fixed);
+      // z's noise drawn from its prior (sampled) or at its mean, then the control.
+      const auto drawn = torch::randn({n, config.model.latent}, fixed);
       auto inputs = [&](const torch::Tensor& noise) {
         return control ? torch::cat({noise, controls.narrow(0, i, n)}, 1) : noise;
       };

@@ -225,10 +225,7 @@ void StepLoop::select_locked(Clock::time_point now, Clock::time_point& wake) {
   }
   for (Session* s : ready_) {
     if (s->pending_state_) {
-      if (s->pending_keep_rng_) {  // the same character: its noise stream and its session code
-        s->pending_state_->rng = s->state_.rng;
-        s->pending_state_->session_code = s->state_.session_code;
-      }
+      if (s->pending_keep_rng_) s->pending_state_->rng = s->state_.rng;  // the same character's noise
       if (s->steered_) s->pending_state_->control = s->state_.control;  // a client's target holds
       s->pending_state_->noise_scale = s->state_.noise_scale;
       s->state_ = std::move(*s->pending_state_);

@@ -298,30 +298,6 @@ TEST(MotionVae, DecoderStateReadsTheStateBesideZ) {
   EXPECT_GT(with_state->macs_per_frame(), paper->macs_per_frame());
 }
 
-// The session code: the eps columns after z's, read beside z by the decoder's projection; the
-// session encoder (training only) turns a rollout's frames into its mu and log-variance.
-TEST(MotionVae, SessionCodeIsReadBesideZ) {
-  ModelConfig c;
-  c.style_stats = StyleStats::kPose;
-  c.session_latent = 5;
-  const PoseShape s = mb_shape();
-  torch::NoGradGuard no_grad;
-  MotionVae vae(c, s);
-  EXPECT_EQ(vae->decoder->project->weight.size(1), c.latent + c.session_latent);
-  auto x = torch::randn({3, s.dim}), eps = torch::randn({3, c.step_latent()});
-  auto other = eps.clone();
-  other.narrow(1, c.latent, c.session_latent).add_(1);
-  EXPECT_FALSE(torch::allclose(vae->forward(x, x, x, eps).next, vae->forward(x, x, x, other).next));
-  auto [mu, logvar] = vae->session(torch::randn({3, 16, s.dim}));
-  EXPECT_EQ(mu.sizes(), (std::vector<int64_t>{3, c.session_latent}));
-  EXPECT_EQ(logvar.sizes(), mu.sizes());
-  // The session encoder is not part of a generator step.
-  c.session_latent = 0;
-  MotionVae plain(c, s);
-  const double project = static_cast<double>(vae->decoder->project->weight.size(0)) * 5;
-  EXPECT_NEAR(vae->macs_per_frame() - plain->macs_per_frame(), project, 1e-6);
-}
-
 // A span of root features read as "output" (`set` switches it on): not read from x_t, x_t-1 or
 // the style, and predicted absolutely. With the same weights the model equals "state" fed poses
 // whose span is zero; the body is still read.

@@ -461,23 +461,13 @@ TEST(Training, SixDRotationFeaturesMatchTheirValidation) {
   expect_generator_matches_validation(c, "generator_step_6d");
 }
 
-// Model v3's options: the transition posterior, the decoder reading the state, and a session
-// code (read as 0 at noise 0, as validation's mean reads it), whose KL training reports.
-TEST(Training, SessionCodeTrainsAndMatchesItsValidation) {
+// Model v3's options: the transition posterior (inference reads the prior, as validation's mean
+// does) and the decoder reading the state.
+TEST(Training, TransitionPosteriorWithDecoderStateMatchesItsValidation) {
   TrainConfig c = testing::tiny_config();
   c.model.posterior = Posterior::kTransition;
   c.model.decoder_state = true;
-  c.model.session_latent = 4;
-  c.rollout = 4;
-  c.steps = 20;
-  Trainer trainer(c, Dataset::load(c.data));
-  std::vector<double> kl;
-  trainer.run(temp_dir("session_code").string(), [&](const nlohmann::json& e) {
-    if (e.at("event") == "progress") kl.push_back(e.at("loss_kl_session").get<double>());
-  });
-  ASSERT_FALSE(kl.empty());
-  for (double v : kl) EXPECT_TRUE(std::isfinite(v) && v > 0) << v;
-  expect_generator_matches_validation(c, "generator_step_session_code");
+  expect_generator_matches_validation(c, "generator_step_transition_state");
 }
 
 }  // namespace

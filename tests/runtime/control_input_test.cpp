@@ -18,7 +18,7 @@ namespace motion {
 namespace {
 
 const std::string& control_model() {
-  static const std::string dir = testing::tiny_model("adain", "transition", true, 0, true);
+  static const std::string dir = testing::tiny_model("adain", "transition", true, true);
   return dir;
 }
 

@@ -92,11 +92,9 @@ TEST(NativeEquality, TransitionPosteriorStepsEqualTorch) { expect_equal_steps(te
 // The decoder reading the state beside z (projection) and beside its last block (head).
 TEST(NativeEquality, DecoderStateStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition", true)); }
 TEST(NativeEquality, DecoderStateGruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru", "pose", true)); }
-// The session code read beside z (and beside a recurrent cell's state).
-TEST(NativeEquality, SessionCodeStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition", true, 4)); }
-TEST(NativeEquality, SessionCodeGruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru", "pose", false, 4)); }
-// The control read by the prior's heads and beside z and the session code.
-TEST(NativeEquality, ControlStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition", true, 4, true)); }
+// The control read by the prior's heads and beside z (and beside a recurrent cell's state).
+TEST(NativeEquality, ControlStepsEqualTorch) { expect_equal_steps(testing::tiny_model("adain", "transition", true, true)); }
+TEST(NativeEquality, ControlGruStepsEqualTorch) { expect_equal_steps(testing::tiny_model("gru", "pose", true, true)); }
 TEST(NativeEquality, ShippedModelStepsEqualTorch) { expect_equal_steps(testing::kShippedModel); }
 
 // A batch larger than the native workspace runs in chunks with the same result.

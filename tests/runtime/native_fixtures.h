@@ -17,19 +17,16 @@ inline const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/mode
 
 // A checkpoint of `variant` (adain, none, gru, lstm) trained 3 steps, in this process's own temp dir.
 // `posterior`: where training draws z from (model_config.h); the inference network is the same.
-// `decoder_state`: the decoder also reads the state; `session_latent`: the size of the session
-// code; `control`: conditioned on the root's desired future (model_config.h).
+// `decoder_state`: the decoder also reads the state; `control`: conditioned on the root's
+// desired future (model_config.h).
 inline std::string tiny_model(const std::string& variant, const std::string& posterior = "pose",
-                              bool decoder_state = false, int session_latent = 0, bool control = false) {
-  const std::filesystem::path dir =
-      test::temp_path("native_" + variant + "_" + posterior + (decoder_state ? "_state" : "") +
-                      (session_latent > 0 ? "_session" + std::to_string(session_latent) : "") +
-                      (control ? "_control" : ""));
+                              bool decoder_state = false, bool control = false) {
+  const std::filesystem::path dir = test::temp_path("native_" + variant + "_" + posterior +
+                                                    (decoder_state ? "_state" : "") + (control ? "_control" : ""));
   TrainConfig c = tiny_config();
   c.model.variant = parse_choice<Variant>(variant, "variant");
   c.model.posterior = parse_choice<Posterior>(posterior, "posterior");
   c.model.decoder_state = decoder_state;
-  c.model.session_latent = session_latent;
   c.model.control = control;
   c.model.style_bound = 3;  // as the shipped model: the bounded style path runs too
   c.steps = 3;
