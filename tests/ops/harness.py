@@ -63,12 +63,12 @@ class Harness:
         with open(proc.log, errors="replace") as f:
             return f.read()
 
-    def start_server(self, host="127.0.0.1", name="server", extra=()):
-        """A real motion-server with the shipped models, gRPC and metrics on ports it picks;
-        returns (process, grpc address, metrics port) once health is SERVING."""
+    def start_server(self, host="127.0.0.1", name="server", extra=(), models_root=None):
+        """A real motion-server with the shipped models (or `models_root`'s), gRPC and metrics on
+        ports it picks; returns (process, grpc address, metrics port) once health is SERVING."""
         env = dict(os.environ, OMP_NUM_THREADS="1")
         proc = self.start([SERVER, "--listen", f"{host}:0", "--metrics", f"{host}:0",
-                           "--models-root", os.path.join(SOURCE_DIR, "models"),
+                           "--models-root", models_root or os.path.join(SOURCE_DIR, "models"),
                            "--inference-threads", "1", "--shutdown-deadline", "2", *extra],
                           f"{name}.log", env)
 
