@@ -337,6 +337,10 @@ void GroupCall::on_finish(const grpc::Status& status) {
 }
 
 void GroupCall::OnWriteDone(bool ok) {
+  // Its own list: once writing_ is false another thread's pump may start the next write, whose
+  // OnWriteDone can run while this one still hands its sessions on (a member list shared by the
+  // two corrupted the heap: CI, StreamGroup.DisconnectFreesEverySessionAndTheCallIsCounted).
+  std::vector<std::shared_ptr<Session>> written_unpaced;
   {
     std::lock_guard<std::mutex> lock(mu_);
     writing_ = false;
@@ -344,7 +348,7 @@ void GroupCall::OnWriteDone(bool ok) {
       GroupMember& m = *ref.member;
       if (ok) ++m.frames_sent;
       --m.buffered;
-      if (!ref.paced && m.running) written_unpaced_.push_back(m.s.session);
+      if (!ref.paced && m.running) written_unpaced.push_back(m.s.session);
     }
     spare_ = std::move(current_);
     spare_.message.Clear();  // keeps its events for the next message
@@ -357,9 +361,7 @@ void GroupCall::OnWriteDone(bool ok) {
     return;
   }
   touch();
-  // Only this thread touches the list: one write is in flight at a time.
-  for (const auto& session : written_unpaced_) rt_.scheduler.writable(session.get());
-  written_unpaced_.clear();
+  for (const auto& session : written_unpaced) rt_.scheduler.writable(session.get());
   pump();
 }
 

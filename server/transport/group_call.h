@@ -92,7 +92,6 @@ class GroupCall : public BidiCall<v1::GroupRequest, v1::GroupResponse, GroupItem
   uint64_t messages_queued_ = 0;  // messages ever queued: queue_.back() is number this - 1
   bool idle_cancelled_ = false;
   GroupItem spare_;  // a written message, cleared, kept for its capacity
-  std::vector<std::shared_ptr<Session>> written_unpaced_;  // OnWriteDone's, reused
 };
 
 // The step loops' after_frames hook: sends each group's message of the step just handed on.
