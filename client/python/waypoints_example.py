@@ -5,7 +5,8 @@
     python3 client/python/waypoints_example.py --model bandai --waypoints 0,4 4,4 4,0 --out path.bvh
     python3 client/python/waypoints_example.py --model bandai --crowd 6 --out-dir crowd
 
-One character walks through the waypoints (x,z in metres, the output's ground plane) in order; with
+One character walks through the waypoints (x,z in metres on the output's ground plane, relative to
+where it starts) in order; with
 --crowd N, N characters on one StreamGroup call each walk to a target of their own on a circle of
 --radius metres around where they start. The client does what a game does: each frame it reads
 the character's root position and sends `set_control` with the heading towards its target when
@@ -26,10 +27,12 @@ RESTEER_DEG = 5.0
 
 
 class Walker:
-    """One character: its targets, the frames received and the last heading asked."""
+    """One character: its targets (relative to where it starts), the frames received and the
+    last heading asked."""
 
     def __init__(self, targets):
         self.targets, self.frames, self.asked, self.done = list(targets), [], None, False
+        self.started = False
 
     def on_frame(self, header, frame):
         """The command to send after this frame (set_control, stop) or None."""
@@ -39,6 +42,9 @@ class Walker:
         unit = header.skeleton.unit_metres
         x = frame.values[names.index(f"{root}.Xposition")] * unit
         z = frame.values[names.index(f"{root}.Zposition")] * unit
+        if not self.started:  # the seed pose stands where its take stood: targets are relative
+            self.targets = [(tx + x, tz + z) for tx, tz in self.targets]
+            self.started = True
         while self.targets and math.hypot(self.targets[0][0] - x, self.targets[0][1] - z) < ARRIVED_M:
             self.targets.pop(0)
         if not self.targets:
