@@ -23,27 +23,15 @@ void check_control(const ControlRange& range, const ControlRequest& r, const std
     throw InvalidArgument(fmt::format("{}.speed_mps: {} is outside the model's range [{:.2f}, {:.2f}] m/s", field,
                                       *r.speed, range.speed_min, range.speed_max));
   if (!r.gait.empty() && !range.gait_speed.count(r.gait)) {
-    std::string known;
-    for (const auto& [name, speed] : range.gait_speed) known += (known.empty() ? "" : ", ") + name;
-    throw InvalidArgument(fmt::format("{}.gait: '{}' is not a gait of the model ({})", field, r.gait, known));
+    std::vector<std::string> known;
+    for (const auto& [name, speed] : range.gait_speed) known.push_back(name);
+    throw InvalidArgument(fmt::format("{}.gait: '{}' is not a gait of the model ({})", field, r.gait, fmt::join(known, ", ")));
   }
   if (!r.motion_style.empty() &&
       std::find(range.motion_styles.begin(), range.motion_styles.end(), r.motion_style) == range.motion_styles.end())
     throw InvalidArgument(fmt::format("{}.motion_style: '{}' is not a motion style of the model ({})", field,
                                       r.motion_style,
                                       range.motion_styles.empty() ? "it has none" : fmt::format("{}", fmt::join(range.motion_styles, ", "))));
-}
-
-ControlRequest merge(ControlRequest earlier, const ControlRequest& later) {
-  if (later.heading) earlier.heading = later.heading;
-  if (later.speed) earlier.speed = later.speed;
-  // A later gait without a speed asks for that gait's speed, not an earlier command's.
-  if (!later.gait.empty()) {
-    earlier.gait = later.gait;
-    if (!later.speed) earlier.speed.reset();
-  }
-  if (!later.motion_style.empty()) earlier.motion_style = later.motion_style;
-  return earlier;
 }
 
 void apply_control(const ControlRange& range, const ControlRequest& r, ControlTarget& target) {

@@ -31,9 +31,6 @@ struct ControlRequest {
 // Throws InvalidArgument naming `field` (e.g. "set_control.control.speed_mps") when a value is not
 // finite, out of the model's range, or an unknown gait or motion style.
 void check_control(const ControlRange& range, const ControlRequest& request, const std::string& field);
-// `later` on top of `earlier`: each field later sets replaces earlier's (commands queued between
-// two frames).
-ControlRequest merge(ControlRequest earlier, const ControlRequest& later);
 // A checked request applied to a session's target: a gait sets its median speed unless the
 // request gives a speed too.
 void apply_control(const ControlRange& range, const ControlRequest& request, ControlTarget& target);
