@@ -23,6 +23,9 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
         knob("w_kl", &C::w_kl, "KL weight").at_least(0),
         knob("w_d", &C::w_d, "adversarial weight").at_least(0),
         knob("w_speed", &C::w_speed, "joint-speed matching weight (not in the paper)").at_least(0),
+        knob("w_second_diff", &C::w_second_diff,
+             "weight of matching the rollout's second differences to the real clip's (not in the paper)")
+            .at_least(0),
         knob("kl_warmup", &C::kl_warmup, "steps of linear KL warm-up").at_least(0),
         knob("free_bits", &C::free_bits, "KL floor per latent dimension (nats)").at_least(0),
         knob("clip_grad", &C::clip_grad, "gradient-norm clip (0: off)").at_least(0),

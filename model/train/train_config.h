@@ -62,6 +62,10 @@ struct TrainConfig {
   // of a rollout step and of the real step (normalised units); counters the damping an MSE
   // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
   double w_speed = 0;
+  // Second-difference matching (not in the paper): MSE between the rollout's per-feature second
+  // differences and the real clip's; a frame-to-frame jitter the pose MSE barely sees is 4x larger
+  // in them (docs/MODEL.md "Lever 9").
+  double w_second_diff = 0;
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)
   double clip_grad = 1.0;         // gradient-norm clipping of every optimiser (0: off)

@@ -113,7 +113,8 @@ struct Batch {
 // generated and real x_t+k+1 for the discriminator, and its end state for the recovery pool.
 struct Rollout {
   torch::Tensor loss_t = torch::zeros({}), loss_kl = torch::zeros({}),
-                loss_adv = torch::zeros({}), loss_speed = torch::zeros({});
+                loss_adv = torch::zeros({}), loss_speed = torch::zeros({}),
+                loss_second_diff = torch::zeros({});
   std::vector<torch::Tensor> generated, real;
   torch::Tensor end_cur, end_prev;  // the last prediction and the clean pose it was made from
 };
@@ -269,6 +270,18 @@ struct Trainer::Impl {
       cur = out.next;
       hidden = out.hidden;
     }
+    {
+      // Each sequence from its own start: the clean x_t-1, x_t, then the K steps (only logged
+      // without its weight).
+      std::optional<torch::NoGradGuard> logged_only;
+      if (config.w_second_diff <= 0) logged_only.emplace();
+      std::vector<torch::Tensor> g = {clean_prev, clean_cur}, t = {clip_prev, clip_cur};
+      g.insert(g.end(), r.generated.begin(), r.generated.end());
+      t.insert(t.end(), r.real.begin(), r.real.end());
+      for (int k = 1; k <= K; ++k)
+        r.loss_second_diff = r.loss_second_diff + temporal_loss(g[k + 1] - 2 * g[k] + g[k - 1],
+                                                                t[k + 1] - 2 * t[k] + t[k - 1], mask);
+    }
     r.end_cur = cur.detach();
     r.end_prev = from.detach();
     return r;
@@ -296,17 +309,19 @@ struct Trainer::Impl {
   nlohmann::json optimise_losses(Rollout& r) {
     const int K = config.rollout;
     const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
-               loss_speed = r.loss_speed / K;
+               loss_speed = r.loss_speed / K, loss_second_diff = r.loss_second_diff / K;
     const double warm = config.kl_warmup > 0 ? std::min(1.0, double(step) / config.kl_warmup) : 1.0;
     const auto loss = config.w_t * loss_t + warm * config.w_kl * loss_kl +
-                      config.w_d * loss_adv + config.w_speed * loss_speed;
+                      config.w_d * loss_adv + config.w_speed * loss_speed +
+                      config.w_second_diff * loss_second_diff;
     optimise(*vae_opt, loss, vae->parameters());
     const auto d_loss = discriminator_loss(disc->forward(torch::cat(r.real)),
                                            disc->forward(torch::cat(r.generated).detach()));
     optimise(*disc_opt, d_loss, disc->parameters());
     nlohmann::json losses = {{"loss_t", loss_t.item<double>()}, {"loss_kl", loss_kl.item<double>()},
                              {"loss_adv", loss_adv.item<double>()}, {"loss_d", d_loss.item<double>()},
-                             {"loss_speed", loss_speed.item<double>()}};
+                             {"loss_speed", loss_speed.item<double>()},
+                             {"loss_second_diff", loss_second_diff.item<double>()}};
     return losses;
   }
 

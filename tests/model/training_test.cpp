@@ -259,6 +259,31 @@ TEST(Training, BalancedSamplingTrainsAndBadModesAreRejected) {
 
 // Recovery matched on the body alone (not the root's path) finds other clips, so trains
 // differently; an unknown match is rejected by name.
+// The second-difference term (train.w_second_diff) is what training cuts: from one seed, the
+// rollout's mismatch of second differences to the real clip's ends lower with the term weighted
+// than without it (logged either way).
+TEST(Training, SecondDifferenceTermCutsTheRolloutsSecondDifferenceMismatch) {
+  TrainConfig c = testing::tiny_config();
+  c.rollout = 3;
+  c.steps = 300;
+  c.log_every = 30;
+  const Dataset data = Dataset::load(c.data);
+  std::vector<double> last;
+  for (double w : {0.0, 100.0}) {
+    c.w_second_diff = w;
+    double tail = 0;
+    int n = 0;
+    Trainer(c, data).run(temp_dir("second_diff_" + std::to_string(int(w))).string(), [&](const nlohmann::json& e) {
+      if (e.at("event") == "progress" && e.at("step").get<int>() > c.steps / 2)
+        tail += e.at("loss_second_diff").get<double>(), ++n;
+    });
+    ASSERT_GT(n, 0);
+    last.push_back(tail / n);
+  }
+  EXPECT_GT(last[0], 0);
+  EXPECT_LT(last[1], 0.9 * last[0]) << "without " << last[0] << " with " << last[1];
+}
+
 TEST(Training, RecoveryMatchOnTheBodyTrainsDifferently) {
   TrainConfig c = testing::tiny_config();
   c.rollout = 3;
