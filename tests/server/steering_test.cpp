@@ -115,7 +115,10 @@ TEST(Steering, ReseedAndNoiseScaleRestartFromTheNewSeed) {
   ASSERT_TRUE(call);
   s.send(pause());
   ASSERT_TRUE(eventually([&] { return call->stats().paused; }));
-  const size_t before = s.frames();
+  // What the server had produced when the pause reached it (the client may not have read it all
+  // yet on a loaded machine).
+  const auto paused = call->stats();
+  const size_t before = static_cast<size_t>(paused.frames_sent + paused.buffered_frames);
   v1::StreamRequest noise;
   noise.mutable_set_noise_scale()->set_noise_scale(0.25f);
   s.send(noise);
