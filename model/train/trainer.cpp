@@ -304,8 +304,8 @@ struct Trainer::Impl {
     optimizer.step();
   }
 
-  // Eq. 8 and the joint-speed term, averaged over the rollout's steps, then one VAE step and one
-  // discriminator step on the rollout's real and (detached) generated poses.
+  // Eq. 8, the joint-speed and second-difference terms, averaged over the rollout's steps, then
+  // one VAE step and one discriminator step on the rollout's real and (detached) generated poses.
   nlohmann::json optimise_losses(Rollout& r) {
     const int K = config.rollout;
     const auto loss_t = r.loss_t / K, loss_kl = r.loss_kl / K, loss_adv = r.loss_adv / K,
