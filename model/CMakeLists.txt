@@ -10,6 +10,7 @@ set(MODEL_TORCH_FREE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/train/train_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/model_spec.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/generator_base.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/latent_noise.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/motion_filters.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/pose_search.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/foot_lock.cpp

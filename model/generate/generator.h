@@ -92,6 +92,7 @@ struct SessionState {
   FootState feet;                // filters.foot_lock_halflife
   double position[2] = {0, 0};   // integrated root planar position, file units
   std::mt19937_64 rng;           // this session's own noise source
+  std::vector<float> latent_noise;  // train.noise_halflife > 0: the AR(1) draw, before noise_scale
   float noise_scale = 1;         // temperature on the latent sample
   StyleMode style = StyleMode::kCurrent;
   OutputFormat format = OutputFormat::kChannels;

@@ -9,6 +9,7 @@
 #include "model/data/bvh.h"
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
+#include "model/generate/latent_noise.h"
 
 namespace motion {
 
@@ -128,8 +129,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
     std::fill(style + b * D, style + (b + 1) * D, 1.0f);
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
-  std::normal_distribution<float> normal;
-  for (int64_t i = 0; i < L; ++i) eps[b * S + i] = s.noise_scale * normal(s.rng);
+  draw_latent_noise(s.rng, spec_.train.noise_halflife, s.noise_scale, s.latent_noise, eps + b * S, L);
   if (spec_.control) write_control(s, eps + b * S + L);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }

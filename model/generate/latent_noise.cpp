@@ -1,0 +1,28 @@
+#include "model/generate/latent_noise.h"
+
+#include <cmath>
+
+namespace motion {
+
+double noise_correlation(double halflife) { return halflife > 0 ? std::exp2(-1.0 / halflife) : 0; }
+
+void draw_latent_noise(std::mt19937_64& rng, double halflife, float scale, std::vector<float>& state,
+                       float* out, int64_t size) {
+  std::normal_distribution<float> normal;
+  if (halflife <= 0) {
+    for (int64_t i = 0; i < size; ++i) out[i] = scale * normal(rng);
+    return;
+  }
+  if (state.size() != static_cast<size_t>(size)) {
+    state.resize(size);
+    for (float& n : state) n = normal(rng);
+  }
+  const auto rho = static_cast<float>(noise_correlation(halflife));
+  const float fresh = std::sqrt(1 - rho * rho);
+  for (int64_t i = 0; i < size; ++i) {
+    state[i] = rho * state[i] + fresh * normal(rng);
+    out[i] = scale * state[i];
+  }
+}
+
+}  // namespace motion
