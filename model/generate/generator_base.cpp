@@ -129,7 +129,8 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
     std::fill(style + b * D, style + (b + 1) * D, 1.0f);
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
-  draw_latent_noise(s.rng, spec_.train.noise_halflife, s.noise_scale, s.latent_noise, eps + b * S, L);
+  draw_latent_noise(s.rng, noise_correlation(spec_.train.noise_halflife, spec_.train.data.fps), s.noise_scale,
+                    s.latent_noise, eps + b * S, L);
   if (spec_.control) write_control(s, eps + b * S + L);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }

@@ -4,12 +4,14 @@
 
 namespace motion {
 
-double noise_correlation(double halflife) { return halflife > 0 ? std::exp2(-1.0 / halflife) : 0; }
+double noise_correlation(double halflife, double fps) {
+  return halflife > 0 ? std::exp2(-1.0 / (halflife * fps)) : 0;
+}
 
-void draw_latent_noise(std::mt19937_64& rng, double halflife, float scale, std::vector<float>& state,
+void draw_latent_noise(std::mt19937_64& rng, double rho, float scale, std::vector<float>& state,
                        float* out, int64_t size) {
   std::normal_distribution<float> normal;
-  if (halflife <= 0) {
+  if (rho <= 0) {
     for (int64_t i = 0; i < size; ++i) out[i] = scale * normal(rng);
     return;
   }
@@ -17,10 +19,9 @@ void draw_latent_noise(std::mt19937_64& rng, double halflife, float scale, std::
     state.resize(size);
     for (float& n : state) n = normal(rng);
   }
-  const auto rho = static_cast<float>(noise_correlation(halflife));
-  const float fresh = std::sqrt(1 - rho * rho);
+  const auto r = static_cast<float>(rho), fresh = std::sqrt(1 - r * r);
   for (int64_t i = 0; i < size; ++i) {
-    state[i] = rho * state[i] + fresh * normal(rng);
+    state[i] = r * state[i] + fresh * normal(rng);
     out[i] = scale * state[i];
   }
 }

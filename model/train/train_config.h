@@ -66,9 +66,9 @@ struct TrainConfig {
   // differences and the real clip's; a frame-to-frame jitter the pose MSE barely sees is 4x larger
   // in them (docs/MODEL.md "Lever 9").
   double w_second_diff = 0;
-  // > 0: the latent noise is an AR(1) process whose correlation halves over this many frames, each
-  // frame's draw still N(0, 1), so a deviation lasts for a stride instead of flickering frame to
-  // frame (docs/MODEL.md "Lever 10"); 0: a fresh draw each frame (the paper's). Generation and
+  // > 0: the latent noise is an AR(1) process whose correlation halves over this many seconds,
+  // each frame's draw still N(0, 1), so a deviation lasts for a step instead of flickering frame
+  // to frame (docs/MODEL.md "Lever 10"); 0: a fresh draw each frame (the paper's). Generation and
   // the training rollouts draw the same way.
   double noise_halflife = 0;
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0

@@ -243,7 +243,7 @@ struct Trainer::Impl {
     Rollout r;
     torch::Tensor hidden, noise;
     auto real = clip_cur, from = clean_cur;
-    const double rho = noise_correlation(config.noise_halflife);
+    const double rho = noise_correlation(config.noise_halflife, config.data.fps);
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
       auto style = target;

@@ -19,11 +19,13 @@ namespace {
 
 constexpr int kSize = 8;
 
-// The draws of one process over `frames` frames, frame-major.
+// The draws of one process over `frames` frames, frame-major; its correlation halves over
+// `halflife` frames.
 std::vector<float> draws(double halflife, int frames, float scale = 1) {
   std::mt19937_64 rng(7);
   std::vector<float> state, out(static_cast<size_t>(frames) * kSize);
-  for (int t = 0; t < frames; ++t) draw_latent_noise(rng, halflife, scale, state, out.data() + t * kSize, kSize);
+  const double rho = noise_correlation(halflife, 1);
+  for (int t = 0; t < frames; ++t) draw_latent_noise(rng, rho, scale, state, out.data() + t * kSize, kSize);
   return out;
 }
 
@@ -48,8 +50,8 @@ double autocorrelation(const std::vector<float>& x, int lag) {
 TEST(LatentNoise, EachDrawIsStandardNormalAndItsCorrelationHalvesOverTheHalflife) {
   const auto x = draws(8, 40000);
   EXPECT_NEAR(mean_square(x), 1.0, 0.05);
-  EXPECT_NEAR(autocorrelation(x, 1), noise_correlation(8), 0.01);
-  EXPECT_NEAR(noise_correlation(8), std::exp2(-1.0 / 8), 1e-12);
+  EXPECT_NEAR(autocorrelation(x, 1), std::exp2(-1.0 / 8), 0.01);
+  EXPECT_NEAR(noise_correlation(0.25, 32), std::exp2(-1.0 / 8), 1e-12);  // seconds at an fps
   EXPECT_NEAR(autocorrelation(x, 8), 0.5, 0.04);
   EXPECT_NEAR(autocorrelation(x, 32), 0.0625, 0.04);
 }
@@ -60,7 +62,7 @@ TEST(LatentNoise, ANewSessionStartsStationary) {
   for (uint64_t seed = 0; seed < 4000; ++seed) {
     std::mt19937_64 rng(seed);
     std::vector<float> state, out(kSize);
-    draw_latent_noise(rng, 8, 1, state, out.data(), kSize);
+    draw_latent_noise(rng, noise_correlation(8, 1), 1, state, out.data(), kSize);
     ASSERT_EQ(state.size(), static_cast<size_t>(kSize));
     first.insert(first.end(), out.begin(), out.end());
   }
@@ -73,11 +75,11 @@ TEST(LatentNoise, HalflifeZeroDrawsEachFrameAfreshAndKeepsNoState) {
   EXPECT_NEAR(autocorrelation(x, 1), 0.0, 0.02);
   std::mt19937_64 rng(1);
   std::vector<float> state, out(kSize);
-  draw_latent_noise(rng, 0, 1, state, out.data(), kSize);
+  draw_latent_noise(rng, noise_correlation(0, 30), 1, state, out.data(), kSize);
   EXPECT_TRUE(state.empty());
 }
 
-// A copy of `model` whose manifest sets train.noise_halflife.
+// A copy of `model` whose manifest sets train.noise_halflife (seconds).
 std::string with_halflife(const std::string& model, double halflife) {
   const auto dir = test::temp_path("latent_noise_halflife");
   std::filesystem::remove_all(dir);
@@ -100,7 +102,7 @@ std::vector<std::vector<float>> roll_out(const Generator& g, int frames) {
 
 TEST(LatentNoise, BothEnginesDrawItFromTheManifest) {
   const std::string plain = testing::tiny_model("adain", "transition");
-  const std::string correlated = with_halflife(plain, 8);
+  const std::string correlated = with_halflife(plain, 0.25);
   const auto native = roll_out(*load_native_generator(correlated), 20);
   const auto torch = roll_out(*load_generator(correlated, 1), 20);
   const auto independent = roll_out(*load_native_generator(plain), 20);
