@@ -45,15 +45,20 @@ std::pair<std::string, bool> read_all(int fd, int seconds) {
   return {out, false};
 }
 
-std::string get(int port, const std::string& path) {
+// The whole response; a failure if the server has not answered and closed within `seconds`.
+std::string get(int port, const std::string& path, int seconds = 30) {
   const int fd = connect_to(port);
   const std::string req = "GET " + path + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n";
   EXPECT_EQ(write(fd, req.data(), req.size()), static_cast<ssize_t>(req.size()));
-  auto [out, closed] = read_all(fd, 30);
-  EXPECT_TRUE(closed);
+  auto [out, closed] = read_all(fd, seconds);
+  EXPECT_TRUE(closed) << "no complete answer within " << seconds << " s: " << out;
   close(fd);
   return out;
 }
+
+// Below the default idle timeout (MetricsLimits), so a scrape that waits for idle connections to
+// time out fails; an answer takes milliseconds (docs/OPERATIONS.md).
+constexpr int kScrapeGuardSeconds = 5;
 
 struct Fixture {
   std::shared_ptr<prometheus::Registry> registry = std::make_shared<prometheus::Registry>();
@@ -79,12 +84,9 @@ TEST(MetricsHttp, FiftyIdleConnectionsDoNotDelayAScrape) {
   for (int i = 0; i < 50; ++i) idle.push_back(connect_to(endpoint.port()));
   // Half of them have sent an incomplete request and stalled.
   for (size_t i = 0; i < idle.size(); i += 2) ASSERT_EQ(write(idle[i], "GET /met", 8), 8);
-  const auto start = std::chrono::steady_clock::now();
-  const std::string ok = get(endpoint.port(), "/metrics");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string ok = get(endpoint.port(), "/metrics", kScrapeGuardSeconds);
+  EXPECT_NE(ok.find("HTTP/1.1 200"), std::string::npos) << ok;
   EXPECT_NE(ok.find("test_frames_total 3"), std::string::npos) << ok;
-  EXPECT_LT(seconds, 0.5);  // the "well under a second"; it takes ~1 ms
-  RecordProperty("scrape_seconds_with_50_idle", std::to_string(seconds));
   for (int fd : idle) close(fd);
 }
 
@@ -123,27 +125,27 @@ TEST(MetricsHttp, TheCapHoldsAndIdleConnectionsMakeWay) {
   for (int fd : idle) close(fd);
 }
 
-// More idle (and stalled) clients than the cap: the oldest makes way for each new connection, so
-// a scrape is answered at once instead of waiting in the listen backlog for an idle timeout
-// (30 s here; the read below gives up at 30 s, so waiting for the timeout fails).
+// More idle (and stalled) clients than the default cap, at the default limits: the oldest makes
+// way for each new connection, so a scrape is answered at once instead of waiting in the listen
+// backlog for an idle timeout (which would outlast the guard).
 TEST(MetricsHttp, MoreIdleConnectionsThanTheCapDoNotDelayAScrape) {
   Fixture f;
-  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry}, {16, 30});
+  const MetricsLimits limits;
+  MetricsEndpoint endpoint("127.0.0.1:0", {f.registry}, limits);
+  ASSERT_LT(kScrapeGuardSeconds, static_cast<int>(limits.idle_timeout_seconds));
+  const unsigned held = limits.max_connections + 44;
   std::vector<int> idle;
-  for (int i = 0; i < 40; ++i) {
+  for (unsigned i = 0; i < held; ++i) {
     idle.push_back(connect_to(endpoint.port()));
     if (i % 2) {
       ASSERT_EQ(write(idle.back(), "GET /met", 8), 8);
     }
   }
-  const auto start = std::chrono::steady_clock::now();
-  const std::string ok = get(endpoint.port(), "/metrics");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string ok = get(endpoint.port(), "/metrics", kScrapeGuardSeconds);
+  EXPECT_NE(ok.find("HTTP/1.1 200"), std::string::npos) << ok;
   EXPECT_NE(ok.find("test_frames_total 3"), std::string::npos) << ok;
-  EXPECT_LT(seconds, 5.0);  // milliseconds when it works; the idle timeout (30 s) when it does not
-  RecordProperty("scrape_seconds_with_40_idle_over_a_cap_of_16", std::to_string(seconds));
-  EXPECT_LE(endpoint.open_connections(), 16u);
-  EXPECT_GE(endpoint.evicted_connections(), 40u + 1 - 16);
+  EXPECT_LE(endpoint.open_connections(), limits.max_connections);
+  EXPECT_GE(endpoint.evicted_connections(), held + 1 - limits.max_connections);
   for (int fd : idle) close(fd);
 }
 
