@@ -11,8 +11,10 @@
 
 #include "../run_tool.h"
 #include "model/data/error.h"
+#include "model/net/motion_vae.h"
 #include "model/runtime/native_generator.h"
 #include "model/runtime/native_weights.h"
+#include "model/train/checkpoint.h"
 #include "native_fixtures.h"
 
 namespace motion {
@@ -69,11 +71,28 @@ TEST(NativeWeights, TrainingRecordsTheFileAndItsChecksum) {
   EXPECT_EQ(m["native_weights"]["bytes"], bytes.size());
 }
 
+// The shipped weights.native holds exactly the VAE of the shipped weights.pt (what
+// `motion-train export` writes from it, docs/NATIVE_WEIGHTS.md): a stale or damaged native file,
+// or one exported from another checkpoint, fails here naming the first tensor that differs.
 TEST(NativeWeights, ShippedModelHasASmallNativeFile) {
-  const fs::path file = fs::path(testing::kShippedModel) / kNativeWeightsFile;
+  const fs::path dir = testing::kShippedModel;
+  const fs::path file = dir / kNativeWeightsFile;
   ASSERT_TRUE(fs::exists(file));
-  EXPECT_LT(fs::file_size(file), fs::file_size(fs::path(testing::kShippedModel) / "weights.pt"));
-  EXPECT_NO_THROW(load_native_generator(testing::kShippedModel));
+  EXPECT_LT(fs::file_size(file), fs::file_size(dir / "weights.pt"));
+  const ModelSpec spec = read_model_spec(dir.string());
+  MotionVae vae(spec.train.model, PoseShape::make(spec.layout.joint_of, spec.normalizer.constant));
+  load_module((dir / "weights.pt").string(), *vae, "vae");
+  const auto want = decode_native_weights(native_weights_bytes(*vae), "weights.pt");
+  const auto got = decode_native_weights(read_file_bytes(file.string()), file.string());
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) {
+    ASSERT_EQ(got[i].name, want[i].name);
+    ASSERT_EQ(got[i].shape, want[i].shape) << want[i].name;
+    size_t differ = 0;
+    for (size_t v = 0; v < want[i].values.size(); ++v) differ += got[i].values[v] != want[i].values[v];
+    ASSERT_EQ(differ, 0u) << want[i].name << ": values differ from weights.pt's";
+  }
+  EXPECT_NO_THROW(load_native_generator(dir.string()));
 }
 
 TEST(NativeWeights, ExportWritesTheFileForAnOldCheckpoint) {
