@@ -1,5 +1,5 @@
 // The native engine equals the torch one: each step on the same states and noise, per variant
-// and for the shipped model, and a 1,000-frame rollout of the shipped model.
+// and for the shipped model, and 1,000-frame rollouts of the shipped model.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -117,15 +117,21 @@ TEST(NativeEquality, BatchLargerThanWorkspaceRunsInChunks) {
   EXPECT_THROW(load_native_generator(testing::kShippedModel, true, 1 << 30), InvalidArgument);
 }
 
-// Free-running 1,000-frame rollouts of the shipped model from the same seeds. With style "ones"
-// they stay equal to float rounding; with style "current" the pose feeds back through the style
-// path and rounding differences grow (measured worst, relative to the features' largest value,
+// 1,000-frame rollouts of the shipped model from the same seeds, held to the per-step bound. With
+// style "ones" they run free. With style "current" the pose feeds back through the style path and
+// rounding differences can grow chaotically (an earlier shipped model, before 2026-12-23, measured
 // over the kernel versions of docs/PERFORMANCE.md: 1.6-2.6e-6 by frame 100, 1.4-3.5e-5 by 300,
-// 5e-3 to 7e-2 by 1,000). The bounds below are the largest of those widened about 4 times.
+// 5e-3 to 7e-2 by 1,000), so the native sessions restart from the torch ones' states every 100
+// frames: each window is held as tightly as the first, and a divergence that grows with the frame
+// count still fails. Measured worst, relative to the features' largest value (today's model,
+// AVX-512 kernels, 2026-12-25): current 4.6e-7 in the first window, 1.5e-6 in the later ones
+// (2.1e-6 free-running to frame 1,000); ones 5.2e-7 by frame 100, 8.1e-7 by 1,000.
 TEST(NativeEquality, ShippedModelThousandFrameRolloutsAgree) {
+  constexpr int kWindow = 100;
   const auto torch = load_generator(testing::kShippedModel, 1);
   const auto native = load_native_generator(testing::kShippedModel);
   for (StyleMode style : {StyleMode::kCurrent, StyleMode::kOnes}) {
+    const bool ones = style == StyleMode::kOnes;
     std::vector<SessionState> a, b;
     for (int i = 0; i < 3; ++i) {
       a.push_back(torch->start(Seed{}, 7 + i, 1.0f, style, OutputFormat::kFeatures));
@@ -134,19 +140,22 @@ TEST(NativeEquality, ShippedModelThousandFrameRolloutsAgree) {
     std::vector<SessionState*> pa, pb;
     for (int i = 0; i < 3; ++i) pa.push_back(&a[i]), pb.push_back(&b[i]);
     std::vector<std::vector<float>> oa, ob;
-    double worst = 0, worst_100 = 0, worst_300 = 0;
+    double first = 0, later = 0;  // worst over frames 1-100, and over 101-1000
     for (int frame = 1; frame <= 1000; ++frame) {
+      if (!ones && frame % kWindow == 1)
+        for (int i = 0; i < 3; ++i) b[i] = a[i];
       torch->step(pa, oa);
       native->step(pb, ob);
-      for (int i = 0; i < 3; ++i) worst = std::max(worst, relative_difference(ob[i], oa[i]));
-      if (frame == 100) worst_100 = worst;
-      if (frame == 300) worst_300 = worst;
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_EQ(b[i].frame, a[i].frame);
+        double& worst = frame <= kWindow ? first : later;
+        worst = std::max(worst, relative_difference(ob[i], oa[i]));
+      }
     }
-    const bool ones = style == StyleMode::kOnes;
-    std::printf("style %s: worst relative difference by frame 100 %.3g, 300 %.3g, 1000 %.3g\n",
-                ones ? "ones" : "current", worst_100, worst_300, worst);
-    EXPECT_LE(worst_100, 1e-5);
-    EXPECT_LE(worst, ones ? 1e-5 : 0.25);
+    std::printf("style %s: worst relative difference over frames 1-100 %.3g, 101-1000 %.3g (%s)\n",
+                ones ? "ones" : "current", first, later, ones ? "free-running" : "windows of 100");
+    EXPECT_LE(first, 1e-5);
+    EXPECT_LE(later, 1e-5);
   }
 }
 
