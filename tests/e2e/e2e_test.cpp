@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +19,7 @@
 #include <thread>
 
 #include "model/data/bvh.h"
+#include "model/data/kinematics.h"
 #include "tests/spawn_process.h"
 
 namespace fs = std::filesystem;
@@ -24,6 +27,11 @@ using motion::test::spawn;
 
 namespace {
 
+// Lower bounds for 90 streamed frames (3 s at 30 fps) of the shipped model, far below what it
+// does (rng seed 7, 2026-12-25: the pelvis travels 10.1 m, and every frame moves some joint
+// 2.6 cm or more relative to the pelvis) and far above what a still or frozen body does (0).
+constexpr double kMinTravelMetres = 0.5;
+constexpr double kMinPoseChangeMetres = 1e-3;
 
 int wait_exit(pid_t pid) {
   int status = 0;
@@ -120,6 +128,20 @@ TEST_F(EndToEnd, StreamToBvhAndReadItBack) {
   EXPECT_GT(m.skeleton.joints.size(), 1u);
   EXPECT_EQ(m.values.size(), static_cast<size_t>(90 * m.skeleton.channel_count()));
   for (double v : m.values) ASSERT_TRUE(std::isfinite(v));
+  // It is motion: the pelvis travels over the ground and the body changes pose frame to frame
+  // (a server streaming zeros or one pose repeated fails both).
+  const std::vector<double> p = motion::joint_positions(m);  // metres, frames x joints x 3, y up
+  const size_t joints = m.skeleton.joints.size();
+  const auto at = [&](int frame, size_t joint, int axis) { return p[(frame * joints + joint) * 3 + axis]; };
+  const double travel = std::hypot(at(89, 0, 0) - at(0, 0, 0), at(89, 0, 2) - at(0, 0, 2));
+  EXPECT_GT(travel, kMinTravelMetres) << "the pelvis moved " << travel << " m in 3 s";
+  for (int f = 1; f < m.frames; ++f) {
+    double change = 0;  // the largest joint move relative to the pelvis
+    for (size_t j = 1; j < joints; ++j)
+      for (int a = 0; a < 3; ++a)
+        change = std::max(change, std::abs((at(f, j, a) - at(f, 0, a)) - (at(f - 1, j, a) - at(f - 1, 0, a))));
+    EXPECT_GT(change, kMinPoseChangeMetres) << "frame " << f << " repeats frame " << f - 1 << "'s pose";
+  }
   // The same request gives the same file (seeded noise).
   const std::string again = (dir_ / "again.bvh").string();
   ASSERT_EQ(ctl({"stream", "--frames", "90", "--rng-seed", "7", "--out", again}), 0) << ctl_output();
