@@ -22,8 +22,30 @@ grpc::Status activate(TestServer& t, const std::string& version, v1::ActivateMod
   return stub->Activate(&ctx, req, resp ? resp : &ignored);
 }
 
+// A new session on the active version streams `active_dir`'s network, not `other_dir`'s: its
+// frames equal a direct run of the one and differ clearly from the other's.
+void expect_new_sessions_run(TestServer& t, const std::string& version, const std::string& active_dir,
+                             const std::string& other_dir) {
+  v1::OpenSession open;
+  open.set_rng_seed(12);
+  open.set_max_frames(5);
+  const StreamResult s = run_stream(t.channel(), open);
+  ASSERT_TRUE(s.status.ok()) << s.status.error_message();
+  EXPECT_EQ(s.header.model_version(), version);
+  ASSERT_EQ(s.frames.size(), 5u);
+  const StyleMode style = from_proto(s.header.style());
+  const auto want = direct_frames(*load_native_generator(active_dir), Seed{}, 12, 1, style, OutputFormat::kChannels, 5);
+  const auto other = direct_frames(*load_native_generator(other_dir), Seed{}, 12, 1, style, OutputFormat::kChannels, 5);
+  for (int f = 1; f < 5; ++f) {  // frame 0 is the seed pose, the same for both networks
+    EXPECT_LT(max_abs_diff(s.frames[f], want[f]), kChannelTolerance) << "frame " << f;
+    EXPECT_GT(max_abs_diff(s.frames[f], other[f]), 100 * kChannelTolerance)
+        << "frame " << f << " is what the other version gives";
+  }
+}
+
 TEST(Models, ListGetActivate) {
   TestServer t;
+  ASSERT_NO_FATAL_FAILURE(use_tiny_model(t.root() / "v2"));  // a network of its own
   auto stub = v1::Models::NewStub(t.channel());
   {
     grpc::ClientContext ctx;
@@ -84,6 +106,7 @@ TEST(Models, ListGetActivate) {
     EXPECT_EQ(resp.model().summary().version(), "v2");
     EXPECT_TRUE(resp.model().summary().active());
   }
+  expect_new_sessions_run(t, "v2", (t.root() / "v2").string(), default_model_dir());
 }
 
 TEST(Models, BrokenVersionIsFailedPrecondition) {
@@ -139,7 +162,9 @@ TEST(Models, ListSeesNewVersionsAndSkipsTheEvaluator) {
 // After an Activate the scrape says which version is active, and counts the Models calls.
 TEST(Models, ActivateShowsInModelInfoAndRpcCounts) {
   TestServer t;
+  ASSERT_NO_FATAL_FAILURE(use_tiny_model(t.root() / "v2"));
   ASSERT_TRUE(activate(t, "v2").ok());
+  expect_new_sessions_run(t, "v2", (t.root() / "v2").string(), default_model_dir());
   auto stub = v1::Models::NewStub(t.channel());
   grpc::ClientContext lctx;
   v1::ListModelsResponse list;
@@ -159,7 +184,6 @@ TEST(Models, HotSwapWhileStreamsRun) {
   TestServer t;
   ASSERT_NO_FATAL_FAILURE(use_tiny_model(t.root() / "v2"));
   auto v1_direct = load_native_generator(default_model_dir());
-  auto v2_direct = load_native_generator((t.root() / "v2").string());
 
   auto stub = v1::MotionSynthesis::NewStub(t.channel());
   grpc::ClientContext old_ctx;
@@ -188,24 +212,9 @@ TEST(Models, HotSwapWhileStreamsRun) {
   ASSERT_TRUE(eventually([&] { return last_index >= 5; }));
 
   ASSERT_TRUE(activate(t, "v2").ok());
+  expect_new_sessions_run(t, "v2", (t.root() / "v2").string(), default_model_dir());
+
   auto models = v1::Models::NewStub(t.channel());
-
-  v1::OpenSession fresh_open;
-  fresh_open.set_rng_seed(12);
-  fresh_open.set_max_frames(5);
-  const StreamResult fresh = run_stream(t.channel(), fresh_open);
-  ASSERT_TRUE(fresh.status.ok());
-  EXPECT_EQ(fresh.header.model_version(), "v2");
-  ASSERT_EQ(fresh.frames.size(), 5u);
-  const StyleMode fresh_style = from_proto(fresh.header.style());
-  const auto want = direct_frames(*v2_direct, Seed{}, 12, 1, fresh_style, OutputFormat::kChannels, 5);
-  const auto old_net = direct_frames(*v1_direct, Seed{}, 12, 1, fresh_style, OutputFormat::kChannels, 5);
-  for (int f = 1; f < 5; ++f) {  // frame 0 is the seed pose, the same for both networks
-    EXPECT_LT(max_abs_diff(fresh.frames[f], want[f]), kChannelTolerance) << "frame " << f;
-    EXPECT_GT(max_abs_diff(fresh.frames[f], old_net[f]), 100 * kChannelTolerance)
-        << "frame " << f << " is what v1 gives: the two checkpoints do not differ";
-  }
-
   const int64_t seen = last_index;
   ASSERT_TRUE(eventually([&] { return last_index >= seen + 5; }));  // the old stream goes on
   auto call = t.server().sessions().find(old_id);
