@@ -7,8 +7,6 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
-#include <regex>
 #include <set>
 
 #include "model/data/error.h"
@@ -239,15 +237,13 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   // The shipped model's regression gate (CI notices a model that got clearly worse).
   EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --model models/default --report " + out + "/report.json --bars " +
                                       kSource + "/tests/eval/quick_gate.toml", log), 0) << log;
-  // Every bar passes, and there are at least as many as the file declares (some run per label).
-  std::smatch counts;
-  ASSERT_TRUE(std::regex_search(log, counts, std::regex(R"((\d+) of (\d+) bars pass)"))) << log;
-  EXPECT_EQ(counts[1], counts[2]) << log;
-  std::ifstream quick_gate(kSource + "/tests/eval/quick_gate.toml");
-  const std::string declared((std::istreambuf_iterator<char>(quick_gate)), std::istreambuf_iterator<char>());
-  size_t bars = 0;
-  for (size_t at = declared.find("[[bar]]"); at != std::string::npos; at = declared.find("[[bar]]", at + 1)) ++bars;
-  EXPECT_GE(std::stoul(counts[2]), bars) << log;
+  // Every bar of the file passes, each checked once per label of the report, or once for a bar
+  // of the whole model (bars.h).
+  size_t checks = 0;
+  for (const Bar& bar : read_bars(kSource + "/tests/eval/quick_gate.toml").bars)
+    checks += bar.test == BarTest::kMaxFloorRatio || bar.test == BarTest::kBelowCopy ? 1 : r["per_label"].size();
+  const std::string all = std::to_string(checks);
+  EXPECT_NE(log.find(all + " of " + all + " bars pass"), std::string::npos) << log;
 
   EXPECT_EQ(test::run_tool(kTool, "report --quick --split training --model " + kSource + "/models/default", log), 2) << log;
   EXPECT_NE(log.find("split must be validation, test or train"), std::string::npos) << log;
