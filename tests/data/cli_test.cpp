@@ -2,6 +2,7 @@
 // features CSV, and a clear error with a nonzero exit for bad input.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <regex>
@@ -9,6 +10,7 @@
 #include "model/data/asf_amc.h"
 #include "model/data/bvh.h"
 #include "model/data/dataset.h"
+#include "model/data/features.h"
 #include "model/data/kinematics.h"
 #include "model/data/text_scan.h"
 #include "test_util.h"
@@ -55,22 +57,31 @@ TEST_F(Cli, ConvertsBvhResampledAndMirrored) {
   EXPECT_LT(test::max_joint_distance(joint_positions(want), joint_positions(got)), 1e-6);
 }
 
+// The frames of an mb clip at 30 fps: its motion frames after the rest frame, every
+// (file fps / 30)th from the first (phase 0); for 07_05, 517 at 120 fps -> 130.
+int frames_at_30_fps(const Motion& clip) {
+  const int step = static_cast<int>(std::lround(clip.fps() / 30));
+  return (clip.frames - 1 - 1) / step + 1;
+}
+
 TEST_F(Cli, FeaturesCsvNamesEveryChannel) {
-  const std::string out = path("f.csv");
+  const std::string in = test::kCmu + "/mb/07/07_05.bvh", out = path("f.csv");
   std::string log;
-  ASSERT_EQ(run("features " + test::kCmu + "/mb/07/07_05.bvh -o " + out, log), 0) << log;
+  ASSERT_EQ(run("features " + in + " -o " + out, log), 0) << log;
   const std::string csv = read_file(out);
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header.substr(0, 29), "frame,Hips.height,Hips.Zrotat");
-  EXPECT_EQ(std::count(header.begin(), header.end(), ','), 97);
-  // 517 motion frames at 120 fps -> 130 at 30 fps (phase 0), plus the header.
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 131);
+  // The frame column and one per feature of the clip's skeleton; one row per frame, plus the header.
+  const Motion clip = read_bvh(in);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), FeatureLayout::for_skeleton(clip.skeleton).dim());
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), frames_at_30_fps(clip) + 1);
 }
 
-// One cell per drawn frame: 130 frames at 30 fps, every 10th, fit one line of 13 cells (64 x 104
-// pixels each, 6-pixel margins).
+// One cell per drawn frame: the clip's frames at 30 fps (130), every 10th, fit one line of cells
+// (64 x 104 pixels each, 6-pixel margins).
 TEST_F(Cli, PreviewDrawsEveryKthFrameOfARealClip) {
   const std::string in = test::kCmu + "/mb/07/07_05.bvh", out = path("p.png");
+  const int frames = frames_at_30_fps(read_bvh(in)), cells = (frames + 9) / 10;
   std::string log;
   ASSERT_EQ(run("preview " + in + " " + out + " --every 10", log), 0) << log;
   const std::string png = read_file(out);
@@ -81,10 +92,11 @@ TEST_F(Cli, PreviewDrawsEveryKthFrameOfARealClip) {
     for (size_t i = 0; i < 4; ++i) v = v << 8 | static_cast<unsigned char>(png[at + i]);
     return v;
   };
-  EXPECT_EQ(be32(16), 13u * 64 + 12);  // IHDR width
-  EXPECT_EQ(be32(20), 104u + 12);      // IHDR height
+  EXPECT_EQ(be32(16), cells * 64u + 12);  // IHDR width
+  EXPECT_EQ(be32(20), 104u + 12);         // IHDR height
   EXPECT_NE(run("preview " + in + " " + out + " --start 500", log), 0);
-  EXPECT_NE(log.find("--start 500 is past its last frame (130 frames)"), std::string::npos) << log;
+  EXPECT_NE(log.find("--start 500 is past its last frame (" + std::to_string(frames) + " frames)"), std::string::npos)
+      << log;
 }
 
 TEST_F(Cli, BadInputFailsWithTheFileAndLine) {
