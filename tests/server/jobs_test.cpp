@@ -75,8 +75,9 @@ grpc::Status start(const std::shared_ptr<grpc::Channel>& ch, const v1::StartTrai
   return v1::Jobs::NewStub(ch)->StartTraining(&ctx, r, job);
 }
 
-v1::Job get(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+v1::Job get(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::GetJobRequest r;
   r.set_id(id);
   v1::Job job;
@@ -108,16 +109,18 @@ Watched watch(const std::shared_ptr<grpc::Channel>& ch, const std::string& id,
   return w;
 }
 
-grpc::Status cancel(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+grpc::Status cancel(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::CancelJobRequest r;
   r.set_id(id);
   v1::Job job;
   return v1::Jobs::NewStub(ch)->Cancel(&ctx, r, &job);
 }
 
-grpc::Status resume(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+grpc::Status resume(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::ResumeJobRequest r;
   r.set_id(id);
   v1::Job job;
@@ -469,6 +472,38 @@ TEST(Jobs, AdminTokenIsRequiredWhenConfigured) {
   expect_error(start(t.channel(), tiny("v1"), &job, "s3cret-token"), grpc::StatusCode::ALREADY_EXISTS, "version");
   Watched w = watch(t.channel(), "job-x");
   EXPECT_EQ(w.status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+
+  // Cancel, Resume and StartEvaluation refuse a wrong token, and refusing changes nothing: a
+  // running job runs on, a cancelled one stays cancelled, no evaluation is queued.
+  const std::string token = "s3cret-token";
+  ASSERT_TRUE(start(t.channel(), tiny("long", 100000), &job, token).ok());
+  EXPECT_EQ(cancel(t.channel(), job.id(), "nope").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(cancel(t.channel(), job.id()).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  v1::Job now;  // runs on: past step 10 and still running (a cancelled job ends within a step)
+  ASSERT_TRUE(eventually([&] {
+    now = get(t.channel(), job.id(), token);
+    return now.progress().step() >= 10 || now.state() >= v1::JOB_STATE_SUCCEEDED;  // or ended
+  }));
+  EXPECT_EQ(now.state(), v1::JOB_STATE_RUNNING) << "a refused cancel ended the job";
+  ASSERT_TRUE(cancel(t.channel(), job.id(), token).ok());
+  ASSERT_TRUE(eventually([&] { return get(t.channel(), job.id(), token).state() == v1::JOB_STATE_CANCELLED; }));
+  EXPECT_EQ(resume(t.channel(), job.id(), "nope").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(get(t.channel(), job.id(), token).state(), v1::JOB_STATE_CANCELLED);
+  for (const char* wrong : {"", "nope"}) {
+    grpc::ClientContext ctx;
+    if (*wrong) ctx.AddMetadata("authorization", std::string("Bearer ") + wrong);
+    v1::StartEvaluationRequest eval;
+    eval.set_version("v1");
+    EXPECT_EQ(v1::Jobs::NewStub(t.channel())->StartEvaluation(&ctx, eval, &job).error_code(),
+              *wrong ? grpc::StatusCode::PERMISSION_DENIED : grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + token);
+    v1::ListJobsResponse jobs;
+    ASSERT_TRUE(v1::Jobs::NewStub(t.channel())->List(&ctx, {}, &jobs).ok());
+    EXPECT_EQ(jobs.jobs_size(), 1);  // the training job only
+  }
 
   auto activate = [&](const std::string& token) {
     grpc::ClientContext ctx;
