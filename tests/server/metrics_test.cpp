@@ -3,7 +3,9 @@
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <regex>
+#include <string>
 
 #include "tests/server/test_server.h"
 
@@ -12,6 +14,7 @@ namespace {
 
 TEST(Metrics, SeriesAreSaneAfterStreaming) {
   TestServer t;
+  const auto start = std::chrono::steady_clock::now();
   constexpr int kSessions = 4, kFrames = 25;
   int64_t paced_dropped = 0;
   for (int i = 0; i < kSessions; ++i) {
@@ -54,6 +57,13 @@ TEST(Metrics, SeriesAreSaneAfterStreaming) {
   EXPECT_EQ(sample(response, "motion_frame_lateness_seconds_count") + dropped, kFrames);
   EXPECT_GE(sample(response, "motion_step_duration_seconds_bucket{le=\"+Inf\"}"), steps);
   EXPECT_NE(response.find("le=\"0.008333"), std::string::npos);  // buckets around 1/120 s
+  // The durations are seconds inside the streaming's wall time: the steps ran one at a time (one
+  // inference thread), and each queue delay or lateness is a span within it (a sum observed in
+  // milliseconds fails).
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LE(sample(response, "motion_step_duration_seconds_sum"), elapsed);
+  for (const std::string h : {"motion_queue_delay_seconds", "motion_frame_lateness_seconds"})
+    EXPECT_LE(sample(response, h + "_sum"), sample(response, h + "_count") * elapsed) << h;
   EXPECT_EQ(sample(response,
                    "motion_rpcs_total{code=\"OK\",method=\"motion.v1.MotionSynthesis/Stream\"}"),
             kSessions);
@@ -63,6 +73,50 @@ TEST(Metrics, SeriesAreSaneAfterStreaming) {
   EXPECT_TRUE(std::regex_search(response, std::regex("motion_model_info\\{[^}]*active=\"true\"[^}]*version=\"v1\"[^}]*\\} 1")))
       << response;
   EXPECT_NE(response.find("motion_generate_sequences_total 0"), std::string::npos);
+}
+
+// While sessions run, motion_sessions_active is how many: three, two once one has ended, none
+// once all have.
+TEST(Metrics, SessionsActiveCountsTheRunningSessions) {
+  TestServer t;
+  const auto active = [&] { return sample(http_get(t.metrics_port(), "/metrics"), "motion_sessions_active"); };
+  v1::OpenSession paced;
+  paced.set_fps(30);
+  {
+    LiveStream a(t.channel(), paced), b(t.channel(), paced);
+    auto c = std::make_unique<LiveStream>(t.channel(), paced);
+    for (LiveStream* s : {&a, &b, c.get()}) ASSERT_TRUE(s->wait_frames(1));
+    EXPECT_EQ(active(), 3);
+    EXPECT_TRUE(c->finish(nullptr).ok());
+    c.reset();
+    EXPECT_TRUE(eventually([&] { return active() == 2; })) << active();
+  }  // a and b are cancelled
+  EXPECT_TRUE(eventually([&] { return active() == 0; })) << active();
+  EXPECT_EQ(sample(http_get(t.metrics_port(), "/metrics"), "motion_sessions_started_total"), 3);
+}
+
+// A paced session whose client stops reading: the frames the server drops are counted while
+// the session runs, and the counter ends at what the session's end reports.
+TEST(Metrics, FramesDroppedRiseWhileAClientDoesNotRead) {
+  TestServer t;
+  grpc::ChannelArguments args;  // a small flow-control window (as stream_test.cpp's never_read)
+  args.SetInt("grpc.http2.bdp_probe", 0);
+  args.SetInt("grpc.http2.lookahead_bytes", 16384);
+  const auto channel = grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args);
+  const auto dropped = [&] { return sample(http_get(t.metrics_port(), "/metrics"), "motion_frames_dropped_total"); };
+  EXPECT_EQ(dropped(), 0);
+  v1::OpenSession open;
+  open.set_fps(240);
+  LiveStream slow(channel, open, /*read=*/false);
+  ASSERT_TRUE(eventually([&] { return dropped() > 0; }));
+  slow.start_reading();
+  v1::StreamRequest stop;
+  stop.mutable_stop();
+  slow.send(stop);
+  v1::SessionEnd end;
+  ASSERT_TRUE(slow.finish(&end).ok());
+  EXPECT_GT(end.dropped_frames(), 0);
+  EXPECT_EQ(dropped(), end.dropped_frames());
 }
 
 // Each way a session ends is counted under its reason. (shutdown: the exposer stops with the
