@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -138,7 +139,17 @@ TEST(Jobs, TrainingWatchedToCompletionIsRegisteredActivatedAndStreamed) {
   v1::Job job;
   ASSERT_TRUE(start(t.channel(), tiny("mine"), &job).ok());
   EXPECT_EQ(job.kind(), v1::JOB_KIND_TRAINING);
-  const Watched w = watch(t.channel(), job.id());
+  // While it runs, the progress gauge is at least the fraction of steps the snapshot reports
+  // (it is set before a snapshot goes out, and only grows) and at most 1; 0 once nothing runs.
+  double progress_seen = 0;
+  const Watched w = watch(t.channel(), job.id(), [&](const v1::Job& j) {
+    if (j.state() != v1::JOB_STATE_RUNNING || j.progress().step() == 0) return;
+    const double ratio = sample(http_get(t.metrics_port(), "/metrics"), "motion_job_progress_ratio{kind=\"training\"}");
+    if (ratio == 0) return;  // it ended meanwhile
+    EXPECT_GE(ratio, static_cast<double>(j.progress().step()) / j.progress().steps() - 1e-9);
+    EXPECT_LE(ratio, 1);
+    progress_seen = std::max(progress_seen, ratio);
+  });
   ASSERT_TRUE(w.status.ok()) << w.status.error_message();
   ASSERT_EQ(w.last().state(), v1::JOB_STATE_SUCCEEDED) << w.last().error();
   bool saw_running_progress = false;
@@ -191,6 +202,12 @@ TEST(Jobs, TrainingWatchedToCompletionIsRegisteredActivatedAndStreamed) {
   EXPECT_EQ(sample(metrics, "motion_job_ends_total{kind=\"training\",result=\"succeeded\"}"), 1);
   EXPECT_EQ(sample(metrics, "motion_jobs{kind=\"training\",state=\"succeeded\"}"), 1);
   EXPECT_EQ(sample(metrics, "motion_job_starts_total{kind=\"training\"}"), 1);
+  EXPECT_GT(progress_seen, 0);
+  EXPECT_EQ(sample(metrics, "motion_job_progress_ratio{kind=\"training\"}"), 0);
+  // One run observed, for as long as the job's own record says it ran.
+  EXPECT_EQ(sample(metrics, "motion_job_duration_seconds_count{kind=\"training\"}"), 1);
+  EXPECT_NEAR(sample(metrics, "motion_job_duration_seconds_sum{kind=\"training\"}"),
+              w.last().ended_unix() - w.last().started_unix(), 1e-6);
 }
 
 // `activate`: motion-eval gate of the registered version against the server's bars file; activated
