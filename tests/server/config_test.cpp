@@ -2,22 +2,19 @@
 #include <gtest/gtest.h>
 
 #include <CLI/CLI.hpp>
-#include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "model/data/error.h"
 #include "server/operations/config.h"
+#include "tests/temp_path.h"
 
 namespace motion::server {
 namespace {
 
-// A file in this process's own temporary directory, so parallel test runs never share it.
+// A file in this process's own temporary directory (tests/temp_path.h), so parallel test runs
+// never share it and none is left behind.
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::path(::testing::TempDir()) /
-                   ("motion-config-test-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto path = dir / name;
+  const auto path = test::temp_path("config_test_" + name);
   std::ofstream(path) << text;
   return path.string();
 }
