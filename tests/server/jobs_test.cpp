@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -75,8 +76,9 @@ grpc::Status start(const std::shared_ptr<grpc::Channel>& ch, const v1::StartTrai
   return v1::Jobs::NewStub(ch)->StartTraining(&ctx, r, job);
 }
 
-v1::Job get(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+v1::Job get(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::GetJobRequest r;
   r.set_id(id);
   v1::Job job;
@@ -108,16 +110,18 @@ Watched watch(const std::shared_ptr<grpc::Channel>& ch, const std::string& id,
   return w;
 }
 
-grpc::Status cancel(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+grpc::Status cancel(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::CancelJobRequest r;
   r.set_id(id);
   v1::Job job;
   return v1::Jobs::NewStub(ch)->Cancel(&ctx, r, &job);
 }
 
-grpc::Status resume(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+grpc::Status resume(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, const std::string& token = "") {
   grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   v1::ResumeJobRequest r;
   r.set_id(id);
   v1::Job job;
@@ -135,7 +139,17 @@ TEST(Jobs, TrainingWatchedToCompletionIsRegisteredActivatedAndStreamed) {
   v1::Job job;
   ASSERT_TRUE(start(t.channel(), tiny("mine"), &job).ok());
   EXPECT_EQ(job.kind(), v1::JOB_KIND_TRAINING);
-  const Watched w = watch(t.channel(), job.id());
+  // While it runs, the progress gauge is at least the fraction of steps the snapshot reports
+  // (it is set before a snapshot goes out, and only grows) and at most 1; 0 once nothing runs.
+  double progress_seen = 0;
+  const Watched w = watch(t.channel(), job.id(), [&](const v1::Job& j) {
+    if (j.state() != v1::JOB_STATE_RUNNING || j.progress().step() == 0) return;
+    const double ratio = sample(http_get(t.metrics_port(), "/metrics"), "motion_job_progress_ratio{kind=\"training\"}");
+    if (ratio == 0) return;  // it ended meanwhile
+    EXPECT_GE(ratio, static_cast<double>(j.progress().step()) / j.progress().steps() - 1e-9);
+    EXPECT_LE(ratio, 1);
+    progress_seen = std::max(progress_seen, ratio);
+  });
   ASSERT_TRUE(w.status.ok()) << w.status.error_message();
   ASSERT_EQ(w.last().state(), v1::JOB_STATE_SUCCEEDED) << w.last().error();
   bool saw_running_progress = false;
@@ -188,6 +202,12 @@ TEST(Jobs, TrainingWatchedToCompletionIsRegisteredActivatedAndStreamed) {
   EXPECT_EQ(sample(metrics, "motion_job_ends_total{kind=\"training\",result=\"succeeded\"}"), 1);
   EXPECT_EQ(sample(metrics, "motion_jobs{kind=\"training\",state=\"succeeded\"}"), 1);
   EXPECT_EQ(sample(metrics, "motion_job_starts_total{kind=\"training\"}"), 1);
+  EXPECT_GT(progress_seen, 0);
+  EXPECT_EQ(sample(metrics, "motion_job_progress_ratio{kind=\"training\"}"), 0);
+  // One run observed, for as long as the job's own record says it ran.
+  EXPECT_EQ(sample(metrics, "motion_job_duration_seconds_count{kind=\"training\"}"), 1);
+  EXPECT_NEAR(sample(metrics, "motion_job_duration_seconds_sum{kind=\"training\"}"),
+              w.last().ended_unix() - w.last().started_unix(), 1e-6);
 }
 
 // `activate`: motion-eval gate of the registered version against the server's bars file; activated
@@ -469,6 +489,38 @@ TEST(Jobs, AdminTokenIsRequiredWhenConfigured) {
   expect_error(start(t.channel(), tiny("v1"), &job, "s3cret-token"), grpc::StatusCode::ALREADY_EXISTS, "version");
   Watched w = watch(t.channel(), "job-x");
   EXPECT_EQ(w.status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+
+  // Cancel, Resume and StartEvaluation refuse a wrong token, and refusing changes nothing: a
+  // running job runs on, a cancelled one stays cancelled, no evaluation is queued.
+  const std::string token = "s3cret-token";
+  ASSERT_TRUE(start(t.channel(), tiny("long", 100000), &job, token).ok());
+  EXPECT_EQ(cancel(t.channel(), job.id(), "nope").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(cancel(t.channel(), job.id()).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  v1::Job now;  // runs on: past step 10 and still running (a cancelled job ends within a step)
+  ASSERT_TRUE(eventually([&] {
+    now = get(t.channel(), job.id(), token);
+    return now.progress().step() >= 10 || now.state() >= v1::JOB_STATE_SUCCEEDED;  // or ended
+  }));
+  EXPECT_EQ(now.state(), v1::JOB_STATE_RUNNING) << "a refused cancel ended the job";
+  ASSERT_TRUE(cancel(t.channel(), job.id(), token).ok());
+  ASSERT_TRUE(eventually([&] { return get(t.channel(), job.id(), token).state() == v1::JOB_STATE_CANCELLED; }));
+  EXPECT_EQ(resume(t.channel(), job.id(), "nope").error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(get(t.channel(), job.id(), token).state(), v1::JOB_STATE_CANCELLED);
+  for (const char* wrong : {"", "nope"}) {
+    grpc::ClientContext ctx;
+    if (*wrong) ctx.AddMetadata("authorization", std::string("Bearer ") + wrong);
+    v1::StartEvaluationRequest eval;
+    eval.set_version("v1");
+    EXPECT_EQ(v1::Jobs::NewStub(t.channel())->StartEvaluation(&ctx, eval, &job).error_code(),
+              *wrong ? grpc::StatusCode::PERMISSION_DENIED : grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + token);
+    v1::ListJobsResponse jobs;
+    ASSERT_TRUE(v1::Jobs::NewStub(t.channel())->List(&ctx, {}, &jobs).ok());
+    EXPECT_EQ(jobs.jobs_size(), 1);  // the training job only
+  }
 
   auto activate = [&](const std::string& token) {
     grpc::ClientContext ctx;
