@@ -27,7 +27,7 @@ const std::vector<Knob<TrainConfig>>& train_knobs() {
              "weight of matching the rollout's second differences to the real clip's (not in the paper)")
             .at_least(0),
         knob("noise_halflife", &C::noise_halflife,
-             "seconds over which the latent noise's correlation halves (0: a fresh draw each frame)")
+             "inference: seconds over which the latent noise's correlation halves (0: a fresh draw each frame)")
             .at_least(0),
         knob("kl_warmup", &C::kl_warmup, "steps of linear KL warm-up").at_least(0),
         knob("free_bits", &C::free_bits, "KL floor per latent dimension (nats)").at_least(0),

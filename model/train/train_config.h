@@ -66,10 +66,10 @@ struct TrainConfig {
   // differences and the real clip's; a frame-to-frame jitter the pose MSE barely sees is 4x larger
   // in them (docs/MODEL.md "Lever 9").
   double w_second_diff = 0;
-  // > 0: the latent noise is an AR(1) process whose correlation halves over this many seconds,
-  // each frame's draw still N(0, 1), so a deviation lasts for a step instead of flickering frame
-  // to frame (docs/MODEL.md "Lever 10"); 0: a fresh draw each frame (the paper's). Generation and
-  // the training rollouts draw the same way.
+  // Inference only (training draws white noise; drawing this way there measured no better): > 0,
+  // the latent noise is an AR(1) process whose correlation halves over this many seconds, each
+  // frame's draw still N(0, 1), so a deviation lasts for a step instead of flickering frame to
+  // frame (docs/MODEL.md "Lever 10"); 0: a fresh draw each frame (the paper's).
   double noise_halflife = 0;
   int kl_warmup = 0;              // steps over which w_kl ramps linearly from 0
   double free_bits = 0;           // nats per latent dimension (0: plain eq. 13)

@@ -17,7 +17,6 @@
 
 #include "model/data/control.h"
 #include "model/data/error.h"
-#include "model/generate/latent_noise.h"
 #include "model/net/motion_vae.h"
 #include "model/train/checkpoint.h"
 #include "model/train/losses.h"
@@ -241,9 +240,8 @@ struct Trainer::Impl {
     auto [cur, prev] = add_input_noise(clean_cur, clean_prev);
     const auto mask = vae->packer.mask();
     Rollout r;
-    torch::Tensor hidden, noise;
+    torch::Tensor hidden;
     auto real = clip_cur, from = clean_cur;
-    const double rho = noise_correlation(config.noise_halflife, config.data.fps);
     for (int k = 0; k < K; ++k) {
       auto target = train.x.index_select(0, index + (k + 1));
       auto style = target;
@@ -251,10 +249,7 @@ struct Trainer::Impl {
         auto drop = torch::rand({B, 1}, gen) < config.style_dropout;
         style = torch::where(drop, inference_style(cur), target);
       }
-      // The latent noise as generation draws it (train.noise_halflife): AR(1) over the steps.
-      auto fresh = torch::randn({B, config.model.latent}, gen);
-      noise = k == 0 || rho == 0 ? fresh : rho * noise + std::sqrt(1 - rho * rho) * fresh;
-      auto eps = noise;
+      auto eps = torch::randn({B, config.model.latent}, gen);
       // The control at the frame stepped from: the real root's next second from there.
       if (control) eps = torch::cat({eps, train.control.index_select(0, index + k)}, 1);
       auto out = vae->forward(cur, prev, style, eps, hidden, target);
