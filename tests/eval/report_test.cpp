@@ -251,6 +251,34 @@ TEST(ReportCli, QuickReportAndGateOnTheShippedModel) {
   EXPECT_NE(log.find("--engine must be native or torch, got 'fast'"), std::string::npos) << log;
 }
 
+// The Bandai-Namco model's regression gate, with the crowd check: its sessions from one seed pose
+// are not clones and its noise moves them; models/default, whose crowds are clones (issue 42),
+// fails the variety bars of the same file and, being smoother than real, its jerk.
+TEST(ReportCli, TheBandaiModelPassesItsGateWithTheCrowdCheckAndACloneCrowdFailsIt) {
+  TempDir dir;
+  const std::string bars = kSource + "/tests/eval/quick_gate_bandai.toml";
+  std::string log;
+  EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --data " MOTION_DATA_DIR "/bandai --model " + kSource + "/models/bandai --out " +
+                                      dir.file("bandai") + " --bars " + bars, log), 0) << log;
+  size_t checks = 0;
+  for (const Bar& bar : read_bars(bars).bars)
+    checks += bar.test == BarTest::kMaxFloorRatio || bar.test == BarTest::kBelowCopy ? 1 : 2;  // walk, run
+  const std::string all = std::to_string(checks);
+  EXPECT_NE(log.find(all + " of " + all + " bars pass"), std::string::npos) << log;
+
+  EXPECT_EQ(test::run_tool(kTool, "--progress bar gate --data " MOTION_DATA_DIR "/cmu --model " + kSource + "/models/default --out " +
+                                      dir.file("default") + " --bars " + bars, log), 1) << log;
+  // The gate's table row of `bar` for `label`.
+  const auto row = [&log](const std::string& bar, const std::string& label) {
+    const size_t at = log.find("| " + bar + " | " + label + " |");
+    return at == std::string::npos ? std::string() : log.substr(at, log.find('\n', at) - at);
+  };
+  for (const char* bar : {"variety: crowd from one seed pose, >= 10 mm apart",
+                          "variety: noise 0 and 1 from one seed and rng, >= 10 mm apart", "jerk"})
+    for (const char* label : {"walk", "run"})
+      EXPECT_NE(row(bar, label).find("**FAIL**"), std::string::npos) << bar << " " << label << "\n" << log;
+}
+
 // A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation
 // split, reported on that split with the daz feature network: the whole path a new model takes;
 // one trained without a validation split is refused a validation report.

@@ -1,5 +1,6 @@
-// The shipped default model (models/default): the freeze/explode bar on a few test seeds, no
-// NaN/Inf over 10,000 frames in either style mode, and BVH output the reader reads back.
+// The shipped models: models/default (the freeze/explode bar on a few test seeds, no NaN/Inf over
+// 10,000 frames in either style mode, BVH output the reader reads back) and models/bandai (its
+// licence and its noise).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -95,6 +96,21 @@ TEST(ShippedModel, ListsItsCmuDataSource) {
   EXPECT_EQ(spec.manifest.at("data_sources"), recorded.at("data_sources"));
   EXPECT_EQ(spec.manifest.at("commercial_use"), recorded.at("commercial_use"));
   EXPECT_EQ(load_generator(kModel, 1)->info().data_sources.size(), 1u);
+}
+
+// The second shipped model (models/bandai) is trained on Bandai-Namco's locomotion set: non-commercial
+// (CC BY-NC 4.0) in its manifest and in what its generator lists, and its recipe's correlated
+// latent noise is in its manifest (docs/MODEL.md "Lever 10").
+TEST(ShippedModel, TheBandaiModelIsNonCommercialAndDrawsItsRecipesNoise) {
+  const std::string dir = std::string(MOTION_SOURCE_DIR) + "/models/bandai";
+  const ModelSpec spec = read_model_spec(dir);
+  nlohmann::json recorded;
+  record_data_sources(recorded, {data_source("bandai")});
+  EXPECT_EQ(spec.manifest.at("data_sources"), recorded.at("data_sources"));
+  EXPECT_EQ(spec.manifest.at("commercial_use"), false);
+  EXPECT_FALSE(commercial_use(load_generator(dir, 1)->info().data_sources));
+  EXPECT_EQ(spec.train.noise_halflife, read_train_config(std::string(MOTION_SOURCE_DIR) + "/models/bandai.toml").noise_halflife);
+  EXPECT_GT(spec.train.noise_halflife, 0);
 }
 
 TEST(ShippedModel, MotionGenerateWritesReadableBvh) {
