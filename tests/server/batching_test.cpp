@@ -1,7 +1,7 @@
 // Batching: sessions due together share one generator step, max_batch splits a step, and no
 // step holds two frames of one session. The scheduler runs the real shipped network through a
-// generator that records which states each step held; the Generate test reads the same from
-// the server's batch-size histogram over HTTP.
+// generator that records which states each step held; the Generate tests and separate concurrent
+// Stream calls read the same from the server's batch-size histogram over HTTP.
 #include <gtest/gtest.h>
 
 #include <condition_variable>
@@ -295,6 +295,51 @@ TEST(Batching, GenerateStepsAreSplitAtMaxBatch) {
   EXPECT_EQ(sample(metrics, "motion_batch_size_sum"), kCount * (kFrames - 1));
   EXPECT_EQ(sample(metrics, "motion_batch_size_bucket{le=\"4\"}"), steps);  // none above 4
   EXPECT_GE(steps, (kCount * (kFrames - 1) + 3) / 4);
+}
+
+// Separate Stream calls, each on a channel of its own, share forward steps while they run at
+// once: an unpaced session falls due when its previous frame is written, and the step loop waits
+// up to max_queue_delay_ms for the writes it still awaits (server/engine/scheduler.cpp;
+// docs/PERFORMANCE.md: 100 unpaced sessions shared ~61-sample steps). Read from the server's own
+// motion_batch_size over HTTP while all of them run; each session's frames are still those of
+// the generator run alone.
+TEST(Batching, ConcurrentStreamCallsShareSteps) {
+  TestServer t;  // one step loop: every session batches with every other
+  constexpr int kSessions = 8, kCompared = 60, kWindow = 300;
+  std::vector<std::unique_ptr<LiveStream>> streams;
+  for (int i = 0; i < kSessions; ++i) {
+    v1::OpenSession open;
+    open.set_rng_seed(700 + i);  // no max_frames: they run until stopped, so all overlap
+    streams.push_back(std::make_unique<LiveStream>(t.channel(), open));
+  }
+  for (auto& s : streams) ASSERT_TRUE(s->wait_frames(kCompared));
+  // The period: from once every session runs to once each has kWindow frames more.
+  const HistogramTotals before = scrape_histogram(t.metrics_port(), "motion_batch_size");
+  size_t most = 0;
+  for (auto& s : streams) most = std::max(most, s->frames());
+  for (auto& s : streams) ASSERT_TRUE(s->wait_frames(most + kWindow));
+  const HistogramTotals after = scrape_histogram(t.metrics_port(), "motion_batch_size");
+  const double mean = mean_between(before, after);
+  RecordProperty("mean_batch_size", std::to_string(mean));
+  EXPECT_GE(mean, kSessions / 2.0) << (after.sum - before.sum) << " frames in "
+                                   << (after.count - before.count) << " steps";
+
+  v1::StreamRequest stop;
+  stop.mutable_stop();
+  auto direct = load_native_generator(default_model_dir());
+  for (int i = 0; i < kSessions; ++i) {
+    streams[i]->send(stop);
+    v1::SessionEnd end;
+    ASSERT_TRUE(streams[i]->finish(&end).ok());
+    EXPECT_EQ(end.reason(), v1::END_REASON_STOPPED);
+    const auto frames = streams[i]->copy();
+    const auto expected = direct_frames(*direct, Seed{}, 700 + i, 1, from_proto(streams[i]->header().style()),
+                                        OutputFormat::kChannels, kCompared);
+    for (int f = 0; f < kCompared; ++f) {
+      ASSERT_EQ(frames[f].index(), f) << "session " << i;
+      ASSERT_LT(max_abs_diff(frames[f], expected[f]), kChannelTolerance) << "session " << i << " frame " << f;
+    }
+  }
 }
 
 }  // namespace

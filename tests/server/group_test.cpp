@@ -1,7 +1,8 @@
 // StreamGroup: many sessions on one stream. Each session's frames equal its Stream twin's (the
-// generator run alone), a step's frames share a message, a refused command ends only itself,
-// each session counts against the cap, a reader that stops holds a frame per session at most,
-// and disconnect, idleness and shutdown end every session.
+// generator run alone), a step's frames share a message, Streams beside a group share its
+// steps, a refused command ends only itself, each session counts against the cap, a reader that
+// stops holds a frame per session at most, and disconnect, idleness and shutdown end every
+// session.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -154,6 +155,76 @@ TEST(StreamGroup, SessionsMatchTheGeneratorRunAloneAndShareMessages) {
   EXPECT_GE(*std::max_element(messages.begin(), messages.end()), kSessions / 2);
   EXPECT_TRUE(eventually([&] { return t.server().sessions().size() == 0; }));
   EXPECT_TRUE(eventually([&] { return t.server().scheduler().size() == 0; }));
+}
+
+// A Stream beside a StreamGroup shares its steps: on one step loop the unpaced sessions of both
+// fall due as their writes complete and are stepped together (server/engine/scheduler.cpp), so
+// steps hold more sessions than either side has (kGroup = kStreams = 4), read from the server's
+// motion_batch_size over HTTP while all run. Each session's frames are still the generator's alone.
+TEST(StreamGroup, SessionsShareStepsWithStreamsBesideIt) {
+  TestServer t;  // one step loop
+  constexpr uint32_t kGroup = 4;
+  constexpr int kStreams = 4, kCompared = 60, kWindow = 300;
+  LiveGroup group(t.channel());
+  std::vector<std::pair<uint32_t, v1::StreamRequest>> opens;
+  for (uint32_t k = 0; k < kGroup; ++k) opens.emplace_back(k, open_command(800 + k, 0));  // until stopped
+  group.send(opens);
+  std::vector<std::unique_ptr<LiveStream>> streams;
+  for (int i = 0; i < kStreams; ++i) {
+    v1::OpenSession open;
+    open.set_rng_seed(900 + i);
+    streams.push_back(std::make_unique<LiveStream>(t.channel(), open));
+  }
+  const auto group_has = [&](size_t n) {
+    return group.wait([&](const auto& keys) {
+      if (keys.size() < kGroup) return false;
+      for (const auto& [key, k] : keys)
+        if (k.frames.size() < n) return false;
+      return true;
+    });
+  };
+  ASSERT_TRUE(group_has(kCompared));
+  for (auto& s : streams) ASSERT_TRUE(s->wait_frames(kCompared));
+  // The period: from once every session runs to once each has kWindow frames more.
+  const HistogramTotals before = scrape_histogram(t.metrics_port(), "motion_batch_size");
+  size_t most = 0;
+  for (auto& s : streams) most = std::max(most, s->frames());
+  for (uint32_t k = 0; k < kGroup; ++k) most = std::max(most, group.key(k).frames.size());
+  ASSERT_TRUE(group_has(most + kWindow));
+  for (auto& s : streams) ASSERT_TRUE(s->wait_frames(most + kWindow));
+  const HistogramTotals after = scrape_histogram(t.metrics_port(), "motion_batch_size");
+  const double mean = mean_between(before, after);
+  RecordProperty("mean_batch_size", std::to_string(mean));
+  // Apart, no step could hold more than 4 (the mean would be at most 4).
+  EXPECT_GE(mean, 0.75 * (kGroup + kStreams)) << (after.sum - before.sum) << " frames in "
+                                              << (after.count - before.count) << " steps";
+
+  std::vector<std::pair<uint32_t, v1::StreamRequest>> stops;
+  for (uint32_t k = 0; k < kGroup; ++k) stops.emplace_back(k, stop_command());
+  group.send(stops);
+  ASSERT_TRUE(group.wait([](const auto& keys) { return ended_count(keys) == static_cast<int>(kGroup); }));
+  EXPECT_TRUE(group.finish().ok());
+  auto direct = load_native_generator(default_model_dir());
+  const auto expect_alone = [&](const std::vector<v1::Frame>& frames, uint64_t rng_seed, v1::StyleMode style) {
+    const auto expected =
+        direct_frames(*direct, Seed{}, rng_seed, 1, from_proto(style), OutputFormat::kChannels, kCompared);
+    for (int f = 0; f < kCompared; ++f) {
+      ASSERT_EQ(frames[f].index(), f) << "rng seed " << rng_seed;
+      ASSERT_LT(max_abs_diff(frames[f], expected[f]), kChannelTolerance) << "rng seed " << rng_seed << " frame " << f;
+    }
+  };
+  for (uint32_t k = 0; k < kGroup; ++k) {
+    const KeyEvents e = group.key(k);
+    EXPECT_EQ(e.ends.at(0).reason(), v1::END_REASON_STOPPED);
+    expect_alone(e.frames, 800 + k, e.headers.at(0).style());
+  }
+  for (int i = 0; i < kStreams; ++i) {
+    streams[i]->send(stop_command());
+    v1::SessionEnd end;
+    ASSERT_TRUE(streams[i]->finish(&end).ok());
+    EXPECT_EQ(end.reason(), v1::END_REASON_STOPPED);
+    expect_alone(streams[i]->copy(), 900 + i, streams[i]->header().style());
+  }
 }
 
 // A small paced group shares one loop and phase: each tick's frames arrive as one message.

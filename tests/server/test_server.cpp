@@ -199,4 +199,14 @@ double sample(const std::string& text, const std::string& series) {
   return -1;
 }
 
+HistogramTotals scrape_histogram(int metrics_port, const std::string& name) {
+  const std::string text = http_get(metrics_port, "/metrics");
+  return {sample(text, name + "_sum"), sample(text, name + "_count")};
+}
+
+double mean_between(const HistogramTotals& before, const HistogramTotals& after) {
+  const double count = after.count - before.count;
+  return count > 0 ? (after.sum - before.sum) / count : 0;
+}
+
 }  // namespace motion::test

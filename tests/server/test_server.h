@@ -177,5 +177,12 @@ void use_tiny_model(const std::filesystem::path& dir, const std::string& extra =
 std::string http_get(int port, const std::string& path);
 // The value of the first Prometheus sample line that starts with `series` (name plus labels).
 double sample(const std::string& text, const std::string& series);
+// A histogram's _sum and _count from one real scrape of the server's /metrics; the mean over a
+// period is the difference of two scrapes' sums over that of their counts.
+struct HistogramTotals {
+  double sum = 0, count = 0;
+};
+HistogramTotals scrape_histogram(int metrics_port, const std::string& name);
+double mean_between(const HistogramTotals& before, const HistogramTotals& after);
 
 }  // namespace motion::test
