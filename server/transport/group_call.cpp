@@ -91,6 +91,10 @@ void GroupCall::OnReadDone(bool ok) {
     std::unique_lock<std::mutex> lock(mu_);
     if (queue_.size() >= kMaxQueuedMessages) {
       const std::string why = std::to_string(queue_.size()) + " messages wait for the client to read";
+      // Dropped: the call ends with its sessions, and the status waits behind the write in flight
+      // anyway. Kept, they held ~64 MB for as long as the client stayed connected without reading
+      // (docs/API.md, StreamGroup).
+      queue_.clear();
       lock.unlock();
       finish({grpc::StatusCode::RESOURCE_EXHAUSTED, why}, "slow_reader");
       return;

@@ -1,7 +1,7 @@
 motion_test(server_test
   SOURCES test_server.cpp stream_test.cpp group_test.cpp steering_test.cpp batching_test.cpp errors_test.cpp generate_test.cpp
           models_test.cpp health_test.cpp metrics_test.cpp shutdown_test.cpp config_test.cpp
-          client_test.cpp licence_test.cpp control_test.cpp auth_test.cpp variety_test.cpp
+          client_test.cpp licence_test.cpp control_test.cpp auth_test.cpp variety_test.cpp group_backpressure_test.cpp
   LIBS server client CLI11::CLI11)
 add_dependencies(server_test motion-train)  # use_tiny_model() trains a second version
 add_dependencies(server_test motionctl)  # licence_test.cpp runs it
