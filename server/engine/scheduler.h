@@ -79,7 +79,7 @@ class Session {
   const std::weak_ptr<FrameSink> sink_;
   SessionState state_;
   std::unique_ptr<OutputTransform> output_;  // on the step loop's thread, like state_
-  // Scheduling, under Scheduler::mu_:
+  // Scheduling, under its StepLoop's mu_:
   bool paused_ = false;
   bool ended_ = false;
   bool writable_ = true;        // unpaced: previous frame written
