@@ -117,14 +117,9 @@ TEST(StreamGroupBackPressure, UnreadSessionsAreFreedAtTheIdleTimeout) {
 TEST(StreamGroupBackPressure, AClientThatSendsButNeverReadsIsEndedAtTheCutOff) {
   constexpr int kRunning = 10, kChurn = 50;
   TestServer t([](server::ServerConfig& c) { c.max_sessions = kRunning + kChurn; });
-  grpc::ChannelArguments args;
-  // A small receive window (as AClientThatNeverReadsHoldsAtMostTwoFramesPerSession's), so
-  // that what the client reads after the cut-off is what the server still held.
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  args.SetInt("test.unique", static_cast<int>(std::random_device{}() & 0x7fffffff));
-  auto stub = v1::MotionSynthesis::NewStub(
-      grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args));
+  // A small receive window, so that what the client reads after the cut-off is what the server
+  // still held.
+  auto stub = v1::MotionSynthesis::NewStub(small_window_channel(t));
   grpc::ClientContext ctx;
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));  // hang guard
   auto stream = stub->StreamGroup(&ctx);

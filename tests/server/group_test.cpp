@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <map>
 #include <set>
-#include <random>
 #include <thread>
 
 #include "tests/server/test_server.h"
@@ -343,12 +342,7 @@ TEST(StreamGroup, EachSessionCountsAgainstTheSessionCap) {
 // the message in flight, one waiting, replaced by newer ones and counted as dropped).
 TEST(StreamGroup, AClientThatNeverReadsHoldsAtMostTwoFramesPerSession) {
   TestServer t;
-  grpc::ChannelArguments args;
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  args.SetInt("test.unique", static_cast<int>(std::random_device{}() & 0x7fffffff));
-  auto stub = v1::MotionSynthesis::NewStub(
-      grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args));
+  auto stub = v1::MotionSynthesis::NewStub(small_window_channel(t));
   grpc::ClientContext ctx;
   auto stream = stub->StreamGroup(&ctx);
   v1::GroupRequest opens;

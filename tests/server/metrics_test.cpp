@@ -99,10 +99,7 @@ TEST(Metrics, SessionsActiveCountsTheRunningSessions) {
 // the session runs, and the counter ends at what the session's end reports.
 TEST(Metrics, FramesDroppedRiseWhileAClientDoesNotRead) {
   TestServer t;
-  grpc::ChannelArguments args;  // a small flow-control window (as stream_test.cpp's never_read)
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  const auto channel = grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args);
+  const auto channel = small_window_channel(t);
   const auto dropped = [&] { return sample(http_get(t.metrics_port(), "/metrics"), "motion_frames_dropped_total"); };
   EXPECT_EQ(dropped(), 0);
   v1::OpenSession open;

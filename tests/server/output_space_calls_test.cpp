@@ -171,14 +171,6 @@ v1::OpenSession paced_in_place_open() {
 }
 constexpr auto kBehind = std::chrono::milliseconds(2600);
 
-// A small window that does not grow (no BDP probing): the server's writes stall early.
-std::shared_ptr<grpc::Channel> small_window_channel(TestServer& t) {
-  grpc::ChannelArguments args;
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  return grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args);
-}
-
 // A paced reader that falls behind gets gaps in the indices; the frames it does get still carry
 // the whole path: integrated, they land where the unpaced session's root is at those indices.
 TEST(OutputSpaceCalls, ASlowStreamReaderLosesFramesButNotThePath) {

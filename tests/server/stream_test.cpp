@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 #include <set>
 #include <thread>
 
@@ -205,16 +204,8 @@ TEST(Stream, PacedFramesAreDueAtTheirFps) {
 
 // A client that opens a stream and never reads: flow control stalls the writes, and the
 // session holds at most one frame (unpaced) or two (paced, with a drop counter) meanwhile.
-grpc::ChannelArguments small_window() {
-  grpc::ChannelArguments args;
-  args.SetInt("grpc.http2.bdp_probe", 0);
-  args.SetInt("grpc.http2.lookahead_bytes", 16384);
-  args.SetInt("test.unique", static_cast<int>(std::random_device{}() & 0x7fffffff));
-  return args;
-}
-
 void never_read(TestServer& t, double fps) {
-  auto channel = grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), small_window());
+  auto channel = small_window_channel(t);
   auto stub = v1::MotionSynthesis::NewStub(channel);
   grpc::ClientContext ctx;
   auto stream = stub->Stream(&ctx);

@@ -204,6 +204,14 @@ HistogramTotals scrape_histogram(int metrics_port, const std::string& name) {
   return {sample(text, name + "_sum"), sample(text, name + "_count")};
 }
 
+std::shared_ptr<grpc::Channel> small_window_channel(const TestServer& t) {
+  grpc::ChannelArguments args;
+  args.SetInt("grpc.http2.bdp_probe", 0);
+  args.SetInt("grpc.http2.lookahead_bytes", 16384);
+  args.SetInt("test.unique", static_cast<int>(std::random_device{}() & 0x7fffffff));  // not a shared subchannel
+  return grpc::CreateCustomChannel(t.address(), grpc::InsecureChannelCredentials(), args);
+}
+
 double mean_between(const HistogramTotals& before, const HistogramTotals& after) {
   const double count = after.count - before.count;
   return count > 0 ? (after.sum - before.sum) / count : 0;

@@ -183,6 +183,9 @@ struct HistogramTotals {
   double sum = 0, count = 0;
 };
 HistogramTotals scrape_histogram(int metrics_port, const std::string& name);
+// A channel of its own to `t` with a small HTTP/2 receive window (no BDP probing, 16 KB of
+// lookahead), so a client that stops reading holds little beyond what the server still queues.
+std::shared_ptr<grpc::Channel> small_window_channel(const TestServer& t);
 double mean_between(const HistogramTotals& before, const HistogramTotals& after);
 
 }  // namespace motion::test

@@ -19,13 +19,13 @@ namespace {
 
 constexpr int kFps = 30, kFrames = 14 * kFps, kFrom = 10 * kFps;
 
-// A session of `version` from its first seed take of `label`, frame 10, unpaced, joint positions.
-v1::OpenSession open_at(const std::string& version, const std::string& label, uint64_t rng, float noise) {
-  std::ifstream in(std::string(MOTION_SOURCE_DIR) + "/models/" + (version == "v1" ? "default" : version) +
-                   "/manifest.json");
+// A models/bandai session from its first seed take of `label`, frame 10, in the "normal" style,
+// unpaced, joint positions.
+v1::OpenSession open_at(const std::string& label, uint64_t rng, float noise) {
+  std::ifstream in(std::string(MOTION_SOURCE_DIR) + "/models/bandai/manifest.json");
   const auto manifest = nlohmann::json::parse(in);
   v1::OpenSession open;
-  open.set_model_version(version);
+  open.set_model_version("bandai");
   for (const auto& seed : manifest.at("seeds"))
     if (seed.at("label") == label) {
       open.mutable_seed()->mutable_dataset()->set_trial(seed.at("trial").get<std::string>());
@@ -36,7 +36,7 @@ v1::OpenSession open_at(const std::string& version, const std::string& label, ui
   open.set_noise_scale(noise);
   open.set_max_frames(kFrames);
   open.set_format(v1::OUTPUT_FORMAT_POSITIONS);
-  if (version == "bandai") open.mutable_control()->set_motion_style("normal");
+  open.mutable_control()->set_motion_style("normal");
   return open;
 }
 
@@ -86,8 +86,8 @@ TEST(Variety, SessionsFromOneSeedStreamTheirOwnMotionAfterTenSeconds) {
   TestServer t;
   std::filesystem::create_directory_symlink(std::string(MOTION_SOURCE_DIR) + "/models/bandai", t.root() / "bandai");
   for (const char* label : {"walk", "run"}) {
-    const StreamResult a = stream(t, open_at("bandai", label, 100, 1)), b = stream(t, open_at("bandai", label, 101, 1)),
-                       still = stream(t, open_at("bandai", label, 100, 0));
+    const StreamResult a = stream(t, open_at(label, 100, 1)), b = stream(t, open_at(label, 101, 1)),
+                       still = stream(t, open_at(label, 100, 0));
     // The measure reads a phase-shifted copy of a session as itself: what it sees is not a phase.
     StreamResult shifted = a;
     shifted.frames.erase(shifted.frames.begin(), shifted.frames.begin() + 10);
