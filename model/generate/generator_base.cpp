@@ -25,7 +25,9 @@ void check_pose_values(const double* values, size_t count, const std::vector<std
 }
 
 GeneratorBase::GeneratorBase(ModelSpec spec, bool joint_limits, bool filters)
-    : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()), joint_limits_(joint_limits) {
+    : spec_(std::move(spec)), state_size_(spec_.train.model.state_size()),
+      noise_rho_(noise_correlation(spec_.train.noise_halflife, spec_.train.data.fps)),
+      joint_limits_(joint_limits) {
   if (filters && spec_.train.filters.enabled())
     filters_ = MotionFilters(spec_.train.filters, std::move(spec_.pose_database), spec_.train.data.fps);
   if (filters && spec_.train.filters.foot_lock_halflife > 0) {
@@ -129,8 +131,7 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
     std::fill(style + b * D, style + (b + 1) * D, 1.0f);
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
-  draw_latent_noise(s.rng, noise_correlation(spec_.train.noise_halflife, spec_.train.data.fps), s.noise_scale,
-                    s.latent_noise, eps + b * S, L);
+  draw_latent_noise(s.rng, noise_rho_, s.noise_scale, s.latent_noise, eps + b * S, L);
   if (spec_.control) write_control(s, eps + b * S + L);
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }

@@ -45,6 +45,7 @@ class GeneratorBase : public Generator {
 
   ModelSpec spec_;
   int state_size_;
+  double noise_rho_;  // the latent noise's per-frame correlation (train.noise_halflife)
   bool joint_limits_;
   MotionFilters filters_;
   FootLock foot_lock_;
