@@ -22,14 +22,42 @@ std::optional<double> number(const std::string& text) {
   return v;
 }
 
+// `text` split at `sep` (empty parts kept).
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, sep)) parts.push_back(part);
+  if (!text.empty() && text.back() == sep) parts.emplace_back();
+  return parts;
+}
+
+void add_path(const std::string& text, const std::string& where, v1::Control& c) {
+  for (const std::string& point : split(text, ';')) {
+    const size_t at = point.find('@');
+    const std::vector<std::string> xyz = split(point.substr(0, at), ',');
+    v1::Waypoint* w = c.add_path();
+    std::optional<double> v[3];
+    for (size_t i = 0; i < 3 && xyz.size() == 3; ++i) v[i] = number(xyz[i]);
+    if (!v[0] || !v[1] || !v[2])
+      throw std::invalid_argument(where + ": waypoint '" + point + "' is not X,Y,Z[@SPEED] with finite numbers");
+    w->set_x(*v[0]), w->set_y(*v[1]), w->set_z(*v[2]);
+    if (at == std::string::npos) continue;
+    const std::optional<double> speed = number(point.substr(at + 1));
+    if (!speed) throw std::invalid_argument(where + ": waypoint '" + point + "' has no speed after '@'");
+    w->set_speed_mps(*speed);
+  }
+}
+
 }  // namespace
 
-v1::Control to_control(const ControlArgs& a) {
+v1::Control to_control(const ControlArgs& a, const std::string& where) {
   v1::Control c;
   if (a.heading) c.set_heading_deg(*a.heading);
   if (a.speed) c.set_speed_mps(*a.speed);
   c.set_gait(a.gait);
   c.set_motion_style(a.motion_style);
+  if (!a.path.empty()) add_path(a.path, where, c);
   return c;
 }
 
@@ -64,14 +92,16 @@ std::vector<v1::TimedControl> read_control_script(const std::string& path, doubl
         a.gait = value;
       } else if (key == "style") {
         a.motion_style = value;
+      } else if (key == "path") {
+        a.path = value;
       } else {
-        throw std::invalid_argument(where + "unknown field '" + key + "' (heading, speed, gait, style)");
+        throw std::invalid_argument(where + "unknown field '" + key + "' (heading, speed, gait, style, path)");
       }
     }
     if (a.empty()) throw std::invalid_argument(where + "no field=value after the time");
     v1::TimedControl t;
     t.set_frame(static_cast<int32_t>(std::lround(*time * fps)));
-    *t.mutable_control() = to_control(a);
+    *t.mutable_control() = to_control(a, where + "path");
     out.push_back(std::move(t));
   }
   return out;

@@ -358,8 +358,10 @@ void add_control_flags(CLI::App* cmd, motion::client::ControlArgs& a) {
                                           "counterclockwise seen from above");
   cmd->add_option("--speed", a.speed, "steerable models: desired speed, m/s (ModelDetail.control's range)");
   cmd->add_option("--gait", a.gait, "steerable models: a gait (walk, run, ...): its median speed");
+  cmd->add_option("--path", a.path, "steerable models: walk to waypoints 'X,Y,Z[@SPEED];...' in the output's axes "
+                                    "and unit (the up coordinate is ignored), in order");
   cmd->add_option("--control-script", a.script,
-                  "steerable models: lines 'SECONDS field=value ...' (heading, speed, gait, style) applied at "
+                  "steerable models: lines 'SECONDS field=value ...' (heading, speed, gait, style, path) applied at "
                   "their frames, so the same seed and script give the same motion")
       ->check(CLI::ExistingFile);
 }

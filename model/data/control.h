@@ -55,10 +55,18 @@ void from_json(const nlohmann::json& j, ControlStats& s);  // ParseError naming 
 
 // What a steered session asks for: a facing (world yaw about the up axis, radians, as
 // SessionState::heading) and a speed (m/s).
+// A path's point on the ground (the model's axes: x and z, metres from the session's origin) and
+// the speed to walk to it at (m/s; 0: the target's speed as it is).
+struct Waypoint {
+  double x = 0, z = 0;
+  double speed = 0;
+};
 struct ControlTarget {
   double heading = 0;
   double speed = 0;
   int style = 0;  // index into ControlStats::styles (models with motion styles)
+  // Points still to walk to, in order (follow_path in steering.h turns `heading` to the first).
+  std::vector<Waypoint> path = {};
 };
 
 // The control of a character at `heading` moving at `speed` (m/s) that turns towards the target's

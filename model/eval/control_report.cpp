@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "model/data/error.h"
+#include "model/generate/steering.h"
 
 namespace motion::eval {
 namespace {
@@ -62,6 +63,59 @@ Trace run(const Generator& g, std::vector<SessionState> states, int at, int fram
   return t;
 }
 
+// Distance from p to the segment a-b.
+double segment_distance(const std::array<double, 2>& p, const std::array<double, 2>& a, const std::array<double, 2>& b) {
+  const double dx = b[0] - a[0], dz = b[1] - a[1], len2 = dx * dx + dz * dz;
+  const double u = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dz) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(p[0] - a[0] - u * dx, p[1] - a[1] - u * dz);
+}
+
+nlohmann::json path_row(const Generator& g, const std::vector<SessionState>& start, int at, const ControlReportConfig& c) {
+  const ModelInfo& info = g.info();
+  const auto known = info.control->gait_speed.find(c.label);
+  const double speed = known != info.control->gait_speed.end() ? known->second
+                                                                : 0.5 * (info.control->speed_min + info.control->speed_max);
+  double length = 0;
+  std::array<double, 2> from{0, 0};
+  for (const auto& w : c.path_m) length += std::hypot(w[0] - from[0], w[1] - from[1]), from = w;
+  const double planned = length / speed, fps = info.fps, unit = info.unit_metres;
+  std::vector<std::vector<std::array<double, 2>>> lines(start.size());  // start, then the waypoints (m)
+  size_t next = 0;
+  const Trace t = run(g, start, at, at + static_cast<int>(std::lround((1.5 * planned + 5) * fps)),
+                      [&](SessionState& s, double facing) {
+                        const double x = s.position[0] * unit, z = s.position[1] * unit;
+                        // Forward is (sin, cos) of the facing in (x, z), left a quarter turn on.
+                        const double fx = std::sin(facing), fz = std::cos(facing);
+                        auto& line = lines[next++];
+                        line = {{x, z}};
+                        s.control.path.clear();
+                        for (const auto& w : c.path_m) {
+                          line.push_back({x + w[0] * fx + w[1] * fz, z + w[0] * fz - w[1] * fx});
+                          s.control.path.push_back({line.back()[0], line.back()[1], speed});
+                        }
+                      });
+  std::vector<double> distance, arrival, error;
+  for (size_t i = 0; i < start.size(); ++i) {
+    const auto& line = lines[i];
+    double sum = 0, arrived = kNever;
+    int n = 0;
+    for (size_t f = at; f < t.x[i].size() && arrived == kNever; ++f) {
+      const std::array<double, 2> p{t.x[i][f], t.z[i][f]};
+      double d = kNever;
+      for (size_t k = 1; k < line.size(); ++k) d = std::min(d, segment_distance(p, line[k - 1], line[k]));
+      sum += d, ++n;
+      if (std::hypot(p[0] - line.back()[0], p[1] - line.back()[1]) <= kWaypointReachedMetres) arrived = (f + 1 - at) / fps;
+    }
+    distance.push_back(sum / std::max(n, 1));
+    arrival.push_back(arrived);
+    error.push_back(std::abs(arrived / planned - 1));
+  }
+  nlohmann::json waypoints = nlohmann::json::array();
+  for (const auto& w : c.path_m) waypoints.push_back({w[0], w[1]});
+  return {{"waypoints_m", waypoints}, {"speed_mps", speed}, {"length_m", length}, {"planned_s", planned},
+          {"mean_distance_m", summary(distance)}, {"arrival_s", summary(arrival)}, {"arrival_error", summary(error)}};
+}
+
 }  // namespace
 
 void ControlReportConfig::validate() const {
@@ -72,6 +126,12 @@ void ControlReportConfig::validate() const {
     if (!(std::abs(t) <= 180)) throw InvalidArgument("control report: turns must be within [-180, 180] degrees");
   for (double f : speed_fractions)
     if (!(f >= 0 && f <= 1)) throw InvalidArgument("control report: speed fractions must be within [0, 1]");
+  std::array<double, 2> from{0, 0};
+  for (const auto& w : path_m) {
+    if (!(std::hypot(w[0] - from[0], w[1] - from[1]) >= 1 && std::abs(w[0]) <= 1000 && std::abs(w[1]) <= 1000))
+      throw InvalidArgument("control report: each path leg must be 1 m to 1 km long");
+    from = w;
+  }
 }
 
 nlohmann::json control_report(const Generator& g, const ControlReportConfig& c) {
@@ -157,6 +217,7 @@ nlohmann::json control_report(const Generator& g, const ControlReportConfig& c) 
     report["speeds"].push_back({{"command_mps", target}, {"steady_ratio_median", median(ratio)},
                                 {"steady_error", summary(error)}, {"time_to_10pct_s", summary(reach)}});
   }
+  if (!c.path_m.empty()) report["path"] = path_row(g, start, at, c);
   return report;
 }
 
@@ -181,6 +242,21 @@ std::string control_report_markdown(const nlohmann::json& r) {
     md += fmt::format("| {:.2f} | {:.2f} | {:.0f}% | {} / {} |\n", s.at("command_mps").get<double>(),
                       s.at("steady_ratio_median").get<double>(), 100 * s["steady_error"]["worst"].get<double>(),
                       num(s["time_to_10pct_s"]["median"], "{:.2f}"), num(s["time_to_10pct_s"]["worst"], "{:.2f}"));
+  if (r.contains("path")) {
+    const auto& p = r["path"];
+    md += fmt::format("\n| path ({} waypoints, {:.1f} m at {:.2f} m/s: {:.1f} s) | median | worst |\n|---|---|---|\n",
+                      p["waypoints_m"].size(), p["length_m"].get<double>(), p["speed_mps"].get<double>(),
+                      p["planned_s"].get<double>());
+    md += fmt::format("| mean distance from the path (m) | {} | {} |\n", num(p["mean_distance_m"]["median"], "{:.2f}"),
+                      num(p["mean_distance_m"]["worst"], "{:.2f}"));
+    md += fmt::format("| arrival at the last waypoint (s) | {} | {} |\n", num(p["arrival_s"]["median"], "{:.1f}"),
+                      num(p["arrival_s"]["worst"], "{:.1f}"));
+    auto percent = [](const nlohmann::json& v) {
+      return v.is_null() ? std::string("never") : fmt::format("{:.0f}%", 100 * v.get<double>());
+    };
+    md += fmt::format("| arrival against the plan | {} | {} |\n", percent(p["arrival_error"]["median"]),
+                      percent(p["arrival_error"]["worst"]));
+  }
   return md;
 }
 

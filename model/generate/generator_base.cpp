@@ -10,6 +10,7 @@
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
 #include "model/generate/latent_noise.h"
+#include "model/generate/steering.h"
 
 namespace motion {
 
@@ -132,7 +133,11 @@ void GeneratorBase::gather(SessionState& s, int64_t b, float* cur, float* prev, 
   else
     std::copy(s.current.begin(), s.current.end(), style + b * D);
   draw_latent_noise(s.rng, noise_rho_, s.noise_scale, s.latent_noise, eps + b * S, L);
-  if (spec_.control) write_control(s, eps + b * S + L);
+  if (spec_.control) {
+    const double unit = spec_.layout.skeleton.unit_metres;
+    if (!s.control.path.empty()) follow_path(s.control, s.position[0] * unit, s.position[1] * unit);
+    write_control(s, eps + b * S + L);
+  }
   std::copy(s.recurrent.begin(), s.recurrent.end(), hidden + b * state_size_);
 }
 

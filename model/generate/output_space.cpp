@@ -95,6 +95,14 @@ RootMotion compose(const RootMotion& a, const RootMotion& b, const Vec3& up) {
   return out;
 }
 
+std::array<double, 2> model_ground_metres(const OutputSpace& space, OutputFormat format, double model_unit_metres,
+                                          const Vec3& point) {
+  const double own_unit = format == OutputFormat::kPositions ? 1.0 : model_unit_metres;
+  const double unit = space.unit_metres > 0 ? space.unit_metres : own_unit;
+  const Vec3 p = motion::apply(transpose(output_basis(space.up, space.facing)), point);
+  return {p[0] * unit, p[2] * unit};
+}
+
 OutputTransform::OutputTransform(const Skeleton& skeleton, OutputFormat format,
                                  const OutputSpace& space, double fps)
     : skeleton_(skeleton), format_(format), space_(space), fps_(fps),

@@ -46,6 +46,10 @@ RootMotion compose(const RootMotion& first, const RootMotion& second, const Vec3
 // The rotation taking the model's axes (y up, facing +z) to `up` and `facing`; throws
 // InvalidArgument when facing is not perpendicular to up.
 Mat3 output_basis(AxisDir up, AxisDir facing);
+// A point given in `space`'s axes and unit (for a client of `format`) on the model's ground: x and
+// z in metres along the model's axes (the up component dropped).
+std::array<double, 2> model_ground_metres(const OutputSpace& space, OutputFormat format, double model_unit_metres,
+                                          const Vec3& point);
 // The root's heading in the model's space: the yaw about y of its local z axis (features.h).
 double root_heading(const Mat3& root_rotation);
 

@@ -27,6 +27,17 @@ void check_control(const ControlRange& range, const ControlRequest& r, const std
     for (const auto& [name, speed] : range.gait_speed) known.push_back(name);
     throw InvalidArgument(fmt::format("{}.gait: '{}' is not a gait of the model ({})", field, r.gait, fmt::join(known, ", ")));
   }
+  if (r.path.size() > kMaxWaypoints)
+    throw InvalidArgument(fmt::format("{}.path: {} waypoints, at most {}", field, r.path.size(), kMaxWaypoints));
+  for (size_t i = 0; i < r.path.size(); ++i) {
+    const Waypoint& w = r.path[i];
+    if (!(std::abs(w.x) <= kMaxWaypointMetres && std::abs(w.z) <= kMaxWaypointMetres))
+      throw InvalidArgument(fmt::format("{}.path[{}]: the point must be finite and within {:.0f} km of the origin",
+                                        field, i, kMaxWaypointMetres / 1000));
+    if (w.speed != 0 && !(w.speed >= range.speed_min && w.speed <= range.speed_max))
+      throw InvalidArgument(fmt::format("{}.path[{}].speed_mps: {} is outside the model's range [{:.2f}, {:.2f}] m/s",
+                                        field, i, w.speed, range.speed_min, range.speed_max));
+  }
   if (!r.motion_style.empty() &&
       std::find(range.motion_styles.begin(), range.motion_styles.end(), r.motion_style) == range.motion_styles.end())
     throw InvalidArgument(fmt::format("{}.motion_style: '{}' is not a motion style of the model ({})", field,
@@ -35,7 +46,11 @@ void check_control(const ControlRange& range, const ControlRequest& r, const std
 }
 
 void apply_control(const ControlRange& range, const ControlRequest& r, ControlTarget& target) {
-  if (r.heading) target.heading = *r.heading;
+  if (r.heading) {
+    target.heading = *r.heading;
+    target.path.clear();
+  }
+  if (!r.path.empty()) target.path = r.path;
   if (r.speed)
     target.speed = *r.speed;
   else if (!r.gait.empty())
@@ -43,6 +58,20 @@ void apply_control(const ControlRange& range, const ControlRequest& r, ControlTa
   if (!r.motion_style.empty())
     target.style = static_cast<int>(
         std::find(range.motion_styles.begin(), range.motion_styles.end(), r.motion_style) - range.motion_styles.begin());
+}
+
+void follow_path(ControlTarget& target, double x, double z) {
+  auto& path = target.path;
+  size_t done = 0;
+  while (done < path.size() && std::hypot(path[done].x - x, path[done].z - z) <= kWaypointReachedMetres) ++done;
+  if (done == path.size()) {
+    path.clear();
+    return;
+  }
+  path.erase(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(done));
+  // Facing +z at heading 0, x to its left (SessionState::heading's convention).
+  target.heading = std::atan2(path.front().x - x, path.front().z - z);
+  if (path.front().speed > 0) target.speed = path.front().speed;
 }
 
 }  // namespace motion

@@ -20,13 +20,20 @@ struct ControlRange {
 };
 ControlRange control_range(const ControlStats& stats);
 
-// One command; heading in radians about the up axis, as SessionState::heading.
+// One command; heading in radians about the up axis, as SessionState::heading. A path replaces
+// the target's (a target point is a path of one); a heading clears it.
 struct ControlRequest {
   std::optional<double> heading;
   std::optional<double> speed;
   std::string gait, motion_style;
-  bool empty() const { return !heading && !speed && gait.empty() && motion_style.empty(); }
+  std::vector<Waypoint> path;
+  bool empty() const { return !heading && !speed && gait.empty() && motion_style.empty() && path.empty(); }
 };
+inline constexpr size_t kMaxWaypoints = 256;
+// A waypoint counts as reached once the root is this close: it then turns to the next one.
+inline constexpr double kWaypointReachedMetres = 0.5;
+// How far from the origin a waypoint may be (1,000 km).
+inline constexpr double kMaxWaypointMetres = 1e6;
 
 // Throws InvalidArgument naming `field` (e.g. "set_control.control.speed_mps") when a value is not
 // finite, out of the model's range, or an unknown gait or motion style.
@@ -34,5 +41,9 @@ void check_control(const ControlRange& range, const ControlRequest& request, con
 // A checked request applied to a session's target: a gait sets its median speed unless the
 // request gives a speed too.
 void apply_control(const ControlRange& range, const ControlRequest& request, ControlTarget& target);
+// Steers a target with a path from the root at (x, z) (metres, the model's axes): drops the
+// waypoints reached, then faces the next at its speed. After the last the target keeps the
+// heading and speed it had there: the character walks on (the models know no standing still).
+void follow_path(ControlTarget& target, double x, double z);
 
 }  // namespace motion

@@ -65,7 +65,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   SessionOptions options;
   options.max_frames = p.frames;
   options.flow_controlled = false;
-  options.controls = to_timed_controls(req.controls(), p.frames, info, "controls");
+  options.controls = to_timed_controls(req.controls(), p.frames, info, {p.output, p.format}, "controls");
   const size_t values_per_frame = value_names(info, p.format).size();
   const OutputFormat made = generator_format(p.format, p.output);
   for (int i = 0; i < p.count; ++i) {

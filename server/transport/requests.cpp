@@ -170,12 +170,23 @@ StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string
   }
 }
 
-ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const std::string& field) {
+ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const PointSpace& points,
+                          const std::string& field) {
   ControlRequest r;
   if (c.has_heading_deg()) r.heading = c.heading_deg() * M_PI / 180;
   if (c.has_speed_mps()) r.speed = c.speed_mps();
   r.gait = c.gait();
   r.motion_style = c.motion_style();
+  if (c.path_size() > static_cast<int>(kMaxWaypoints))  // before any is converted
+    throw InvalidArgument(field + ".path: " + std::to_string(c.path_size()) + " waypoints, at most " +
+                          std::to_string(kMaxWaypoints));
+  for (const v1::Waypoint& w : c.path()) {
+    const auto [x, z] = model_ground_metres(points.output, points.format, info.unit_metres, {w.x(), w.y(), w.z()});
+    r.path.push_back({x, z, w.has_speed_mps() ? w.speed_mps() : 0.0});
+    if (w.has_speed_mps() && !(w.speed_mps() > 0))  // 0 would read as "keep"
+      throw InvalidArgument(field + ".path[" + std::to_string(r.path.size() - 1) + "].speed_mps: " +
+                            std::to_string(w.speed_mps()) + " is not a speed > 0");
+  }
   if (r.empty()) return r;
   if (!info.control)
     throw InvalidArgument(field + ": model " + info.version + " takes no control (ModelDetail.control is unset)");
@@ -185,7 +196,7 @@ ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const std
 
 std::vector<std::pair<int64_t, ControlRequest>> to_timed_controls(
     const google::protobuf::RepeatedPtrField<v1::TimedControl>& controls, int64_t frames, const ModelInfo& info,
-    const std::string& path) {
+    const PointSpace& points, const std::string& path) {
   std::vector<std::pair<int64_t, ControlRequest>> out;
   for (int i = 0; i < controls.size(); ++i) {
     const v1::TimedControl& t = controls.Get(i);
@@ -196,7 +207,7 @@ std::vector<std::pair<int64_t, ControlRequest>> to_timed_controls(
     if (!out.empty() && t.frame() < out.back().first)
       throw InvalidArgument(field + ".frame: " + std::to_string(t.frame()) + " comes before the frame before it (" +
                             std::to_string(out.back().first) + ")");
-    out.emplace_back(t.frame(), to_control(t.control(), info, field + ".control"));
+    out.emplace_back(t.frame(), to_control(t.control(), info, points, field + ".control"));
   }
   return out;
 }

@@ -55,14 +55,21 @@ OutputSpace to_output_space(const v1::OutputSpace& output, OutputFormat format, 
 // What the generator makes for a client's `format`: channels whenever the output is rewritten
 // (OutputTransform reads the root's rotation, which positions lack).
 OutputFormat generator_format(OutputFormat format, const OutputSpace& output);
-// A Control message checked against the model (steering.h); heading in radians. An empty
-// message is an empty request; any field for a model that takes no control is refused.
-ControlRequest to_control(const v1::Control& control, const ModelInfo& info, const std::string& field);
+// Where a client's points are (Waypoint): the output space and format of its frames.
+struct PointSpace {
+  OutputSpace output;
+  OutputFormat format = OutputFormat::kChannels;
+};
+// A Control message checked against the model (steering.h); heading in radians, waypoints moved
+// from `points` onto the model's ground. An empty message is an empty request; any field for a
+// model that takes no control is refused.
+ControlRequest to_control(const v1::Control& control, const ModelInfo& info, const PointSpace& points,
+                          const std::string& field);
 // Timed controls (a joystick script): frames in [0, frames) (frames 0: any frame) in
 // non-decreasing order; `field` is their path ("controls", "open.controls").
 std::vector<std::pair<int64_t, ControlRequest>> to_timed_controls(
     const google::protobuf::RepeatedPtrField<v1::TimedControl>& controls, int64_t frames, const ModelInfo& info,
-    const std::string& field);
+    const PointSpace& points, const std::string& field);
 // Unset = 1; finite and in [0, 10].
 float to_noise_scale(bool has_value, float value, const std::string& field);
 

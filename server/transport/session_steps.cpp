@@ -65,10 +65,11 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   auto output = with_field("open.output", [&] {
     return make_output_transform(*s.model, s.params.format, s.params.output);
   });
-  const ControlRequest control = to_control(req.control(), info, "open.control");
+  const PointSpace points{s.params.output, s.params.format};
+  const ControlRequest control = to_control(req.control(), info, points, "open.control");
   s.start_control = state.control;
   if (info.control) apply_control(*info.control, control, s.start_control);
-  auto script = to_timed_controls(req.controls(), s.params.max_frames, info, "open.controls");
+  auto script = to_timed_controls(req.controls(), s.params.max_frames, info, points, "open.controls");
   s.id = rt.sessions.next_id();
   if (!rt.sessions.add(s.id, std::move(live))) throw session_cap_reached(rt.config.max_sessions);
   SessionOptions options;
@@ -170,7 +171,8 @@ void steer(Runtime& rt, const OpenedSession& s, const v1::StreamRequest& req) {
       return;
     case v1::StreamRequest::kSetControl: {
       const v1::SetControl& c = req.set_control();
-      const ControlRequest control = to_control(c.control(), s.model->info(), "set_control.control");
+      const ControlRequest control =
+          to_control(c.control(), s.model->info(), {s.params.output, s.params.format}, "set_control.control");
       if (c.has_at_frame() && c.at_frame() < 0)
         throw InvalidArgument("set_control.at_frame: " + std::to_string(c.at_frame()) + " is not a frame index");
       if (!control.empty()) scheduler.set_control(key, control, c.has_at_frame() ? c.at_frame() : Scheduler::kNextFrame);

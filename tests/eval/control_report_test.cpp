@@ -72,24 +72,39 @@ bool meets_heading_bar(const nlohmann::json& report, double turn, double seconds
   return false;
 }
 
+// The path bar (issue 43), on the median session: the root within 0.3 m of the path on average,
+// and at the last waypoint within 10% of the path's length over its speed.
+bool meets_path_bar(const nlohmann::json& report) {
+  const auto& p = report.at("path");
+  const auto& distance = p["mean_distance_m"]["median"];
+  const auto& error = p["arrival_error"]["median"];
+  return distance.is_number() && distance.get<double>() <= 0.3 && error.is_number() && error.get<double>() <= 0.1;
+}
+
 // The quick control gate (issue 43): the shipped Bandai-Namco model meets the heading bar on 90
-// degrees either way; the 3-step tiny control model, which barely follows, does not. Its 180-degree
-// turn reaches 10 degrees within 4 s (median 3.1 s) but one session settles 5.5 degrees off, beyond
-// the bar's 5 (docs/MODEL.md "Control"), so only its time is held here.
-TEST(ControlReport, TheBandaiModelMeetsTheHeadingBarAndABarelyTrainedOneDoesNot) {
+// degrees either way and the path bar (4 waypoints, 21.5 m: median 0.23 m off, 5% late); the
+// 3-step tiny control model, which barely follows, does not. Its 180-degree turn reaches 10
+// degrees within 4 s (median 3.1 s) but one session settles 5.5 degrees off, beyond the bar's 5
+// (docs/MODEL.md "Control"), so only its time is held here.
+TEST(ControlReport, TheBandaiModelMeetsTheHeadingAndPathBarsAndABarelyTrainedOneDoesNot) {
   const ControlReportConfig c;
   const nlohmann::json shipped =
       control_report(*load_native_generator(std::string(MOTION_SOURCE_DIR) + "/models/bandai"), c);
   EXPECT_TRUE(meets_heading_bar(shipped, 90, 2.5)) << shipped["turns"].dump(1);
   EXPECT_TRUE(meets_heading_bar(shipped, -90, 2.5)) << shipped["turns"].dump(1);
-  for (const auto& t : shipped.at("turns"))
-    if (t.at("turn_deg").get<double>() == 180) EXPECT_LE(t["time_to_10deg_s"]["median"].get<double>(), 4);
+  for (const auto& t : shipped.at("turns")) {
+    if (t.at("turn_deg").get<double>() == 180) {
+      EXPECT_LE(t["time_to_10deg_s"]["median"].get<double>(), 4);
+    }
+  }
+  EXPECT_TRUE(meets_path_bar(shipped)) << shipped["path"].dump(1);
   ControlReportConfig tiny_config = c;
   tiny_config.sessions = 3;
   const auto tiny = load_native_generator(testing::tiny_model("adain", "transition", true, true));
   tiny_config.label = tiny->info().seed_trial_labels.front();
   const nlohmann::json barely = control_report(*tiny, tiny_config);
   EXPECT_FALSE(meets_heading_bar(barely, 90, 2.5)) << barely["turns"].dump(1);
+  EXPECT_FALSE(meets_path_bar(barely)) << barely["path"].dump(1);
 }
 
 }  // namespace

@@ -5,12 +5,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <random>
 #include <set>
 
 #include "model/data/error.h"
 #include "model/eval/bars.h"
+#include "model/runtime/native_weights.h"
 #include "tests/run_tool.h"
 
 namespace motion::eval {
@@ -277,6 +281,74 @@ TEST(ReportCli, TheBandaiModelPassesItsGateWithTheCrowdCheckAndACloneCrowdFailsI
                           "variety: noise 0 and 1 from one seed and rng, >= 10 mm apart", "jerk"})
     for (const char* label : {"walk", "run"})
       EXPECT_NE(row(bar, label).find("**FAIL**"), std::string::npos) << bar << " " << label << "\n" << log;
+}
+
+// A copy of models/bandai with its manifest edited by `edit`, and `native` as its served weights
+// if given (the other weights files are linked to the shipped ones, never written through).
+std::string broken_copy(const TempDir& dir, const std::string& name, const std::function<void(json&)>& edit,
+                        const std::string& native = "") {
+  const fs::path from = kSource + "/models/bandai", to = dir.file(name);
+  fs::create_directories(to);
+  json m = json::parse(std::ifstream(from / "manifest.json"));
+  edit(m);
+  std::ofstream(to / "manifest.json") << m.dump();
+  fs::create_symlink(from / "weights.pt", to / "weights.pt");
+  if (native.empty())
+    fs::create_symlink(from / kNativeWeightsFile, to / kNativeWeightsFile);
+  else
+    std::ofstream(to / kNativeWeightsFile, std::ios::binary) << native;
+  return to.string();
+}
+
+// The gate gates: a network with every served weight perturbed (Gaussian, 0.3x each tensor's RMS:
+// it wanders off its line and shuffles) and a model whose shins and feet are 15% longer than the legs it was
+// trained on (its feet sink 11 cm) each fail the Bandai-Namco quick gate on the bars that see
+// them, while the bars that cannot see them still pass. (The clone crowd is the test above.)
+TEST(ReportCli, TheBandaiGateFailsAPerturbedNetworkAndSinkingFeet) {
+  TempDir dir;
+  const std::string bars = kSource + "/tests/eval/quick_gate_bandai.toml";
+  const auto gate = [&](const std::string& model, std::string& log) {
+    return test::run_tool(kTool, "--threads 1 gate --data " MOTION_DATA_DIR "/bandai --model " + model + " --out " +
+                                     model + "-gate --bars " + bars, log);
+  };
+  // The row of `bar` for `label` in the gate's table of `model`.
+  const auto result = [](const std::string& model, const std::string& bar, const std::string& label) {
+    std::ifstream in(model + "-gate/gate.md");
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("| " + bar + " | " + label + " |", 0) == 0) return line;
+    return std::string("missing");
+  };
+  std::string log;
+
+  std::vector<NativeTensor> tensors = decode_native_weights(
+      read_file_bytes(kSource + "/models/bandai/" + kNativeWeightsFile), "models/bandai");
+  std::mt19937 rng(1);
+  for (NativeTensor& t : tensors) {
+    double sum = 0;
+    for (float v : t.values) sum += double(v) * v;
+    std::normal_distribution<float> noise(0.0f, 0.3f * float(std::sqrt(sum / t.values.size())));
+    for (float& v : t.values) v += noise(rng);
+  }
+  const std::string bytes = encode_native_weights(tensors);
+  const std::string perturbed = broken_copy(dir, "perturbed", [&](json& m) {
+    m["native_weights"]["crc32"] = crc32_hex(crc32_of(bytes));
+    m["native_weights"]["bytes"] = bytes.size();
+  }, bytes);
+  EXPECT_EQ(gate(perturbed, log), 1) << log;
+  for (const char* bar : {"straightness", "left/right anti-phase"})
+    for (const char* label : {"walk", "run"})
+      EXPECT_NE(result(perturbed, bar, label).find("**FAIL**"), std::string::npos) << bar << " " << label << "\n" << log;
+
+  const std::string sinking = broken_copy(dir, "sinking", [](json& m) {
+    for (json& j : m["skeleton"]["joints"])
+      if (j["name"].get<std::string>().rfind("LowerLeg_", 0) == 0 || j["name"].get<std::string>().rfind("Foot_", 0) == 0)
+        for (json& x : j["offset"]) x = x.get<double>() * 1.15;
+  });
+  EXPECT_EQ(gate(sinking, log), 1) << log;
+  for (const char* label : {"walk", "run"}) {
+    EXPECT_NE(result(sinking, "hover", label).find("**FAIL**"), std::string::npos) << label << "\n" << log;
+    EXPECT_NE(result(sinking, "straightness", label).find("| pass |"), std::string::npos) << label << "\n" << log;
+  }
 }
 
 // A model of the daz skeleton (no toe joints: the feet end in End Sites) trained with a validation

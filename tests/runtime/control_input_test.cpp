@@ -11,6 +11,7 @@
 
 #include "model/data/error.h"
 #include "model/generate/generator.h"
+#include "model/generate/steering.h"
 #include "model/runtime/native_generator.h"
 #include "native_fixtures.h"
 
@@ -143,6 +144,63 @@ TEST(ControlInput, EachCharacterDrawsAMotionStyleTheNetworkReadsAndAClientCanSet
               std::string::npos)
         << e.what();
   }
+}
+
+// A path (Control.path): the target faces each waypoint in turn at its speed, drops the ones
+// within reach, and keeps the last heading and speed once all are reached; a session's step
+// steers by it from where its root is.
+TEST(ControlInput, APathFacesEachWaypointInTurnAndKeepsTheLastHeading) {
+  ControlTarget t{0.3, 1.0, 0};
+  t.path = {{0, 5, 1.2}, {5, 5, 0}};
+  follow_path(t, 0, 0);
+  EXPECT_DOUBLE_EQ(t.heading, 0);  // +z ahead
+  EXPECT_DOUBLE_EQ(t.speed, 1.2);
+  ASSERT_EQ(t.path.size(), 2u);
+  follow_path(t, 0, 4.6);  // 0.4 m from the first: on to the second, at the speed it had
+  ASSERT_EQ(t.path.size(), 1u);
+  EXPECT_NEAR(t.heading, std::atan2(5, 0.4), 1e-12);
+  EXPECT_DOUBLE_EQ(t.speed, 1.2);
+  const double last = t.heading;
+  follow_path(t, 4.7, 5.1);
+  EXPECT_TRUE(t.path.empty());
+  EXPECT_DOUBLE_EQ(t.heading, last);
+
+  const auto g = load_native_generator(control_model());
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = g->info().seed_trials.front();
+  seed.frame = 5;
+  SessionState s = g->start(seed, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  const double unit = g->info().unit_metres, x = s.position[0] * unit, z = s.position[1] * unit;
+  ControlRequest left;
+  left.path = {{x + 4, z, 0}};  // 4 m along +x: a quarter turn to the left of +z
+  apply_control(*g->info().control, left, s.control);
+  std::vector<SessionState> states = {s};
+  std::vector<std::vector<float>> out;
+  step_all(*g, states, out);
+  EXPECT_NEAR(states[0].control.heading, M_PI / 2, 1e-9);
+  ControlRequest heading;
+  heading.heading = 0;
+  apply_control(*g->info().control, heading, states[0].control);
+  EXPECT_TRUE(states[0].control.path.empty()) << "a heading clears the path";
+
+  // Refused by name: too many points, a point at infinity, a speed out of the range.
+  ControlRequest bad;
+  bad.path.assign(kMaxWaypoints + 1, Waypoint{1, 1, 0});
+  const auto refused = [&](const ControlRequest& r) {
+    try {
+      check_control(*g->info().control, r, "c");
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(refused(bad).find("c.path: 257 waypoints, at most 256"), std::string::npos) << refused(bad);
+  bad.path = {{1, 1, 0}, {INFINITY, 0, 0}};
+  EXPECT_NE(refused(bad).find("c.path[1]: the point must be finite"), std::string::npos) << refused(bad);
+  bad.path = {{1, 1, 1000}};
+  EXPECT_NE(refused(bad).find("c.path[0].speed_mps: 1000 is outside the model's range"), std::string::npos)
+      << refused(bad);
 }
 
 TEST(ControlInput, AManifestWithoutItsControlIsRefusedByName) {

@@ -197,6 +197,69 @@ TEST_F(ControlServer, AStreamsControlReachesTheNetworkAtItsFrame) {
   EXPECT_GE(latency, 1);
 }
 
+// A path given in the output's axes and unit (here the default: the channels' file unit) steers the
+// session as the same path in metres on the model's ground steers the generator; bad waypoints
+// are refused by name and the session runs on.
+TEST_F(ControlServer, APathInTheOutputsUnitIsTheModelsPathAndBadWaypointsAreRefused) {
+  const auto direct = load_native_generator((t().root() / "v2").string());
+  const ModelInfo& info = direct->info();
+  Seed seed;
+  seed.kind = Seed::Kind::kDataset;
+  seed.trial = info.seed_trials.front();
+  seed.frame = 3;
+  const SessionState start = direct->start(seed, 13, 1.0f, info.default_style, OutputFormat::kChannels);
+  const double unit = info.unit_metres, x = start.position[0] * unit, z = start.position[1] * unit;
+  ControlRequest request;  // 3 m to the left, then 3 m back behind the start, at the top speed
+  request.path = {{x + 3, z, info.control->speed_max}, {x + 3, z - 3, 0}};
+  const int frames = 30, at = 10;
+  const auto steered = direct_steered(*direct, seed, 13, frames, at, request);
+
+  v1::OpenSession o = open_v2(13, frames);
+  o.mutable_seed()->mutable_dataset()->set_trial(seed.trial);
+  o.mutable_seed()->mutable_dataset()->set_frame(seed.frame);
+  auto* c = o.add_controls();
+  c->set_frame(at);
+  for (const Waypoint& w : request.path) {
+    v1::Waypoint* p = c->mutable_control()->add_path();
+    p->set_x(w.x / unit);
+    p->set_y(123);  // the up coordinate is ignored
+    p->set_z(w.z / unit);
+    if (w.speed > 0) p->set_speed_mps(w.speed);
+  }
+  const StreamResult got = run_stream(t().channel(), o);
+  ASSERT_TRUE(got.status.ok()) << got.status.error_message();
+  EXPECT_EQ(first_difference(got.frames, steered), -1) << "the server's path is not the model's";
+  const auto unsteered = direct_steered(*direct, seed, 13, frames, frames, request);
+  EXPECT_EQ(first_difference(got.frames, unsteered), at);
+
+  v1::OpenSession live = open_v2(7, 0);
+  live.set_fps(60);
+  LiveStream s(t().channel(), live);
+  ASSERT_TRUE(s.wait_frames(2));
+  v1::Control too_many, not_finite, too_fast, not_a_speed;
+  for (size_t i = 0; i <= kMaxWaypoints; ++i) too_many.add_path()->set_x(static_cast<double>(i));
+  not_finite.add_path()->set_z(std::nan(""));
+  too_fast.add_path()->set_speed_mps(1000);
+  not_a_speed.add_path()->set_speed_mps(-1);
+  const std::vector<std::pair<v1::Control, std::string>> cases = {
+      {too_many, "set_control.control.path: 257 waypoints, at most 256"},
+      {not_finite, "set_control.control.path[0]: the point must be finite"},
+      {too_fast, "set_control.control.path[0].speed_mps: 1000 is outside the model's range"},
+      {not_a_speed, "set_control.control.path[0].speed_mps: -1.000000 is not a speed > 0"}};
+  for (const auto& [control, why] : cases) s.send(set_control(control));
+  ASSERT_TRUE(eventually([&] { return s.errors().size() == cases.size(); }));
+  const std::vector<v1::CommandError> errors = s.errors();
+  for (size_t i = 0; i < cases.size(); ++i)
+    EXPECT_NE(errors[i].message().find(cases[i].second), std::string::npos) << errors[i].message();
+  const int64_t after = s.last_index();
+  EXPECT_TRUE(s.wait_index(after + 5)) << "the session stopped after its refused paths";
+  v1::StreamRequest stop;
+  stop.mutable_stop();
+  s.send(stop);
+  v1::SessionEnd end;
+  EXPECT_TRUE(s.finish(&end).ok());
+}
+
 TEST_F(ControlServer, ASteeredGroupCharacterTurnsWhileItsNeighboursKeepGoing) {
   const auto direct = load_native_generator((t().root() / "v2").string());
   Seed seed;

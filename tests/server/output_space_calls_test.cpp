@@ -34,6 +34,23 @@ void expect_same_frame(const v1::Frame& a, const v1::Frame& b, int k) {
   EXPECT_EQ(ma.dt(), mb.dt()) << "frame " << k;
 }
 
+// A client's point in its output space (axes and unit) lands on the model's ground in metres.
+TEST(OutputSpaceCalls, AWaypointInAnOutputSpaceIsOnTheModelsGroundInMetres) {
+  OutputSpace blender;  // z up, facing -y, metres
+  blender.up = AxisDir::kPosZ;
+  blender.facing = AxisDir::kNegY;
+  blender.unit_metres = 1;
+  const auto a = model_ground_metres(blender, OutputFormat::kChannels, 0.01, {1, -2, 7});
+  EXPECT_NEAR(a[0], 1, 1e-12);
+  EXPECT_NEAR(a[1], 2, 1e-12);  // -y is the model's forward (+z)
+  const auto b = model_ground_metres(OutputSpace{}, OutputFormat::kChannels, 0.056, {100, 5, 200});
+  EXPECT_NEAR(b[0], 5.6, 1e-12);  // file units
+  EXPECT_NEAR(b[1], 11.2, 1e-12);
+  const auto c = model_ground_metres(OutputSpace{}, OutputFormat::kPositions, 0.056, {1, 5, 2});
+  EXPECT_NEAR(c[0], 1, 1e-12);  // positions are metres
+  EXPECT_NEAR(c[1], 2, 1e-12);
+}
+
 TEST(OutputSpaceCalls, AGroupsAndAGeneratesInPlaceFramesEqualAStreams) {
   TestServer t;
   const StreamResult stream = run_stream(t.channel(), in_place_open());
