@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Gait numbers of a model's rollouts (docs/MODEL.md, "Session 8"): 16 sequences x 600 frames
+# Gait numbers of a model's rollouts (docs/HISTORY.md, the mb stages): 16 sequences x 600 frames
 # (20 s) of one label from the model's test-split seeds, their means over 0-4 / 4-10 / 10-20 s.
 # Usage (from the checkout, after deploy/build.sh): docs/measure/gait.sh MODEL_DIR walk|run [SEED]
 # Real clips the same way: /usr/bin/python3 docs/measure/gait.py ../shared/data/cmu/mb/09/09_01.bvh ...

@@ -1,6 +1,7 @@
 // Median hover per subject of a release's walk and run trials, drawn with each trial's own
 // skeleton (as the file holds it) and with the feature pipeline's one skeleton (what a model
-// learns); docs/MODEL.md "Session 9". Build and run from the checkout:
+// learns); docs/MODEL.md "Data measurements behind the recipes". Build and run from the
+// checkout:
 //   g++ -std=c++17 -O1 -I. docs/measure/subject_hover.cpp model/eval/motion_metrics.cpp
 //       model/data/*.cpp -lpng -o /tmp/subject_hover && /tmp/subject_hover ../shared/data/cmu mb
 #include <cstdio>
