@@ -1,4 +1,4 @@
-// Pose features (DESIGN.md, Data) and their inverse.
+// Pose features (docs/MODEL.md, "Pose as a signal over joints") and their inverse.
 #include "model/data/features.h"
 
 #include <cmath>

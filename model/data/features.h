@@ -1,5 +1,6 @@
 #pragma once
-// Pose features (DESIGN.md, Data): the vector x_t the model learns from, and its inverse.
+// Pose features (docs/MODEL.md, "Pose as a signal over joints"): the vector x_t the model learns
+// from, and its inverse.
 #include <array>
 #include <optional>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
-// The evaluation protocol (DESIGN.md, Evaluation; Action2Motion's): FID and diversity of
-// feature-network features over fixed-length windows, replicated with fresh samples, plus the
-// classifier-free checks, for a model and for the real floor (real vs real).
+// The paper's evaluation protocol (docs/RESULTS.md, "The paper's protocol"; Action2Motion's): FID
+// and diversity of feature-network features over fixed-length windows, replicated with fresh
+// samples, plus the classifier-free checks, for a model and for the real floor (real vs real).
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -169,7 +169,8 @@ void GeneratorBase::finish(SessionState& s, const float* next, const float* hidd
   }
   clamp_to_limits(s.current);
   s.recurrent.assign(hidden, hidden + state_size_);
-  // Integrate heading and planar position as from_features does (DESIGN.md, Data).
+  // Integrate heading and planar position as from_features does (docs/MODEL.md, "Pose as a
+  // signal over joints").
   const Normalizer& z = spec_.normalizer;
   const size_t h = FeatureLayout::kHeadingChange, x = FeatureLayout::kDisplacement;
   const double c = std::cos(s.heading), sn = std::sin(s.heading);
@@ -213,7 +214,7 @@ void GeneratorBase::write_channels(const SessionState& s, const std::vector<doub
 
 // Joint limits: every channel stays within the training range widened by kLimitMargin. Without
 // this, small drifts of near-constant channels (finger joints) grow without bound in long
-// rollouts (docs/MODEL.md, "Measured").
+// rollouts (docs/MODEL.md, "Deviations from the paper": joint limits).
 void GeneratorBase::clamp_to_limits(std::vector<float>& features) const {
   if (!joint_limits_ || spec_.limit_min.empty()) return;
   for (size_t d = 0; d < features.size(); ++d) {

@@ -1,7 +1,8 @@
 #pragma once
 // What the generator does to each pose after the network and before the joint-limit clamp
-// (docs/MODEL.md, "Session 10"). Part of the model's output: the manifest's config says which run
-// (`[filters]` of the training config), and each is switchable off to show the raw network.
+// (docs/MODEL.md, "Filters after the network"). Part of the model's output: the manifest's
+// config says which run (`[filters]` of the training config), and each is switchable off to show
+// the raw network.
 // Torch-free: both engines share it through GeneratorBase.
 #include <cstddef>
 #include <string>

@@ -1,5 +1,6 @@
 #pragma once
-// The building blocks of the encoder and decoder (paper figures 3 and 5, DESIGN.md "Model").
+// The building blocks of the encoder and decoder (paper figures 3 and 5; docs/MODEL.md, "Encoder",
+// "Decoder", "Adaptive block").
 #include <torch/torch.h>
 
 namespace motion {

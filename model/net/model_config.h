@@ -55,13 +55,14 @@ struct ModelConfig {
   StyleStats style_stats = StyleStats::kJoint;
   // When > 0, the style input is squashed to bound * tanh(s / bound) (normalised units) before its
   // statistics are taken: with style = the current pose, sigma_hat grows with the pose, so an
-  // unbounded style path feeds the pose back multiplicatively (docs/MODEL.md, "Measured").
+  // unbounded style path feeds the pose back multiplicatively (docs/MODEL.md, "Deviations from
+  // the paper").
   double style_bound = 0;
   // The root's path (heading change and planar displacement, features 4-6): state reads it
   // from x_t and x_t-1 like every feature (and, residual, adds to it); output only predicts it:
   // zeroed in the input and the style, predicted absolutely, so a drift of the turn rate is not
-  // fed back and integrated (docs/MODEL.md, session 6). Weights are the same shape either way,
-  // so a resumed run may switch it.
+  // fed back and integrated (docs/MODEL.md, "Deviations from the paper"). Weights are the same
+  // shape either way, so a resumed run may switch it.
   RootMode root_path = RootMode::kState;
   // The root's height (feature 0), the same two readings: output predicts it from the body (and
   // the latent) without reading it, so it cannot random-walk away from the legs' reach.

@@ -80,7 +80,7 @@ int export_main(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "export") return export_main(argc - 1, argv + 1);
   std::signal(SIGTERM, on_sigterm);
-  CLI::App app{"Train the AdaIN VAE-GAN of PAPER.md on CMU motion capture"};
+  CLI::App app{"Train the AdaIN VAE-GAN of docs/MODEL.md on motion capture"};
   std::string config_path, out_dir, resume_dir, from_dir, progress_mode = "auto";
   // The data, the model and the seed belong to a run's weights and normaliser: --resume and --from refuse them.
   CLI::Option_group* fixed = app.add_option_group("Data and model", "fixed for a run (refused with --resume and --from)");

@@ -1,5 +1,5 @@
 #pragma once
-// Recovery training (docs/MODEL.md, session 4): a ring of the model's own rollout end states
+// Recovery training (docs/MODEL.md, "Training"): a ring of the model's own rollout end states
 // (x_t, x_t-1), and the training starts to find, for a pooled state, the real clip nearest to it.
 #include <cstdint>
 #include <random>

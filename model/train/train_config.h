@@ -53,14 +53,14 @@ struct TrainConfig {
   int steps = 6000;
   double lr_vae = 1e-3;
   // > 0: the VAE's learning rate falls from lr_vae at step 0 to this at `steps` along a cosine
-  // (the schedule lives in the config, not in a chain of stages; docs/MODEL.md, session 10).
+  // (the schedule lives in the config, not in a chain of stages; docs/MODEL.md, "Training").
   double lr_vae_final = 0;
   double lr_disc = 1e-4;
   double weight_decay = 0;        // Adam L2 on the VAE
   double w_t = 1, w_kl = 1e-3, w_d = 0.01;  // eq. 8 weights
   // Joint-speed matching (not in the paper): per joint, the squared difference between the speed
   // of a rollout step and of the real step (normalised units); counters the damping an MSE
-  // rollout loss rewards once the future is uncertain (docs/MODEL.md, session 3).
+  // rollout loss rewards once the future is uncertain (docs/MODEL.md, "Losses").
   double w_speed = 0;
   // Second-difference matching (not in the paper): MSE between the rollout's per-feature second
   // differences and the real clip's; a frame-to-frame jitter the pose MSE barely sees is 4x larger
@@ -77,10 +77,10 @@ struct TrainConfig {
   double style_dropout = 0;       // probability of replacing x_t+1 by the inference style input
   InferenceStyle style_mode = InferenceStyle::kCurrent;
   int rollout = 1;                // steps per sample; > 1 feeds predictions back (1: pairs)
-  Sampling sampling = Sampling::kFrames;  // docs/MODEL.md, sessions 5 and 6
+  Sampling sampling = Sampling::kFrames;  // docs/MODEL.md, "Training"; docs/HISTORY.md
   // Recovery training (not in the paper): this fraction of each batch starts from states the
   // model itself reached at the end of earlier rollouts (a pool of recovery_pool states), and is
-  // taught the real clip nearest to that state (docs/MODEL.md, session 4): the model sees, and
+  // taught the real clip nearest to that state (docs/MODEL.md, "Training"): the model sees, and
   // learns to leave, the poses it drifts into.
   double recovery = 0;
   int recovery_pool = 4096;
@@ -89,7 +89,7 @@ struct TrainConfig {
   bool recovery_chain = true;
   // "body" leaves the root's heading change and planar displacement out of the match, so the
   // path the clip teaches follows from the body's pose, not from the path the model drifted into
-  // (docs/MODEL.md, session 6).
+  // (docs/HISTORY.md, the mb stages).
   RecoveryMatch recovery_match = RecoveryMatch::kAll;
   double input_noise = 0;         // std of noise added to the starting pose (normalised units)
   NoiseMode input_noise_mode = NoiseMode::kIndependent;

@@ -19,11 +19,12 @@ Clock::duration period_of(double fps) {
 // (round robin), so the sessions of a phase fall due together and share one batched step. One
 // phase for all (the first version) made every frame of a tick wait for the whole tick's step:
 // p99 lateness passed 15 ms at 68 sessions while a core was still two-thirds idle
-// (docs/PERFORMANCE.md). Costs a new session at most one period of start delay.
+// (docs/PERFORMANCE.md, "How the server is built for these numbers"). Costs a new session at
+// most one period of start delay.
 constexpr int kPacedSlots = 8;
 // A group's sessions per loop and phase: a group of up to 16 gets its tick's frames from one
 // step, and 1,000 in one group still fill the two loops' eight phases evenly (docs/PERFORMANCE.md,
-// session 21).
+// "StreamGroup").
 constexpr int kGroupPlacement = 16;
 
 Clock::time_point next_on_grid(Clock::time_point now, double fps, int slot) {

@@ -1,8 +1,8 @@
 #pragma once
 // A server interceptor that counts every finished RPC by method and status code, except the three
 // that write frames: an interceptor runs on every write of its call (1 us of a streamed frame's
-// ~55, docs/PERFORMANCE.md session 20), so Stream, StreamGroup and Generate count themselves when they finish
-// (`count_rpc` from WriteQueue::on_finish).
+// ~55, docs/PERFORMANCE.md "Stream and Generate count their own RPCs"), so Stream, StreamGroup
+// and Generate count themselves when they finish (`count_rpc` from WriteQueue::on_finish).
 #include <grpcpp/support/server_interceptor.h>
 
 #include <string>

@@ -6,7 +6,7 @@
 // back until that stream writes again), so the kernel does: TCP_CORK on the connection from its
 // second frame of the step until the step's last frame is handed on, then the frames leave in
 // full segments. The first frame of each connection is not held; nothing waits longer than the
-// hand-off of one step's frames (docs/PERFORMANCE.md, session 20).
+// hand-off of one step's frames (docs/PERFORMANCE.md, "One TCP send per connection and step").
 #include <string>
 
 namespace motion::server {

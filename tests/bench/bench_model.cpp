@@ -34,7 +34,8 @@ BENCHMARK(BM_TrainPairs)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 const std::string kShippedModel = std::string(MOTION_SOURCE_DIR) + "/models/default";
 
 // Multiply-accumulates of one frame of the shipped model's network as torch runs it (counted from
-// its config, not the manifest: manifests before session 19 count transposed convolutions twice).
+// its config, not the manifest: manifests written before the count was fixed count transposed
+// convolutions twice, docs/PERFORMANCE.md "Multiply-adds per frame").
 // The native engine does the same work but for the last convolution's positions the head drops.
 double shipped_macs_per_frame() {
   static const double macs = [] {

@@ -105,7 +105,7 @@ PoseDatabase clock_database() {
 }
 
 // A network that stands still (its next pose is its current one), fully pulled: searched every
-// frame, the state settles on its match's successor (the glide of docs/MODEL.md, "Session 16");
+// frame, the state settles on its match's successor (the glide of docs/MODEL.md, "Projection");
 // following, it plays the clip on frame by frame, interpolated between stored frames, and
 // searches again after projection_interval frames among frames that far from their clip's end.
 TEST(Filters, FollowingPlaysTheMatchedClipOn) {

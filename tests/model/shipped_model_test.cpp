@@ -60,10 +60,11 @@ TEST(ShippedModel, DoesNotExplodeOnTestSeeds) {
     EXPECT_GT(r.tail_speed, 0.1 * report.real_label_speed.at(r.label)) << r.trial;  // it still moves
     EXPECT_TRUE(std::isfinite(r.tail_drift) && r.tail_drift > 0) << r.trial;
     EXPECT_TRUE(std::isfinite(r.tail_turn_rate) && r.tail_root_speed > 0) << r.trial;
-    // It travels like the test clips instead of turning on the spot (session 5's models: 120-210).
+    // It travels like the test clips instead of turning on the spot (the mb model's early
+    // stages, docs/HISTORY.md: 120-210).
     EXPECT_LT(r.tail_turn_rate, 30.0) << r.trial << ": turns on the spot";
-    // Its hips stay at the height the real clips' legs reach (session 6's model, whose root
-    // height random-walked: 1.11-1.36 m against at most 1.06).
+    // Its hips stay at the height the real clips' legs reach (the mb model before its
+    // root height was an output random-walked it: 1.11-1.36 m against at most 1.06).
     EXPECT_GE(r.tail_root_height, report.real_root_height_min) << r.trial;
     EXPECT_LE(r.tail_root_height, report.real_root_height_max) << r.trial << ": floats";
     EXPECT_FALSE(r.exploded) << r.trial << ": " << r.worst_channel << " outside by " << r.worst_excess;

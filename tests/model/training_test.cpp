@@ -479,7 +479,8 @@ TEST(Training, ShippedOptionsMatchTheirValidation) {
   expect_generator_matches_validation(c, "generator_step_shipped_options");
 }
 
-// 6-D rotation features (docs/MODEL.md, session 3) take the same path end to end.
+// 6-D rotation features (docs/MODEL.md, "Pose as a signal over joints") take the same path end
+// to end.
 TEST(Training, SixDRotationFeaturesMatchTheirValidation) {
   TrainConfig c = testing::tiny_config();
   c.data.rotation = "6d";
