@@ -14,6 +14,7 @@ set(MODEL_TORCH_FREE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/motion_filters.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/pose_search.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/foot_lock.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/leg_ik.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/output_space.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/steering.cpp)
 file(GLOB MODEL_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)

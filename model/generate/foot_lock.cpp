@@ -9,9 +9,14 @@
 
 #include "model/data/error.h"
 #include "model/data/kinematics.h"
+#include "model/data/vec3.h"
+#include "model/generate/leg_ik.h"
 #include "model/generate/motion_filters.h"
 
 namespace motion {
+
+using namespace vec;
+
 namespace {
 
 // A contact ends when its toe is this much higher or faster than the thresholds that start one,
@@ -24,36 +29,6 @@ constexpr double kUnlockRadiusM = 0.2;
 constexpr double kLowestRise = 0.01;
 // Time constant (s) of the body's drop following that height, so lowering never jumps.
 constexpr double kDropSeconds = 1.0;
-
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double length(const Vec3& a) { return std::sqrt(dot(a, a)); }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec3 unit(const Vec3& a) {
-  const double n = length(a);
-  return n > 0 ? scale(a, 1 / n) : a;
-}
-double angle_between(const Vec3& a, const Vec3& b) {
-  return std::acos(std::clamp(dot(unit(a), unit(b)), -1.0, 1.0));
-}
-Mat3 axis_angle(const Vec3& axis, double radians) {  // Rodrigues; axis of unit length
-  const double c = std::cos(radians), s = std::sin(radians), t = 1 - c;
-  const double x = axis[0], y = axis[1], z = axis[2];
-  return {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,
-          t * x * y + s * z, t * y * y + c,     t * y * z - s * x,
-          t * x * z - s * y, t * y * z + s * x, t * z * z + c};
-}
-// The rotation taking direction a onto direction b by the shortest arc.
-Mat3 rotation_between(const Vec3& a, const Vec3& b) {
-  const Vec3 axis = cross(a, b);
-  const double n = length(axis);
-  if (n < 1e-12) return identity();
-  return axis_angle(scale(axis, 1 / n), angle_between(a, b));
-}
 
 // Inertialization (Bollo; Holden's spring-damper form): an offset that decays to zero with a
 // critically damped spring of the given halflife, continuous in position and velocity.
@@ -178,10 +153,7 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
     for (const FootPoint& p : leg.points)
       if (leg.toe.joint < 0 && !p.end && p.joint != feet[side][0].joint) leg.toe = p;
     if (leg.toe.joint < 0) leg.toe = feet[side][1];  // no toe joint (daz): the ankle's End Site
-    leg.ankle = feet[side][0].joint;
-    leg.knee = skeleton_.joints[leg.ankle].parent;
-    leg.hip = leg.knee >= 0 ? skeleton_.joints[leg.knee].parent : -1;
-    if (leg.hip < 0) throw InvalidArgument("foot lock: ankle " + skeleton_.joints[leg.ankle].name + " has no knee and hip above it");
+    static_cast<LegChain&>(leg) = leg_chain(skeleton_, feet[side][0].joint, "foot lock");
     std::vector<std::string> names;
     for (const FootPoint& p : leg.points) names.push_back(point_name(skeleton_, p));
     if (ground.points[side] != names)
@@ -190,15 +162,6 @@ FootLock::FootLock(const Skeleton& skeleton, int up_axis, const FootGround& grou
     leg.ground = ground.height[side];
     for (const FootPoint& p : leg.points)
       for (int j = p.joint; j >= 0 && !chain_[j]; j = skeleton_.joints[j].parent) chain_[j] = 1;
-    const int joints[3] = {leg.hip, leg.knee, leg.ankle};
-    for (int i = 0; i < 3; ++i) {
-      const Joint& joint = skeleton_.joints[joints[i]];
-      if (!euler_axes(joint, leg.axes[i]))
-        throw InvalidArgument("foot lock: joint " + joint.name + " needs three rotation channels about distinct axes");
-      int first = 0;
-      while (!is_rotation(joint.channels[first])) ++first;
-      leg.rotation_channel[i] = skeleton_.channel_offset(joints[i]) + first;
-    }
   }
 }
 
@@ -235,36 +198,6 @@ void FootLock::update_contact(const Vec3& toe, double sole, FootContact& foot) c
   foot.position[up_] = std::max(foot.position[up_], planted);  // the sole never below the ground
 }
 
-// Two-bone IK (Holden's form): bend hip and knee so the ankle reaches `target`; the ankle keeps
-// its world orientation, so the toe lands where the ankle's animated offset puts it.
-void FootLock::solve(const Leg& leg, const Vec3& target, std::vector<double>& channels, std::vector<Mat3>& rot,
-                     std::vector<Vec3>& pos) const {
-  const Vec3 a = pos[leg.hip], b = pos[leg.knee], c = pos[leg.ankle];
-  const double lab = length(sub(b, a)), lcb = length(sub(c, b));
-  const double lat = std::clamp(length(sub(target, a)), 1e-6, (lab + lcb) * (1 - 1e-6));
-  Vec3 axis = cross(sub(c, a), sub(b, a));
-  if (length(axis) < 1e-9 * lab * lcb) axis = motion::apply(rot[leg.hip], {1, 0, 0});  // a straight leg bends about x
-  axis = unit(axis);
-  const double hip0 = angle_between(sub(c, a), sub(b, a)), knee0 = angle_between(sub(a, b), sub(c, b));
-  const double hip1 = std::acos(std::clamp((lcb * lcb - lab * lab - lat * lat) / (-2 * lab * lat), -1.0, 1.0));
-  const double knee1 = std::acos(std::clamp((lat * lat - lab * lab - lcb * lcb) / (-2 * lab * lcb), -1.0, 1.0));
-  const Mat3 r0 = axis_angle(axis, hip1 - hip0), r1 = axis_angle(axis, knee1 - knee0);
-  const Vec3 b1 = add(a, motion::apply(r0, sub(b, a))), c1 = add(a, motion::apply(r0, sub(c, a)));
-  const Vec3 c2 = add(b1, motion::apply(r1, sub(c1, b1)));
-  const Mat3 r2 = rotation_between(sub(c2, a), sub(target, a));
-  const Mat3 hip_world = mul(r2, mul(r0, rot[leg.hip]));
-  const Mat3 knee_world = mul(r2, mul(r1, mul(r0, rot[leg.knee])));
-  const int parent = skeleton_.joints[leg.hip].parent;
-  const Mat3 locals[3] = {parent >= 0 ? mul(transpose(rot[parent]), hip_world) : hip_world,
-                          mul(transpose(hip_world), knee_world), mul(transpose(knee_world), rot[leg.ankle])};
-  for (int i = 0; i < 3; ++i) {
-    double* v = channels.data() + leg.rotation_channel[i];
-    const Vec3 near{v[0] * kDegToRad, v[1] * kDegToRad, v[2] * kDegToRad};
-    const Vec3 e = matrix_to_euler(leg.axes[i], locals[i], near);
-    for (int k = 0; k < 3; ++k) v[k] = e[k] / kDegToRad;
-  }
-}
-
 double FootLock::sole(const Leg& leg, const std::vector<Mat3>& rot, const std::vector<Vec3>& pos) const {
   double h = std::numeric_limits<double>::infinity();
   for (size_t p = 0; p < leg.points.size(); ++p)
@@ -294,7 +227,7 @@ void FootLock::apply(std::vector<double>& channels, FootState& state) const {
     update_contact(toe, sole(leg, rot, pos), state.feet[side]);
     // The ankle goes where the toe's target puts it with the animated ankle-to-toe offset.
     const Vec3 target = add(state.feet[side].position, sub(pos[leg.ankle], toe));
-    if (length(sub(target, pos[leg.ankle])) > 1e-9 * unlock_radius_) solve(leg, target, channels, rot, pos);
+    if (length(sub(target, pos[leg.ankle])) > 1e-9 * unlock_radius_) solve_leg(skeleton_, leg, target, channels, rot, pos);
   }
 }
 

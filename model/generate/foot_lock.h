@@ -20,6 +20,7 @@
 #include "model/data/features.h"
 #include "model/data/rotation.h"
 #include "model/generate/generator.h"
+#include "model/generate/leg_ik.h"
 
 namespace motion {
 
@@ -66,11 +67,8 @@ class FootLock {
   void apply(std::vector<double>& channels, FootState& feet) const;
 
  private:
-  struct Leg {
-    int hip = -1, knee = -1, ankle = -1;
+  struct Leg : LegChain {
     FootPoint toe;  // the point a lock holds: the first toe joint, else the ankle's End Site
-    std::array<int, 3> rotation_channel{};       // first rotation channel of hip, knee, ankle
-    std::array<std::array<int, 3>, 3> axes{};   // their Euler axes in channel order
     std::vector<FootPoint> points;
     std::vector<double> ground;                  // each point's planted height, file units
   };
@@ -78,8 +76,6 @@ class FootLock {
   void ground(FootState& state, std::vector<double>& channels, const std::vector<Mat3>& rot,
               std::vector<Vec3>& pos) const;
   void update_contact(const Vec3& toe, double sole, FootContact& foot) const;
-  void solve(const Leg& leg, const Vec3& target, std::vector<double>& channels, std::vector<Mat3>& rot,
-             std::vector<Vec3>& pos) const;
 
   Skeleton skeleton_;
   std::array<Leg, 2> legs_;
