@@ -15,6 +15,9 @@ set(MODEL_TORCH_FREE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/pose_search.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/foot_lock.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/leg_ik.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/retarget.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/rig_names.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/generate/rig_preset.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/output_space.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/generate/steering.cpp)
 file(GLOB MODEL_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)

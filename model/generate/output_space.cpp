@@ -63,6 +63,11 @@ void check_rewritable(const Skeleton& sk, bool rotates, bool scales, bool in_pla
   }
 }
 
+std::optional<Retarget> retarget_for(const Skeleton& model, const RigSpec& rig) {
+  if (rig.empty()) return std::nullopt;
+  return std::optional<Retarget>(std::in_place, model, parse_rig(rig), rig.joint_map);
+}
+
 }  // namespace
 
 Vec3 axis_vector(AxisDir axis) {
@@ -97,26 +102,31 @@ RootMotion compose(const RootMotion& a, const RootMotion& b, const Vec3& up) {
 
 OutputTransform::OutputTransform(const Skeleton& skeleton, OutputFormat format,
                                  const OutputSpace& space, double fps)
-    : skeleton_(skeleton), format_(format), space_(space), fps_(fps),
+    : retarget_(retarget_for(skeleton, space.rig)), skeleton_(retarget_ ? retarget_->rig() : skeleton),
+      format_(format), space_(space), fps_(fps),
       basis_(output_basis(space.up, space.facing)) {
   if (format == OutputFormat::kFeatures && !space.is_default())
-    throw InvalidArgument("the features format has no axes, unit or root motion");
-  if (skeleton.joints.empty()) throw InvalidArgument("the skeleton has no joints");
-  const double own_unit = format == OutputFormat::kPositions ? 1.0 : skeleton.unit_metres;
+    throw InvalidArgument("the features format has no axes, unit, root motion or rig");
+  if (skeleton_.joints.empty()) throw InvalidArgument("the skeleton has no joints");
+  const double own_unit = format == OutputFormat::kPositions ? 1.0 : skeleton_.unit_metres;
   out_unit_ = space.unit_metres > 0 ? space.unit_metres : own_unit;
-  scale_ = skeleton.unit_metres / out_unit_;
-  check_rewritable(skeleton, !is_identity(basis_), scale_ != 1, space.root == RootMode::kInPlace);
-  out_skeleton_ = skeleton;
+  scale_ = skeleton_.unit_metres / out_unit_;
+  check_rewritable(skeleton_, !is_identity(basis_), scale_ != 1, space.root == RootMode::kInPlace);
+  out_skeleton_ = skeleton_;
   out_skeleton_.unit_metres = out_unit_;
   for (Joint& j : out_skeleton_.joints) {
     j.offset = scaled(motion::apply(basis_, j.offset), scale_);
     j.end_site = scaled(motion::apply(basis_, j.end_site), scale_);
   }
-  euler_.assign(skeleton.joints.size(), Vec3{});
+  euler_.assign(skeleton_.joints.size(), Vec3{});
 }
 
 void OutputTransform::apply(std::vector<float>& values, bool restart, RootMotion& motion) {
   channels_.assign(values.begin(), values.end());
+  if (retarget_) {
+    retarget_->apply(channels_.data(), rig_channels_);
+    channels_.swap(rig_channels_);
+  }
   if (space_.root == RootMode::kInPlace) in_place(channels_, restart, motion);
   if (format_ == OutputFormat::kPositions) {
     write_positions(channels_, values);

@@ -4,11 +4,13 @@
 // motion in the pose); an OutputTransform rewrites each frame into the space a client asked
 // for and, in place, extracts the root's ground motion the way Unity and Unreal do.
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "model/data/rotation.h"
 #include "model/data/skeleton.h"
 #include "model/generate/generator.h"
+#include "model/generate/retarget.h"
 
 namespace motion {
 
@@ -24,10 +26,13 @@ struct OutputSpace {
   // Metres per output length unit; 0 = the format's own (file unit for channels, metres for
   // positions).
   double unit_metres = 0;
+  // The client's rig (retarget.h), empty: the model's skeleton. Retargeting comes first; the
+  // axes, unit and root motion then apply to the rig.
+  RigSpec rig;
   // True when frames come out exactly as the generator makes them.
   bool is_default() const {
     return root == RootMode::kWorld && up == AxisDir::kPosY && facing == AxisDir::kPosZ &&
-           unit_metres == 0;
+           unit_metres == 0 && rig.empty();
   }
 };
 
@@ -54,9 +59,13 @@ double root_heading(const Mat3& root_rotation);
 class OutputTransform {
  public:
   // `skeleton` is the model's, `format` the one the client gets (channels or positions; the
-  // generator then makes channels), `fps` the model's frame rate.
+  // generator then makes channels), `fps` the model's frame rate. Throws InvalidArgument for a
+  // space it cannot make, a rig among them (retarget.h).
   OutputTransform(const Skeleton& skeleton, OutputFormat format, const OutputSpace& space, double fps);
-  // The skeleton in the output's axes and unit (what the header and BVH text carry).
+  // The retargeting onto the client's rig, nullptr without one.
+  const Retarget* retarget() const { return retarget_ ? &*retarget_ : nullptr; }
+  // The skeleton (the rig, when retargeting) in the output's axes and unit (what the header and
+  // BVH text carry).
   const Skeleton& skeleton() const { return out_skeleton_; }
   const OutputSpace& space() const { return space_; }
   double unit_metres() const { return out_unit_; }
@@ -70,7 +79,8 @@ class OutputTransform {
   void to_output_axes(std::vector<double>& channels);
   void write_positions(const std::vector<double>& channels, std::vector<float>& values);
 
-  const Skeleton skeleton_;
+  std::optional<Retarget> retarget_;
+  const Skeleton skeleton_;  // the rig's, when retargeting
   const OutputFormat format_;
   const OutputSpace space_;
   const double fps_;
@@ -85,7 +95,7 @@ class OutputTransform {
   Vec3 root_euler_{};        // the in-place root's last Euler angles, model space (radians)
   std::vector<Vec3> euler_;  // each joint's last output Euler angles (radians)
   // Per-frame buffers, kept so a frame allocates nothing once they have grown.
-  std::vector<double> channels_;
+  std::vector<double> channels_, rig_channels_;
   std::vector<Mat3> rot_;
   std::vector<Vec3> pos_;
 };
