@@ -95,6 +95,10 @@ void add_output_flags(CLI::App* cmd, motion::client::OutputArgs& a) {
   cmd->add_option("--facing", a.facing, "facing axis, perpendicular to up: +x -x +y -y +z -z "
                                         "(default +z for y up, -y for z up)");
   cmd->add_option("--unit", a.unit, "cm | m (default: the skeleton's for channels, m for positions)");
+  cmd->add_option("--target-rig", a.target_rig,
+                  "retarget onto a rig: a preset (mixamo) or a BVH file of the rig in its rest pose");
+  cmd->add_option("--joint-map", a.joint_map,
+                  "with --target-rig: a file of 'rig_joint model_joint' lines overriding the name tables");
 }
 
 // Opens `open` on `channel` and hands every frame to `on_frame`; `skip_seed_frame` drops frame
@@ -115,7 +119,8 @@ grpc::Status stream_leg(const std::shared_ptr<grpc::Channel>& channel, const v1:
       std::cerr << fmt::format("session {} model {} ({} values per frame, model fps {})\n",
                                h.session_id(), h.model_version(), h.value_names_size(), h.model_fps());
       if (!have_header)
-        std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use());
+        std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use())
+                  << motion::client::retargeting_line(h.retargeting());
       if (have_header && h.value_names_size() != header.value_names_size()) {
         ctx.TryCancel();
         stream->Finish();
@@ -320,7 +325,8 @@ int run_generate(const std::shared_ptr<grpc::Channel>& channel, GenerateArgs a) 
   while (reader->Read(&msg)) {
     if (msg.has_header()) {
       const auto& h = msg.header();
-      std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use());
+      std::cerr << motion::client::non_commercial_notice(h.model_version(), h.data_sources(), h.commercial_use())
+                << motion::client::retargeting_line(h.retargeting());
     }
     if (!msg.has_sequence()) continue;
     const auto path = (std::filesystem::path(a.out_dir) /

@@ -27,10 +27,24 @@ void fill_skeleton(const ModelInfo& info, v1::Skeleton* out) {
 }
 
 void fill_skeleton(const ModelInfo& info, const OutputTransform* output, v1::Skeleton* out) {
-  fill_skeleton(info, out);
-  if (!output) return;
-  out->set_bvh_hierarchy(bvh_hierarchy(output->skeleton()));
+  if (!output) return fill_skeleton(info, out);
+  const Skeleton& sk = output->skeleton();
+  out->set_bvh_hierarchy(bvh_hierarchy(sk));
+  for (const Joint& j : sk.joints) {
+    out->add_joint_names(j.name);
+    out->add_joint_parents(j.parent);
+  }
+  for (const auto& n : sk.channel_names()) out->add_channel_names(n);
   out->set_unit_metres(output->unit_metres());
+}
+
+void fill_retargeting(const Retarget& r, v1::Retargeting* out) {
+  for (const JointMatch& m : r.matches()) {
+    auto* match = out->add_matches();
+    match->set_rig_joint(m.rig_joint);
+    match->set_model_joint(m.model_joint);
+  }
+  out->set_leg_scale(r.leg_scale());
 }
 
 namespace {
@@ -82,16 +96,21 @@ std::unique_ptr<OutputTransform> make_output_transform(const LoadedModel& model,
   return std::make_unique<OutputTransform>(model.skeleton, format, space, model.info().fps);
 }
 
-std::vector<std::string> value_names(const ModelInfo& info, OutputFormat format) {
+std::vector<std::string> value_names(const ModelInfo& info, const OutputTransform* output, OutputFormat format) {
+  std::vector<std::string> joints = info.joint_names;
+  if (output) {
+    joints.clear();
+    for (const Joint& j : output->skeleton().joints) joints.push_back(j.name);
+  }
   switch (format) {
     case OutputFormat::kPositions: {
       std::vector<std::string> names;
-      for (const auto& j : info.joint_names)
+      for (const auto& j : joints)
         for (const char* axis : {".x", ".y", ".z"}) names.push_back(j + axis);
       return names;
     }
     case OutputFormat::kFeatures: return info.feature_names;
-    default: return info.channel_names;
+    default: return output ? output->skeleton().channel_names() : info.channel_names;
   }
 }
 

@@ -66,7 +66,6 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
   options.max_frames = p.frames;
   options.flow_controlled = false;
   options.controls = to_timed_controls(req.controls(), p.frames, info, "controls");
-  const size_t values_per_frame = value_names(info, p.format).size();
   const OutputFormat made = generator_format(p.format, p.output);
   for (int i = 0; i < p.count; ++i) {
     // The generator checks the seed and noise scale again; its errors get "seed: ".
@@ -74,6 +73,7 @@ void GenerateCall::start(const v1::GenerateRequest& req) {
       return model_->generator->start(seed, rng_seed_ + i, p.noise_scale, style, made);
     });
     auto output = with_field("output", [&] { return make_output_transform(*model_, p.format, p.output); });
+    const size_t values_per_frame = value_names(info, output.get(), p.format).size();
     sinks_.push_back(std::make_shared<SequenceSink>(weak_from_this(), i));
     sessions_.push_back(std::make_shared<Session>(model_, std::move(state), options, sinks_.back(),
                                                   std::move(output)));
@@ -95,7 +95,8 @@ void GenerateCall::queue_header(const GenerateParams& p) {
   h->set_model_version(model_->version);
   fill_skeleton(info, sessions_[0]->output(), h->mutable_skeleton());
   h->set_format(to_proto(p.format));
-  for (const auto& n : value_names(info, p.format)) h->add_value_names(n);
+  for (const auto& n : value_names(info, sessions_[0]->output(), p.format)) h->add_value_names(n);
+  fill_retargeting(sessions_[0]->output(), h);
   h->set_model_fps(info.fps);
   h->set_rng_seed(rng_seed_);
   fill_data_sources(info.data_sources, h);

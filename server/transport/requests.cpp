@@ -67,6 +67,14 @@ OutputSpace to_output_space(const v1::OutputSpace& req, OutputFormat format, con
   if (format == OutputFormat::kFeatures && !out.is_default())
     throw InvalidArgument(field + ": the features format has no axes, unit or root motion; leave " +
                           field + " unset");
+  if (req.has_target_rig()) {
+    if (format == OutputFormat::kFeatures)
+      throw InvalidArgument(field + ".target_rig: the features format has no skeleton to retarget");
+    out.rig.bvh_hierarchy = req.target_rig().bvh_hierarchy();
+    out.rig.preset = req.target_rig().preset();
+    out.rig.joint_map.insert(req.target_rig().joint_map().begin(), req.target_rig().joint_map().end());
+    if (out.rig.empty()) throw InvalidArgument(field + ".target_rig: needs bvh_hierarchy or preset");
+  }
   return out;
 }
 

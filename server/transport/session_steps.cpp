@@ -89,7 +89,8 @@ void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader
   fill_skeleton(info, s.session->output(), h->mutable_skeleton());
   h->set_format(to_proto(s.params.format));
   fill_output_space(s.params.output, s.params.format, h->skeleton().unit_metres(), h->mutable_output());
-  for (const auto& n : value_names(info, s.params.format)) h->add_value_names(n);
+  for (const auto& n : value_names(info, s.session->output(), s.params.format)) h->add_value_names(n);
+  fill_retargeting(s.session->output(), h);
   h->set_fps(requested_fps);
   h->set_model_fps(info.fps);
   h->set_rng_seed(s.rng_seed);

@@ -14,8 +14,9 @@ add_test(NAME server.layering COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SO
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 # One TCP send per connection and step (server/transport/tcp_cork.h), on real loopback sockets.
 motion_test(tcp_cork_test SOURCES tcp_cork_test.cpp LIBS server_transport)
-# Root motion and output axes (OutputSpace) against world sessions of the same seed.
+# Root motion, output axes and retargeting (OutputSpace) against world sessions of the same seed.
 motion_test(root_motion_test SOURCES test_server.cpp root_motion_test.cpp output_space_calls_test.cpp
+  retarget_call_test.cpp
   LIBS server client)
 add_dependencies(root_motion_test motionctl)  # motionctl's flags are run too
 # glTF 2.0 binary output, loaded back and through the Khronos validator (node tests/gltf/validate.js).
