@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs everything the build, tests and benchmarks need on Debian 12 (run as root).
+# Installs everything the build, tests and benchmarks need on Debian 12 (run as root). blender
+# is for tests/blender/run.sh only (~80 MB, about a minute to install, measured).
 # Idempotent: re-running only re-checks.
 set -euo pipefail
 
@@ -15,6 +16,7 @@ packages=(
   python3-grpcio python3-protobuf python3-yaml
   prometheus curl
   clang-14 libclang-rt-14-dev
+  blender
 )
 
 missing=()
