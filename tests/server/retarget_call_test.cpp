@@ -1,6 +1,7 @@
 // Retargeting on the wire (OutputSpace.target_rig): a stream onto the Mixamo preset carries the
 // rig's skeleton, names and matches in its header and frames equal the library's retargeting of
-// the world stream of the same seed; it composes with in-place root motion and Generate's BVH;
+// the world stream of the same seed; it composes with in-place root motion and Generate's BVH
+// and glb;
 // motionctl's --target-rig and --joint-map write a BVH on the rig; bad rigs get named
 // INVALID_ARGUMENTs on a real channel.
 #include <gtest/gtest.h>
@@ -64,12 +65,13 @@ TEST(RetargetCalls, AStreamOntoTheMixamoPresetIsTheLibrarysRetargetingOfTheWorld
   }
 }
 
-TEST(RetargetCalls, ComposesWithInPlaceRootMotionAndGeneratesBvh) {
+TEST(RetargetCalls, ComposesWithInPlaceRootMotionAndGeneratesBvhAndGlb) {
   TestServer t;
   v1::GenerateRequest req;
   req.set_count(2);
   req.set_frames(kFrames);
   req.set_bvh(true);
+  req.set_glb(true);
   req.mutable_output()->set_root_motion(v1::ROOT_MOTION_MODE_IN_PLACE);
   req.mutable_output()->mutable_target_rig()->set_preset("mixamo");
   auto stub = v1::MotionSynthesis::NewStub(t.channel());
@@ -89,6 +91,11 @@ TEST(RetargetCalls, ComposesWithInPlaceRootMotionAndGeneratesBvh) {
       EXPECT_NEAR(m.frame(f)[0], 0, 1e-4);
       EXPECT_NEAR(m.frame(f)[2], 0, 1e-4);
     }
+    // glTF binary whose JSON chunk names the rig's joints as nodes.
+    const std::string& glb = msg.sequence().glb();
+    ASSERT_GT(glb.size(), 20u);
+    EXPECT_EQ(glb.substr(0, 4), "glTF");
+    EXPECT_NE(glb.find("\"name\":\"mixamorig:LeftUpLeg\""), std::string::npos);
   }
   const grpc::Status status = reader->Finish();
   ASSERT_TRUE(status.ok()) << status.error_message();
