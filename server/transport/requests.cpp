@@ -67,6 +67,14 @@ OutputSpace to_output_space(const v1::OutputSpace& req, OutputFormat format, con
   if (format == OutputFormat::kFeatures && !out.is_default())
     throw InvalidArgument(field + ": the features format has no axes, unit or root motion; leave " +
                           field + " unset");
+  if (req.has_target_rig()) {
+    if (format == OutputFormat::kFeatures)
+      throw InvalidArgument(field + ".target_rig: the features format has no skeleton to retarget");
+    out.rig.bvh_hierarchy = req.target_rig().bvh_hierarchy();
+    out.rig.preset = req.target_rig().preset();
+    out.rig.joint_map.insert(req.target_rig().joint_map().begin(), req.target_rig().joint_map().end());
+    if (out.rig.empty()) throw InvalidArgument(field + ".target_rig: needs bvh_hierarchy or preset");
+  }
   return out;
 }
 
@@ -170,6 +178,10 @@ StyleMode to_style(v1::StyleMode style, const ModelInfo& info, const std::string
   }
 }
 
+PointSpace point_space(const OutputSpace& output, OutputFormat format, const OutputTransform* transform) {
+  return {output, format, transform && transform->retarget() ? transform->retarget()->leg_scale() : 1.0};
+}
+
 ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const PointSpace& points,
                           const std::string& field) {
   ControlRequest r;
@@ -182,7 +194,7 @@ ControlRequest to_control(const v1::Control& c, const ModelInfo& info, const Poi
                           std::to_string(kMaxWaypoints));
   for (const v1::Waypoint& w : c.path()) {
     const auto [x, z] = model_ground_metres(points.output, points.format, info.unit_metres, {w.x(), w.y(), w.z()});
-    r.path.push_back({x, z, w.has_speed_mps() ? w.speed_mps() : 0.0});
+    r.path.push_back({x / points.leg_scale, z / points.leg_scale, w.has_speed_mps() ? w.speed_mps() : 0.0});
     if (w.has_speed_mps() && !(w.speed_mps() > 0))  // 0 would read as "keep"
       throw InvalidArgument(field + ".path[" + std::to_string(r.path.size() - 1) + "].speed_mps: " +
                             std::to_string(w.speed_mps()) + " is not a speed > 0");

@@ -55,11 +55,15 @@ OutputSpace to_output_space(const v1::OutputSpace& output, OutputFormat format, 
 // What the generator makes for a client's `format`: channels whenever the output is rewritten
 // (OutputTransform reads the root's rotation, which positions lack).
 OutputFormat generator_format(OutputFormat format, const OutputSpace& output);
-// Where a client's points are (Waypoint): the output space and format of its frames.
+// Where a client's points are (Waypoint): the output space and format of its frames, and the
+// leg scale of its rig (Retarget::leg_scale: the rig's root path is the model's scaled by it).
 struct PointSpace {
   OutputSpace output;
   OutputFormat format = OutputFormat::kChannels;
+  double leg_scale = 1;
 };
+// The PointSpace of frames that `transform` (nullptr: none) rewrites into `output`.
+PointSpace point_space(const OutputSpace& output, OutputFormat format, const OutputTransform* transform);
 // A Control message checked against the model (steering.h); heading in radians, waypoints moved
 // from `points` onto the model's ground. An empty message is an empty request; any field for a
 // model that takes no control is refused.

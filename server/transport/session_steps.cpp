@@ -65,7 +65,7 @@ OpenedSession open_session(Runtime& rt, const v1::OpenSession& req,
   auto output = with_field("open.output", [&] {
     return make_output_transform(*s.model, s.params.format, s.params.output);
   });
-  const PointSpace points{s.params.output, s.params.format};
+  const PointSpace points = point_space(s.params.output, s.params.format, output.get());
   const ControlRequest control = to_control(req.control(), info, points, "open.control");
   s.start_control = state.control;
   if (info.control) apply_control(*info.control, control, s.start_control);
@@ -90,7 +90,8 @@ void fill_header(const OpenedSession& s, double requested_fps, v1::SessionHeader
   fill_skeleton(info, s.session->output(), h->mutable_skeleton());
   h->set_format(to_proto(s.params.format));
   fill_output_space(s.params.output, s.params.format, h->skeleton().unit_metres(), h->mutable_output());
-  for (const auto& n : value_names(info, s.params.format)) h->add_value_names(n);
+  for (const auto& n : value_names(info, s.session->output(), s.params.format)) h->add_value_names(n);
+  fill_retargeting(s.session->output(), h);
   h->set_fps(requested_fps);
   h->set_model_fps(info.fps);
   h->set_rng_seed(s.rng_seed);
@@ -172,7 +173,8 @@ void steer(Runtime& rt, const OpenedSession& s, const v1::StreamRequest& req) {
     case v1::StreamRequest::kSetControl: {
       const v1::SetControl& c = req.set_control();
       const ControlRequest control =
-          to_control(c.control(), s.model->info(), {s.params.output, s.params.format}, "set_control.control");
+          to_control(c.control(), s.model->info(), point_space(s.params.output, s.params.format, s.session->output()),
+                     "set_control.control");
       if (c.has_at_frame() && c.at_frame() < 0)
         throw InvalidArgument("set_control.at_frame: " + std::to_string(c.at_frame()) + " is not a frame index");
       if (!control.empty()) scheduler.set_control(key, control, c.has_at_frame() ? c.at_frame() : Scheduler::kNextFrame);
