@@ -80,7 +80,9 @@ TEST(RetargetCalls, ComposesWithInPlaceRootMotionAndGeneratesBvhAndGlb) {
   v1::GenerateResponse msg;
   int sequences = 0;
   while (reader->Read(&msg)) {
-    if (msg.has_header()) EXPECT_GT(msg.header().retargeting().matches_size(), 15);
+    if (msg.has_header()) {
+      EXPECT_GT(msg.header().retargeting().matches_size(), 15);
+    }
     if (!msg.has_sequence()) continue;
     ++sequences;
     ASSERT_EQ(msg.sequence().root_motion_size(), kFrames);
