@@ -33,8 +33,9 @@ void copy_model(const fs::path& root, const std::string& version,
                 const std::function<void(nlohmann::json&)>& edit) {
   const fs::path dir = root / version;
   fs::create_directory(dir);
+  // A model without a projector (filters.projection 0) has no projection.native.
   for (const char* file : {"weights.native", "projection.native"})
-    fs::copy_file(default_model_dir() + "/" + file, dir / file);
+    if (fs::exists(default_model_dir() + "/" + file)) fs::copy_file(default_model_dir() + "/" + file, dir / file);
   std::ifstream in(default_model_dir() + "/manifest.json");
   nlohmann::json m = nlohmann::json::parse(in);
   edit(m);

@@ -124,8 +124,10 @@ TEST(Models, VersionWithoutNativeWeightsNamesTheExport) {
   TestServer t;
   const auto dir = t.root() / "torch-only";
   std::filesystem::create_directory(dir);
+  // A model without a projector (filters.projection 0) has no projection.native.
   for (const char* file : {"manifest.json", "weights.pt", "projection.native"})
-    std::filesystem::copy_file(default_model_dir() + "/" + file, dir / file);
+    if (std::filesystem::exists(default_model_dir() + "/" + file))
+      std::filesystem::copy_file(default_model_dir() + "/" + file, dir / file);
   const auto status = activate(t, "torch-only");
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << status.error_message();
   EXPECT_NE(status.error_message().find((dir / "weights.native").string() + ": missing"),
