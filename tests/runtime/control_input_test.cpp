@@ -35,13 +35,18 @@ double label_speed(const std::string& label) {
   return read_manifest(control_model()).at("control").at("label_speed_mps").at(label).get<double>();
 }
 
-TEST(ControlInput, ASessionKeepsItsHeadingAtItsLabelsSpeedAndReadsItsTarget) {
-  const auto g = load_native_generator(control_model());
+// A session from frame 5 of the model's first seed trial, rng 1, noise 0.
+SessionState noiseless_session(const Generator& g) {
   Seed seed;
   seed.kind = Seed::Kind::kDataset;
-  seed.trial = g->info().seed_trials.front();
+  seed.trial = g.info().seed_trials.front();
   seed.frame = 5;
-  SessionState s = g->start(seed, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  return g.start(seed, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+}
+
+TEST(ControlInput, ASessionKeepsItsHeadingAtItsLabelsSpeedAndReadsItsTarget) {
+  const auto g = load_native_generator(control_model());
+  SessionState s = noiseless_session(*g);
   EXPECT_EQ(s.control.heading, s.heading);
   // CMU "mb" runs (tiny_config): the median root speed of the training runs.
   EXPECT_GT(s.control.speed, 1.5);
@@ -166,11 +171,7 @@ TEST(ControlInput, APathFacesEachWaypointInTurnAndKeepsTheLastHeading) {
   EXPECT_DOUBLE_EQ(t.heading, last);
 
   const auto g = load_native_generator(control_model());
-  Seed seed;
-  seed.kind = Seed::Kind::kDataset;
-  seed.trial = g->info().seed_trials.front();
-  seed.frame = 5;
-  SessionState s = g->start(seed, 1, 0.0f, StyleMode::kCurrent, OutputFormat::kFeatures);
+  SessionState s = noiseless_session(*g);
   const double unit = g->info().unit_metres, x = s.position[0] * unit, z = s.position[1] * unit;
   ControlRequest left;
   left.path = {{x + 4, z, 0}};  // 4 m along +x: a quarter turn to the left of +z

@@ -63,6 +63,26 @@ v1::StreamRequest set_control(const v1::Control& c, int64_t at_frame = -1) {
   return r;
 }
 
+// Sends each control to the running stream `s` and expects its INVALID_ARGUMENT event naming the
+// field, in order; the session runs on after them and ends when stopped.
+void expect_refused_and_running(LiveStream& s, const std::vector<std::pair<v1::Control, std::string>>& cases) {
+  for (const auto& [control, why] : cases) s.send(set_control(control));
+  ASSERT_TRUE(eventually([&] { return s.errors().size() == cases.size(); }));
+  const std::vector<v1::CommandError> errors = s.errors();
+  for (size_t i = 0; i < cases.size(); ++i) {
+    EXPECT_EQ(errors[i].code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(errors[i].message().find(cases[i].second), std::string::npos) << errors[i].message();
+  }
+  const int64_t after = s.last_index();
+  EXPECT_TRUE(s.wait_index(after + 5)) << "the session stopped after its refused controls";
+  v1::StreamRequest stop;
+  stop.mutable_stop();
+  s.send(stop);
+  v1::SessionEnd end;
+  EXPECT_TRUE(s.finish(&end).ok());
+  EXPECT_EQ(end.reason(), v1::END_REASON_STOPPED);
+}
+
 // What the generator gives run alone from that start, the control applied from frame `at` on.
 std::vector<std::vector<float>> direct_steered(const Generator& g, const Seed& seed, uint64_t rng, int frames,
                                                int at, const ControlRequest& control) {
@@ -137,23 +157,7 @@ TEST_F(ControlServer, ControlsAModelCannotTakeAreRefusedByNameAndTheSessionRunsO
       {bad_gait, "set_control.control.gait: 'fly' is not a gait of the model"},
       {bad_heading, "set_control.control.heading_deg: must be finite"},
       {bad_style, "set_control.control.motion_style: 'elderly' is not a motion style of the model (it has none)"}};
-  for (const auto& [control, why] : cases) s.send(set_control(control));
-  ASSERT_TRUE(eventually([&] { return s.errors().size() == cases.size(); }));
-  const std::vector<v1::CommandError> errors = s.errors();
-  for (size_t i = 0; i < cases.size(); ++i) {
-    EXPECT_EQ(errors[i].code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_NE(errors[i].message().find(cases[i].second), std::string::npos) << errors[i].message();
-  }
-  const int64_t after = s.last_index();
-  EXPECT_TRUE(s.wait_index(after + 5)) << "the session stopped after its refused controls";
-  s.send([] {
-    v1::StreamRequest r;
-    r.mutable_stop();
-    return r;
-  }());
-  v1::SessionEnd end;
-  EXPECT_TRUE(s.finish(&end).ok());
-  EXPECT_EQ(end.reason(), v1::END_REASON_STOPPED);
+  expect_refused_and_running(s, cases);
 }
 
 TEST_F(ControlServer, AStreamsControlReachesTheNetworkAtItsFrame) {
@@ -246,18 +250,7 @@ TEST_F(ControlServer, APathInTheOutputsUnitIsTheModelsPathAndBadWaypointsAreRefu
       {not_finite, "set_control.control.path[0]: the point must be finite"},
       {too_fast, "set_control.control.path[0].speed_mps: 1000 is outside the model's range"},
       {not_a_speed, "set_control.control.path[0].speed_mps: -1.000000 is not a speed > 0"}};
-  for (const auto& [control, why] : cases) s.send(set_control(control));
-  ASSERT_TRUE(eventually([&] { return s.errors().size() == cases.size(); }));
-  const std::vector<v1::CommandError> errors = s.errors();
-  for (size_t i = 0; i < cases.size(); ++i)
-    EXPECT_NE(errors[i].message().find(cases[i].second), std::string::npos) << errors[i].message();
-  const int64_t after = s.last_index();
-  EXPECT_TRUE(s.wait_index(after + 5)) << "the session stopped after its refused paths";
-  v1::StreamRequest stop;
-  stop.mutable_stop();
-  s.send(stop);
-  v1::SessionEnd end;
-  EXPECT_TRUE(s.finish(&end).ok());
+  expect_refused_and_running(s, cases);
 }
 
 TEST_F(ControlServer, ASteeredGroupCharacterTurnsWhileItsNeighboursKeepGoing) {
